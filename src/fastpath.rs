@@ -5,10 +5,14 @@
 //! against the f64 reference with the same bound as the GPU (`validate::run` with
 //! `Engine::Cpu`), but it is organised for speed:
 //!
-//! * **Structure of arrays.** Per combination the blade elements become five f32 arrays
-//!   (r, ½ρ c dr, ρ c² dr, c² dr, x̂0), padded with zero-weight elements to a multiple of
-//!   [`LANES`], so the element loop runs [`LANES`] elements at a time with independent lane
-//!   accumulators (a float reduction the compiler may vectorise without reassociating).
+//! * **Time samples in the lanes.** The kinematics, pose and section velocities of every time
+//!   sample are computed once (the reference's own generic functions in f32) into arrays over
+//!   the time samples, and reused while consecutive combinations share them (in a grid the
+//!   model axes vary fastest). The element loop then runs elements outside and time samples
+//!   inside, [`LANES`] instants per instruction with no loop-carried dependence; the
+//!   span-moment collapse, the force and torque assembly and the stroke sums run over the
+//!   same arrays, [`LANES`] instants at a time with independent lane accumulators (float
+//!   sums the compiler may vectorise without reassociating).
 //! * **No branching on options in the hot loop.** The translational set, the rotational model
 //!   and the rotation rate are const generic parameters: one specialised loop per combination
 //!   of options, picked once per combination. Inside, every `if` of the reference is a select
@@ -19,14 +23,11 @@
 //! * **The span-moment collapse** (`model::span_moment_sums`) where it is exact, as in the
 //!   reference and the kernel.
 //! * **All cores**, in rayon tasks of [`TASK_ROWS`] combinations that reuse their buffers.
-//!
-//! The per-instant kinematics, pose and section velocities are the reference's own generic
-//! functions in f32 (they are per time sample, not per element).
 
 use crate::gpu::row_width;
 use crate::kinematics::{self, Fourier};
 use crate::model::{
-    self, Consts, Pose, Section, SpanMoments, Summary, Sums, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
+    self, Consts, Pose, Section, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
     ROT_MEASURED, SD02_TABLE1, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
 };
 use crate::params::{Params, Slot};
@@ -35,12 +36,12 @@ use crate::spec::Spec;
 use crate::wing::Element;
 use rayon::prelude::*;
 
-/// Elements evaluated side by side (eight f32 lanes fill one AVX2 register).
+/// Time samples evaluated side by side (eight f32 lanes fill one AVX2 register).
 pub const LANES: usize = 8;
 /// Combinations per rayon task.
 pub const TASK_ROWS: usize = 64;
 
-/// The element table of a spec in structure-of-arrays form (f64 → f32), padded to [`LANES`].
+/// The element table of a spec in structure-of-arrays form (f64 → f32).
 #[derive(Clone, Debug)]
 pub struct Layout {
     pub n: usize,
@@ -55,25 +56,114 @@ pub struct Layout {
 
 impl Layout {
     pub fn new(elements: &[Element]) -> Layout {
-        let n = elements.len().div_ceil(LANES) * LANES;
-        let pad = |f: &dyn Fn(&Element) -> f64| -> Vec<f32> {
-            let mut v: Vec<f32> = elements.iter().map(|e| f(e) as f32).collect();
-            v.resize(n, 0.0);
-            v
-        };
+        let column = |f: &dyn Fn(&Element) -> f64| elements.iter().map(|e| f(e) as f32).collect();
         let line = elements.iter().any(|e| !e.x0_hat.is_nan());
         Layout {
-            n,
-            r_hat: pad(&|e| e.r_hat),
-            w_hat: pad(&|e| e.w_hat),
-            c_hat: pad(&|e| e.c_hat),
-            x0_hat: line.then(|| pad(&|e| if e.x0_hat.is_nan() { 0.0 } else { e.x0_hat })),
+            n: elements.len(),
+            r_hat: column(&|e| e.r_hat),
+            w_hat: column(&|e| e.w_hat),
+            c_hat: column(&|e| e.c_hat),
+            x0_hat: line.then(|| column(&|e| if e.x0_hat.is_nan() { 0.0 } else { e.x0_hat })),
             moments: model::span_moments(elements),
         }
     }
 }
 
-/// Per-combination element factors (buffers reused across a task's combinations).
+/// One wing's per-instant data, structure of arrays over the time samples: its section
+/// velocities (`model::Section`), tip speed and tip α̇ ([`Tip`]).
+#[derive(Clone, Debug, Default)]
+struct SectionTrack {
+    a0: Vec<f32>,
+    a1: Vec<f32>,
+    b0: Vec<f32>,
+    b1: Vec<f32>,
+    da0: Vec<f32>,
+    da1: Vec<f32>,
+    db0: Vec<f32>,
+    db1: Vec<f32>,
+    omega_span: Vec<f32>,
+    omega_span_dot: Vec<f32>,
+    u_tip: Vec<f32>,
+    rate_tip: Vec<f32>,
+}
+
+impl SectionTrack {
+    fn clear(&mut self) {
+        for v in [
+            &mut self.a0,
+            &mut self.a1,
+            &mut self.b0,
+            &mut self.b1,
+            &mut self.da0,
+            &mut self.da1,
+            &mut self.db0,
+            &mut self.db1,
+            &mut self.omega_span,
+            &mut self.omega_span_dot,
+            &mut self.u_tip,
+            &mut self.rate_tip,
+        ] {
+            v.clear();
+        }
+    }
+
+    fn push(&mut self, t: &Tip) {
+        let s = &t.s;
+        self.a0.push(s.a0);
+        self.a1.push(s.a1);
+        self.b0.push(s.b0);
+        self.b1.push(s.b1);
+        self.da0.push(s.da0);
+        self.da1.push(s.da1);
+        self.db0.push(s.db0);
+        self.db1.push(s.db1);
+        self.omega_span.push(s.omega_span);
+        self.omega_span_dot.push(s.omega_span_dot);
+        self.u_tip.push(t.u_tip);
+        self.rate_tip.push(t.rate_tip);
+    }
+}
+
+/// One wing's element sums (`model::Sums`) at every time sample, structure of arrays.
+#[derive(Clone, Debug, Default)]
+struct SumsTrack {
+    trans_c: Vec<f32>,
+    trans_n: Vec<f32>,
+    rot_n: Vec<f32>,
+    added_n: Vec<f32>,
+    moment_c: Vec<f32>,
+    moment_n: Vec<f32>,
+    power: Vec<f32>,
+}
+
+impl SumsTrack {
+    /// `nt` zeros in every array.
+    fn zero(&mut self, nt: usize) {
+        for v in [
+            &mut self.trans_c,
+            &mut self.trans_n,
+            &mut self.rot_n,
+            &mut self.added_n,
+            &mut self.moment_c,
+            &mut self.moment_n,
+            &mut self.power,
+        ] {
+            v.clear();
+            v.resize(nt, 0.0);
+        }
+    }
+}
+
+/// The wing's axes ê_s, ĉ, n̂ at every time sample (x, y, z arrays of each).
+#[derive(Clone, Debug, Default)]
+struct AxesTrack {
+    span: [Vec<f32>; 3],
+    chord: [Vec<f32>; 3],
+    normal: [Vec<f32>; 3],
+}
+
+/// Per-combination element factors and per-instant caches (buffers reused across a task's
+/// combinations).
 struct Ctx {
     n: usize,
     r: Vec<f32>,
@@ -84,15 +174,19 @@ struct Ctx {
     /// c² dr: added mass = (¼πρ Ȧ − π/16 ρ c̄ α̈) · afac.
     afac: Vec<f32>,
     x0: Vec<f32>,
-    /// Scratch: each element's seven contributions.
-    tmp: [Vec<f32>; 7],
-    /// AVX2 + FMA available.
-    wide: bool,
     /// The wing's pose at every time sample, and the kinematic parameters it was made from:
     /// in a grid the model axes vary fastest, so consecutive combinations often share their
     /// kinematics, and the poses are then reused instead of recomputed.
     poses: Vec<Pose<f32>>,
     pose_key: Vec<f32>,
+    axes: AxesTrack,
+    /// Both wings' section velocities at every time sample (right, left), made from `poses`
+    /// and the slots in `section_key` (hinge, body velocity and rate, wing length): like the
+    /// poses, reused while consecutive combinations share them.
+    sections: [SectionTrack; 2],
+    section_key: [f32; 10],
+    /// Both wings' element sums at every time sample (scratch).
+    sums: [SumsTrack; 2],
     cbar: f32,
     c_rot_const: f32,
     quarter_pi_rho: f32,
@@ -108,10 +202,12 @@ impl Ctx {
             rfac: vec![0.0; n],
             afac: vec![0.0; n],
             x0: vec![0.0; n],
-            tmp: std::array::from_fn(|_| vec![0.0; n]),
-            wide: wide(),
             poses: Vec::new(),
             pose_key: Vec::new(),
+            axes: AxesTrack::default(),
+            sections: Default::default(),
+            section_key: [f32::NAN; 10],
+            sums: Default::default(),
             cbar: 0.0,
             c_rot_const: 0.0,
             quarter_pi_rho: 0.0,
@@ -119,10 +215,10 @@ impl Ctx {
         }
     }
 
-    /// Makes `poses` those of `p` (recomputed only when a slot the kinematics read differs
-    /// from the previous combination's).
+    /// Makes `poses` (and `axes`) those of `p` (recomputed only when a slot the kinematics
+    /// read differs from the previous combination's). True when they were recomputed.
     #[inline(always)]
-    fn poses_for(&mut self, p: &Params<f32>, fourier: &Fourier<f32>, time_samples: usize) {
+    fn poses_for(&mut self, p: &Params<f32>, fourier: &Fourier<f32>, time_samples: usize) -> bool {
         let family = p.choice(Slot::Family);
         let slots = kinematics::family_slots(family);
         let key_len = 3 + slots.len();
@@ -136,7 +232,7 @@ impl Ctx {
                 .zip(&self.pose_key[3..])
                 .all(|(s, v)| p[*s] == *v);
         if same {
-            return;
+            return false;
         }
         self.pose_key.clear();
         self.pose_key
@@ -148,6 +244,49 @@ impl Ctx {
             let t = model::sample_time(period, i, time_samples);
             self.poses
                 .push(model::pose(&kinematics::angles(p, fourier, t)));
+        }
+        let ax = &mut self.axes;
+        for v in ax
+            .span
+            .iter_mut()
+            .chain(&mut ax.chord)
+            .chain(&mut ax.normal)
+        {
+            v.clear();
+        }
+        for w in &self.poses {
+            for (dst, v) in [
+                (&mut ax.span, w.span),
+                (&mut ax.chord, w.chord),
+                (&mut ax.normal, w.normal),
+            ] {
+                dst[0].push(v.x);
+                dst[1].push(v.y);
+                dst[2].push(v.z);
+            }
+        }
+        true
+    }
+
+    /// Makes `sections` those of `k` on `poses` (recomputed when the poses were, or when a
+    /// slot they read differs from the previous combination's).
+    #[inline(always)]
+    fn sections_for(&mut self, k: &Consts<f32>, poses_changed: bool) {
+        let (h, v, o) = (k.hinge, k.body_velocity, k.body_rate);
+        let key = [h.x, h.y, h.z, v.x, v.y, v.z, o.x, o.y, o.z, k.length];
+        if !poses_changed
+            && self.sections[0].a0.len() == self.poses.len()
+            && key == self.section_key
+        {
+            return;
+        }
+        self.section_key = key;
+        let [right, left] = &mut self.sections;
+        right.clear();
+        left.clear();
+        for w in &self.poses {
+            right.push(&tip(k, w, false));
+            left.push(&tip(k, w, true));
         }
     }
 
@@ -172,6 +311,36 @@ impl Ctx {
         self.sixteenth_pi_rho_cbar =
             ((std::f64::consts::PI / 16.0) as f32) * rho * cbar * k.added_mass;
     }
+}
+
+/// A wing's section velocities at one instant (`model::section`), its tip speed U_tip and
+/// the tip's α̇ (`model::wing_instant`'s first lines).
+#[derive(Clone, Copy, Debug, Default)]
+struct Tip {
+    s: Section<f32>,
+    u_tip: f32,
+    rate_tip: f32,
+}
+
+/// [`Tip`] of the right wing, or of the left one (`mirror`: the body's motion mirrored).
+#[inline(always)]
+fn tip(k: &Consts<f32>, w: &Pose<f32>, mirror: bool) -> Tip {
+    let m = |v: Vec3<f32>| Vec3::new(v.x, -v.y, v.z);
+    let (v, big_omega) = if mirror {
+        (m(k.body_velocity), -m(k.body_rate))
+    } else {
+        (k.body_velocity, k.body_rate)
+    };
+    let s = model::section(w, k.hinge, v, big_omega);
+    let a_tip = s.a0 + k.length * s.a1;
+    let b_tip = s.b0 + k.length * s.b1;
+    let u_tip = (a_tip * a_tip + b_tip * b_tip).sqrt();
+    let rate_tip = if u_tip > 0.0 {
+        ((s.da0 + k.length * s.da1) * b_tip - a_tip * (s.db0 + k.length * s.db1)) / (u_tip * u_tip)
+    } else {
+        s.omega_span
+    };
+    Tip { s, u_tip, rate_tip }
 }
 
 /// `real::poly_sin_cyc` after `sin_cyc`'s reduction, without branches: sin(2πx).
@@ -277,162 +446,296 @@ fn sgn(x: f32) -> f32 {
     }
 }
 
-/// `model::blade_elements` (without the |contribution| sums): one pass over the padded
-/// element arrays with a run-time trip count writing each element's seven contributions to
-/// scratch arrays (no loop-carried dependence, so the loop vectoriser takes it), then lane-wise
-/// sums of those.
+/// `model::Local` without branches: section speed U, the translational brackets and
+/// C_rot α̇ U sgn B at section velocities (A, B), rates (Ȧ, Ḃ) and axis x̂0 (`model::local_forces`).
 #[inline(always)]
-fn element_loop_body<const TR: usize, const RO: usize, const SP: bool>(
-    c: &mut Ctx,
-    s: &Section<f32>,
+#[allow(clippy::too_many_arguments)]
+fn local_bf<const TR: usize, const RO: usize, const SP: bool>(
+    (a, b): (f32, f32),
+    (da, db): (f32, f32),
+    x0: f32,
+    omega_span: f32,
     u_tip: f32,
-) -> Sums<f32> {
-    let n = c.n;
+    cbar: f32,
+    c_rot_const: f32,
+) -> (f32, f32, f32, f32) {
+    let u2 = a * a + b * b;
+    let pos = u2 > 0.0;
+    let u = u2.sqrt();
+    let inv_u = if pos { 1.0 / u } else { 0.0 };
+    let (aa, ab) = (a.abs(), b.abs());
+    let sin_a = aa * inv_u;
+    let cos_a = if pos { ab * inv_u } else { 1.0 };
+    let alpha = atan2_pos_bf(aa, ab);
+    let (cl, cd) = coefficients::<TR>(alpha, sin_a, cos_a);
+    let sb = sgn(b);
+    let rate_u = if SP {
+        omega_span * u
+    } else {
+        (da * b - a * db) * inv_u
+    };
+    let rate = if pos { rate_u * inv_u } else { omega_span };
+    let c_rot = match RO {
+        ROT_CONSTANT => c_rot_const,
+        ROT_MEASURED => {
+            let (slope, icpt) = sd02_line_bf(rate.abs() * cbar, u_tip);
+            slope * x0 + icpt
+        }
+        _ => std::f32::consts::PI * (0.75 - x0),
+    };
+    (
+        u,
+        cl * aa * sb - cd * b,
+        cl * ab * sgn(a) + cd * a,
+        c_rot * rate_u * sb,
+    )
+}
+
+/// `model::blade_elements` (without the |contribution| sums) at every time sample of one
+/// wing: elements outside, time samples inside, so the inner loop has no loop-carried
+/// dependence and the vectoriser runs it [`LANES`] instants at a time; each instant's sums
+/// accumulate in `out` in the reference's element order.
+#[inline(always)]
+fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
+    c: &Ctx,
+    s: &SectionTrack,
+    out: &mut SumsTrack,
+) {
+    let nt = s.a0.len();
+    out.zero(nt);
     let (cbar, c_rot_const) = (c.cbar, c.c_rot_const);
     let am_scale = c.quarter_pi_rho;
-    let am_rate = c.sixteenth_pi_rho_cbar * s.omega_span_dot;
-    let (r, qf, rf, af, x0) = (
-        &c.r[..n],
-        &c.qfac[..n],
-        &c.rfac[..n],
-        &c.afac[..n],
-        &c.x0[..n],
+    let am_rate = c.sixteenth_pi_rho_cbar;
+    let (a0, a1, b0, b1) = (&s.a0[..nt], &s.a1[..nt], &s.b0[..nt], &s.b1[..nt]);
+    let (da0, da1, db0, db1) = (&s.da0[..nt], &s.da1[..nt], &s.db0[..nt], &s.db1[..nt]);
+    let (os, osd, ut) = (&s.omega_span[..nt], &s.omega_span_dot[..nt], &s.u_tip[..nt]);
+    let (tc, tn, rn) = (
+        &mut out.trans_c[..nt],
+        &mut out.trans_n[..nt],
+        &mut out.rot_n[..nt],
     );
-    let [t0, t1, t2, t3, t4, t5, t6] = &mut c.tmp;
-    let (t0, t1, t2, t3) = (&mut t0[..n], &mut t1[..n], &mut t2[..n], &mut t3[..n]);
-    let (t4, t5, t6) = (&mut t4[..n], &mut t5[..n], &mut t6[..n]);
-    for i in 0..n {
-        let ri = r[i];
-        let a = s.a0 + ri * s.a1;
-        let b = s.b0 + ri * s.b1;
-        let da = s.da0 + ri * s.da1;
-        let db = s.db0 + ri * s.db1;
-        let u2 = a * a + b * b;
-        let pos = u2 > 0.0;
-        let u = u2.sqrt();
-        let inv_u = if pos { 1.0 / u } else { 0.0 };
-        let (aa, ab) = (a.abs(), b.abs());
-        let sin_a = aa * inv_u;
-        let cos_a = if pos { ab * inv_u } else { 1.0 };
-        let alpha = atan2_pos_bf(aa, ab);
-        let (cl, cd) = coefficients::<TR>(alpha, sin_a, cos_a);
-        let q = qf[i] * u;
-        let sb = sgn(b);
-        let trans_c = q * (cl * aa * sb - cd * b);
-        let trans_n = q * (cl * ab * sgn(a) + cd * a);
-
-        let rate_u = if SP {
-            s.omega_span * u
-        } else {
-            (da * b - a * db) * inv_u
-        };
-        let rate = if pos { rate_u * inv_u } else { s.omega_span };
-        let c_rot = match RO {
-            ROT_CONSTANT => c_rot_const,
-            ROT_MEASURED => {
-                let (slope, icpt) = sd02_line_bf(rate.abs() * cbar, u_tip);
-                slope * x0[i] + icpt
-            }
-            _ => std::f32::consts::PI * (0.75 - x0[i]),
-        };
-        let rot_n = c_rot * rf[i] * rate_u * sb;
-        let added_n = (am_scale * da - am_rate) * af[i];
-        let f_n = trans_n + rot_n + added_n;
-        t0[i] = trans_c;
-        t1[i] = trans_n;
-        t2[i] = rot_n;
-        t3[i] = added_n;
-        t4[i] = ri * trans_c;
-        t5[i] = ri * f_n;
-        t6[i] = f_n * a - trans_c * b;
-    }
-    let h = |v: &[f32]| {
-        let mut acc = [0f32; LANES];
-        for ch in v.chunks_exact(LANES) {
-            for l in 0..LANES {
-                acc[l] += ch[l];
-            }
+    let (an, mc, mn, pw) = (
+        &mut out.added_n[..nt],
+        &mut out.moment_c[..nt],
+        &mut out.moment_n[..nt],
+        &mut out.power[..nt],
+    );
+    for i in 0..c.n {
+        let (ri, qf, rf, af, x0) = (c.r[i], c.qfac[i], c.rfac[i], c.afac[i], c.x0[i]);
+        for t in 0..nt {
+            let a = a0[t] + ri * a1[t];
+            let b = b0[t] + ri * b1[t];
+            let da = da0[t] + ri * da1[t];
+            let db = db0[t] + ri * db1[t];
+            let (u, l_c, l_n, l_rot) =
+                local_bf::<TR, RO, SP>((a, b), (da, db), x0, os[t], ut[t], cbar, c_rot_const);
+            let q = qf * u;
+            let trans_c = q * l_c;
+            let trans_n = q * l_n;
+            let rot_n = rf * l_rot;
+            let added_n = (am_scale * da - am_rate * osd[t]) * af;
+            let f_n = trans_n + rot_n + added_n;
+            tc[t] += trans_c;
+            tn[t] += trans_n;
+            rn[t] += rot_n;
+            an[t] += added_n;
+            mc[t] += ri * trans_c;
+            mn[t] += ri * f_n;
+            pw[t] += f_n * a - trans_c * b;
         }
-        acc.iter().sum::<f32>()
-    };
-    Sums {
-        trans_c: h(t0),
-        trans_n: h(t1),
-        rot_n: h(t2),
-        added_n: h(t3),
-        moment_c: h(t4),
-        moment_n: h(t5),
-        power: h(t6),
-        ..Default::default()
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-/// # Safety
-/// The CPU must support AVX2 and FMA (`Ctx::wide`, checked at run time).
-unsafe fn element_loop_wide<const TR: usize, const RO: usize, const SP: bool>(
-    c: &mut Ctx,
-    s: &Section<f32>,
-    u_tip: f32,
-) -> Sums<f32> {
-    element_loop_body::<TR, RO, SP>(c, s, u_tip)
-}
-
-/// The element loop, compiled for AVX2 + FMA where the CPU has them.
+/// `model::span_moment_sums` (without the |contribution| sums) at every time sample of one
+/// wing, [`LANES`] instants at a time.
 #[inline(always)]
-fn element_loop<const TR: usize, const RO: usize, const SP: bool>(
-    c: &mut Ctx,
-    s: &Section<f32>,
-    u_tip: f32,
-) -> Sums<f32> {
-    #[cfg(target_arch = "x86_64")]
-    if c.wide {
-        // SAFETY: `c.wide` is `wide()`: AVX2 and FMA were detected at run time.
-        return unsafe { element_loop_wide::<TR, RO, SP>(c, s, u_tip) };
-    }
-    element_loop_body::<TR, RO, SP>(c, s, u_tip)
-}
-
-/// One wing at one instant: force, torque, power, tip speed and the tip's α̇
-/// (`model::wing_instant`'s sweep outputs).
-#[inline(always)]
-fn wing<const TR: usize, const RO: usize, const SP: bool>(
+fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
+    c: &Ctx,
     k: &Consts<f32>,
-    w: &Pose<f32>,
-    mirror: bool,
-    ctx: &mut Ctx,
-) -> (Vec3<f32>, Vec3<f32>, f32, f32, f32) {
-    let m = |v: Vec3<f32>| Vec3::new(v.x, -v.y, v.z);
-    let (v, big_omega) = if mirror {
-        (m(k.body_velocity), -m(k.body_rate))
-    } else {
-        (k.body_velocity, k.body_rate)
+    m: &SpanMoments<f32>,
+    s: &SectionTrack,
+    out: &mut SumsTrack,
+) {
+    let nt = s.a0.len();
+    out.zero(nt);
+    let (len, cbar) = (k.length, k.mean_chord);
+    let half_rho = 0.5 * k.rho;
+    let tq_scale = half_rho * cbar * len * len * len;
+    let rn_scale = k.rho * cbar * cbar * len * len;
+    let am1_scale = c.quarter_pi_rho * cbar * cbar * len * len;
+    let am0_scale = c.sixteenth_pi_rho_cbar * cbar * cbar * len;
+    let (a1, b1, da1, db1) = (&s.a1[..nt], &s.b1[..nt], &s.da1[..nt], &s.db1[..nt]);
+    let (os, osd, ut) = (&s.omega_span[..nt], &s.omega_span_dot[..nt], &s.u_tip[..nt]);
+    let (tc_o, tn_o, rn_o) = (
+        &mut out.trans_c[..nt],
+        &mut out.trans_n[..nt],
+        &mut out.rot_n[..nt],
+    );
+    let (an_o, mc_o, mn_o, pw_o) = (
+        &mut out.added_n[..nt],
+        &mut out.moment_c[..nt],
+        &mut out.moment_n[..nt],
+        &mut out.power[..nt],
+    );
+    for t in 0..nt {
+        let (u1, l_c, l_n, l_rot) = local_bf::<TR, RO, SP>(
+            (a1[t], b1[t]),
+            (da1[t], db1[t]),
+            k.axis,
+            os[t],
+            ut[t],
+            cbar,
+            k.c_rot_const,
+        );
+        let tq = tq_scale * u1;
+        let tc = tq * l_c;
+        let tn = tq * l_n;
+        let rn = rn_scale * l_rot;
+        let am1 = am1_scale * da1[t];
+        let am0 = am0_scale * osd[t];
+        tc_o[t] = tc * m.c_r2;
+        tn_o[t] = tn * m.c_r2;
+        rn_o[t] = rn * m.c2_r;
+        an_o[t] = am1 * m.c2_r - am0 * m.c2;
+        let fn_moment = tn * m.c_r3 + rn * m.c2_r2 + am1 * m.c2_r2 - am0 * m.c2_r;
+        mc_o[t] = len * tc * m.c_r3;
+        mn_o[t] = len * fn_moment;
+        pw_o[t] = len * (a1[t] * fn_moment - b1[t] * tc * m.c_r3);
+    }
+}
+
+/// A sum of `v` in [`LANES`] independent partial sums.
+#[inline(always)]
+fn lane_sum(v: &[f32]) -> f32 {
+    let mut acc = [0f32; LANES];
+    let mut chunks = v.chunks_exact(LANES);
+    for ch in &mut chunks {
+        for l in 0..LANES {
+            acc[l] += ch[l];
+        }
+    }
+    acc.iter().sum::<f32>() + chunks.remainder().iter().sum::<f32>()
+}
+
+/// One wing's force and torque at one instant from its sums (force components F_c, F_n and
+/// their span moments M_c, M_n) and axes (ê_s, ĉ, n̂): the torque about the centre of mass,
+/// at CH10's centre of pressure (`cop`) or integrated (`model::wing_instant`).
+#[inline(always)]
+fn wing_force(
+    (f_c, f_n, m_c, m_n): (f32, f32, f32, f32),
+    (span, chord, normal): (Vec3<f32>, Vec3<f32>, Vec3<f32>),
+    h: Vec3<f32>,
+    cop: bool,
+    lever: f32,
+) -> (Vec3<f32>, Vec3<f32>) {
+    let force = chord * f_c + normal * f_n;
+    let at_cop = (h + span * lever).cross(force);
+    let integrated = h.cross(force) + normal * m_c - chord * m_n;
+    (force, if cop { at_cop } else { integrated })
+}
+
+/// A wing's sums at every instant as slices of one length (so the loop below has no bounds
+/// checks): F_c, F_n (all terms), M_c, M_n, power.
+#[inline(always)]
+fn sums_slices(s: &SumsTrack, nt: usize) -> [&[f32]; 7] {
+    [
+        &s.trans_c[..nt],
+        &s.trans_n[..nt],
+        &s.rot_n[..nt],
+        &s.added_n[..nt],
+        &s.moment_c[..nt],
+        &s.moment_n[..nt],
+        &s.power[..nt],
+    ]
+}
+
+/// The largest |v| (0 for none), in [`LANES`] independent partial maxima.
+#[inline(always)]
+fn lane_max_abs(v: &[f32]) -> f32 {
+    let mut acc = [0f32; LANES];
+    let mut chunks = v.chunks_exact(LANES);
+    for ch in &mut chunks {
+        for l in 0..LANES {
+            acc[l] = acc[l].max(ch[l].abs());
+        }
+    }
+    let m = acc.iter().fold(0f32, |m, x| m.max(*x));
+    chunks.remainder().iter().fold(m, |m, x| m.max(x.abs()))
+}
+
+/// What [`assemble`] reads at each instant: the axes ê_s, ĉ, n̂ (x, y, z slices), both wings'
+/// sums ([`sums_slices`]), the hinge and the torque option.
+struct Frame<'a> {
+    axes: [[&'a [f32]; 3]; 3],
+    sums: [[&'a [f32]; 7]; 2],
+    hinge: Vec3<f32>,
+    cop: bool,
+    lever: f32,
+}
+
+impl Frame<'_> {
+    /// Both wings at instant `t`: force, torque, power (the left wing mirrored), |force|.
+    #[inline(always)]
+    fn at(&self, t: usize) -> [f32; 8] {
+        let v = |a: &[&[f32]; 3]| Vec3::new(a[0][t], a[1][t], a[2][t]);
+        let axes = (v(&self.axes[0]), v(&self.axes[1]), v(&self.axes[2]));
+        let w = |s: &[&[f32]; 7]| (s[0][t], s[1][t] + s[2][t] + s[3][t], s[4][t], s[5][t]);
+        let (f0, t0) = wing_force(w(&self.sums[0]), axes, self.hinge, self.cop, self.lever);
+        let (f1, t1) = wing_force(w(&self.sums[1]), axes, self.hinge, self.cop, self.lever);
+        // The left wing is the mirror image: force (x, −y, z), torque −(x, −y, z).
+        let f = Vec3::new(f0.x + f1.x, f0.y - f1.y, f0.z + f1.z);
+        let tq = Vec3::new(t0.x - t1.x, t0.y + t1.y, t0.z - t1.z);
+        let power = self.sums[0][6][t] + self.sums[1][6][t];
+        [f.x, f.y, f.z, tq.x, tq.y, tq.z, power, f.length()]
+    }
+}
+
+/// Stroke sums of both wings' force and torque (about the centre of mass), power, and the
+/// peak |force| over the instants.
+struct Stroke {
+    force: Vec3<f32>,
+    torque: Vec3<f32>,
+    power: f32,
+    peak: f32,
+}
+
+/// Both wings' force and torque from their sums at every instant (the left wing mirrored,
+/// `model::wing_instant`), summed over the stroke in [`LANES`] independent partial sums.
+#[inline(always)]
+fn assemble(ctx: &Ctx, k: &Consts<f32>) -> Stroke {
+    let nt = ctx.poses.len();
+    let ax = &ctx.axes;
+    fn xyz(a: &[Vec<f32>; 3], nt: usize) -> [&[f32]; 3] {
+        [&a[0][..nt], &a[1][..nt], &a[2][..nt]]
+    }
+    let (sp, ch, no) = (xyz(&ax.span, nt), xyz(&ax.chord, nt), xyz(&ax.normal, nt));
+    let frame = Frame {
+        axes: [sp, ch, no],
+        sums: [sums_slices(&ctx.sums[0], nt), sums_slices(&ctx.sums[1], nt)],
+        hinge: k.hinge,
+        cop: k.centre_of_pressure,
+        lever: CH10_CENTRE_OF_PRESSURE as f32 * k.length,
     };
-    let h = k.hinge;
-    let s = model::section(w, h, v, big_omega);
-    let a_tip = s.a0 + k.length * s.a1;
-    let b_tip = s.b0 + k.length * s.b1;
-    let u_tip = (a_tip * a_tip + b_tip * b_tip).sqrt();
-    let rate_tip = if u_tip > 0.0 {
-        ((s.da0 + k.length * s.da1) * b_tip - a_tip * (s.db0 + k.length * s.db1)) / (u_tip * u_tip)
-    } else {
-        s.omega_span
+    // acc[q][lane]: the seven sums, then the peak.
+    let mut acc = [[0f32; LANES]; 8];
+    let mut add = |lane: usize, v: [f32; 8]| {
+        for (q, a) in acc.iter_mut().enumerate() {
+            a[lane] = if q < 7 {
+                a[lane] + v[q]
+            } else {
+                a[lane].max(v[q])
+            };
+        }
     };
-    let sums = match &k.collapse {
-        Some(mm) => model::span_moment_sums(k, &s, u_tip, mm),
-        None => element_loop::<TR, RO, SP>(ctx, &s, u_tip),
-    };
-    let force = w.chord * sums.trans_c + w.normal * (sums.trans_n + sums.rot_n + sums.added_n);
-    let torque = if k.centre_of_pressure {
-        (h + w.span * (CH10_CENTRE_OF_PRESSURE as f32 * k.length)).cross(force)
-    } else {
-        h.cross(force) + w.normal * sums.moment_c - w.chord * sums.moment_n
-    };
-    if mirror {
-        (m(force), -m(torque), sums.power, u_tip, rate_tip)
-    } else {
-        (force, torque, sums.power, u_tip, rate_tip)
+    for t in 0..nt {
+        add(t % LANES, frame.at(t));
+    }
+    let sum = |q: usize| acc[q].iter().sum::<f32>();
+    Stroke {
+        force: Vec3::new(sum(0), sum(1), sum(2)),
+        torque: Vec3::new(sum(3), sum(4), sum(5)),
+        power: sum(6),
+        peak: acc[7].iter().fold(0f32, |m, x| m.max(*x)),
     }
 }
 
@@ -494,42 +797,32 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
     if model::collapses(&k) {
         k.collapse = lay.moments.map(|m| m.cast());
     }
-    if k.collapse.is_none() {
-        ctx.fill(lay, &k);
-    }
-    ctx.poses_for(p, fourier, time_samples);
-    let mut force = Vec3::<f32>::zero();
-    let mut torque = Vec3::<f32>::zero();
-    let mut power = 0.0f32;
-    let mut peak = 0.0f32;
-    let mut rate_peak = 0.0f32;
-    let mut u_tip_sum = 0.0f32;
-    for i in 0..time_samples {
-        let w = ctx.poses[i];
-        let (f0, t0, p0, u0, r0) = wing::<TR, RO, SP>(&k, &w, false, ctx);
-        let (f, tq, pw) = if k.wings == 2 {
-            let (f1, t1, p1, _, _) = wing::<TR, RO, SP>(&k, &w, true, ctx);
-            (f0 + f1, t0 + t1, p0 + p1)
+    ctx.fill(lay, &k);
+    let poses_changed = ctx.poses_for(p, fourier, time_samples);
+    ctx.sections_for(&k, poses_changed);
+    let mut sums = std::mem::take(&mut ctx.sums);
+    for (w, out) in sums.iter_mut().enumerate() {
+        let s = &ctx.sections[w];
+        if w == 1 && k.wings != 2 {
+            out.zero(time_samples);
+        } else if let Some(m) = &k.collapse {
+            collapsed_sums::<TR, RO, SP>(ctx, &k, m, s, out);
         } else {
-            (f0, t0, p0)
-        };
-        force = force + f;
-        torque = torque + tq;
-        power += pw;
-        peak = peak.max(f.length());
-        rate_peak = rate_peak.max(r0.abs());
-        u_tip_sum += u0;
+            element_sums::<TR, RO, SP>(ctx, s, out);
+        }
     }
+    ctx.sums = sums;
+    let st = assemble(ctx, &k);
+    let right = &ctx.sections[0];
     let inv_n = 1.0 / time_samples as f32;
-    let u_tip_mean = u_tip_sum * inv_n;
     Summary::from_stroke(
         p,
-        force * inv_n,
-        torque * inv_n,
-        power * inv_n,
-        peak,
-        rate_peak,
-        u_tip_mean,
+        st.force * inv_n,
+        st.torque * inv_n,
+        st.power * inv_n,
+        st.peak,
+        lane_max_abs(&right.rate_tip),
+        lane_sum(&right.u_tip) * inv_n,
     )
 }
 

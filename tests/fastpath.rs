@@ -76,6 +76,34 @@ fn fast_path_passes_validation_on_the_collapsed_hover_map() {
 }
 
 #[test]
+fn fast_path_passes_validation_with_body_rotation_one_wing_and_a_partial_lane() {
+    // Body rates with an offset hinge (u0 = Ω × h ≠ 0: the element loop; h = 0: the collapse
+    // with Ω ≠ 0), one wing and two, and 60 time samples (not a multiple of the 8 lanes: the
+    // remainder of every per-instant loop; an even count, because an odd one puts a sample
+    // exactly on mid-stroke reversal, where U = 0 and α̇U depends on the direction of a null
+    // velocity, so f32 and f64 legitimately disagree). The body-motion slots vary fastest, so
+    // the cached sections are recomputed between combinations that share their poses.
+    let text = OPTIONS
+        .replace(
+            "rotation_phase = [-0.2, 0.0, 0.2]",
+            "rotation_phase = [-0.2, 0.1]",
+        )
+        .replace(
+            "body_velocity_z_m_s = [0.0, -0.01]",
+            "body_yaw_rate_deg_s = [0.0, 300.0]\nbody_roll_rate_deg_s = [0.0, -200.0]\n\
+             hinge_y_m = [0.0, -0.01]",
+        )
+        .replace(
+            "axis = [0.0, 0.25, 0.6]",
+            "axis = [0.1, 0.5]\nwings = [1, 2]",
+        )
+        .replace("time_samples = 64", "time_samples = 60");
+    let s = spec(&text);
+    assert_eq!(s.time_samples, 60);
+    check(&s, 1200);
+}
+
+#[test]
 fn fast_path_rows_are_the_sweep_rows() {
     // rows() (the sweep's chunks, with an unaligned start and a partial last task) against
     // evaluate_params() on the same combinations: identical values, axis columns included.
