@@ -8,6 +8,22 @@ const ROT_MEASURED: u32 = 2u;
 const CH10_CENTRE_OF_PRESSURE: f32 = 0.7;
 const N_QUANTITIES: u32 = 12u;
 
+// The options of the element loop, compiled in when a sweep fixes them (pipeline-overridable
+// constants set by gpu::Gpu::prepare, like the fast path's const generics), so that their
+// branches fold away; DYNAMIC: read per combination (the option is a swept axis).
+const DYNAMIC: u32 = 255u;
+override TRANSLATIONAL: u32 = DYNAMIC;
+override ROTATIONAL: u32 = DYNAMIC;
+override ROTATION_RATE: u32 = DYNAMIC;
+
+// `fixed` if the pipeline fixes the option, else the combination's choice in slot `s`.
+fn option(fixed: u32, s: u32) -> u32 {
+    if fixed != DYNAMIC {
+        return fixed;
+    }
+    return choice(s);
+}
+
 // SD02 Table 1 (twin: model::SD02_TABLE1): ω̂, slope, C_rot-intercept.
 const SD02_TABLE1 = array<vec3<f32>, 11>(
     vec3(0.166, -1.21, 0.69),
@@ -130,13 +146,13 @@ fn consts() -> Consts {
     k.rho = p[S_DENSITY];
     k.length = p[S_WING_LENGTH];
     k.mean_chord = p[S_MEAN_CHORD];
-    k.translational = choice(S_TRANSLATIONAL);
-    k.rotational = choice(S_ROTATIONAL);
+    k.translational = option(TRANSLATIONAL, S_TRANSLATIONAL);
+    k.rotational = option(ROTATIONAL, S_ROTATIONAL);
     k.c_rot_const = p[S_ROTATIONAL_COEFFICIENT];
     k.axis = p[S_AXIS];
     k.added_mass = select(0.0, 1.0, p[S_ADDED_MASS] != 0.0);
     k.centre_of_pressure = choice(S_TORQUE) == 1u;
-    k.spanwise_rate = choice(S_ROTATION_RATE) == 1u;
+    k.spanwise_rate = option(ROTATION_RATE, S_ROTATION_RATE) == 1u;
     k.body_velocity = vec3(p[S_BODY_VELOCITY_X], p[S_BODY_VELOCITY_Y], p[S_BODY_VELOCITY_Z]);
     k.body_rate = vec3(rad(p[S_BODY_ROLL_RATE]), rad(p[S_BODY_PITCH_RATE]), rad(p[S_BODY_YAW_RATE]));
     k.hinge = vec3(p[S_HINGE_X], p[S_HINGE_Y], p[S_HINGE_Z]);

@@ -8,7 +8,7 @@
 //! timeout, and a lost device, a failed pipeline or a timeout is an error naming the chunk.
 
 use crate::model::QUANTITIES;
-use crate::params::{Params, N_SLOTS};
+use crate::params::{Params, Slot, N_SLOTS};
 use crate::spec::{Sampling, Spec};
 use bytemuck::{Pod, Zeroable};
 use std::sync::{Arc, Mutex};
@@ -222,12 +222,96 @@ impl std::fmt::Display for OpenError {
     }
 }
 
+/// The element loop's options a pipeline may compile in (WGSL twins: the `override`
+/// constants `TRANSLATIONAL`, `ROTATIONAL`, `ROTATION_RATE` of shaders/model.wgsl), each a
+/// choice index or [`Options::FREE`] (read per combination): like the fast path's const
+/// generics, a fixed option's branches fold away in the kernel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    pub translational: u32,
+    pub rotational: u32,
+    pub rotation_rate: u32,
+}
+
+impl Options {
+    /// Read per combination (WGSL `DYNAMIC`).
+    pub const FREE: u32 = 255;
+    /// Nothing fixed: the kernel as written.
+    pub const DYNAMIC: Options = Options {
+        translational: Self::FREE,
+        rotational: Self::FREE,
+        rotation_rate: Self::FREE,
+    };
+    const SLOTS: [Slot; 3] = [Slot::Translational, Slot::Rotational, Slot::RotationRate];
+
+    fn from_fn(f: impl Fn(Slot) -> u32) -> Options {
+        let [translational, rotational, rotation_rate] = Self::SLOTS.map(f);
+        Options {
+            translational,
+            rotational,
+            rotation_rate,
+        }
+    }
+
+    /// What a sweep of `spec` fixes: every option that is not an axis, at its value.
+    pub fn of_spec(spec: &Spec) -> Options {
+        Options::from_fn(|slot| {
+            if spec.axes.iter().any(|a| a.slot == slot) {
+                Self::FREE
+            } else {
+                (spec.base.choice(slot) as u32).min(Self::FREE - 1)
+            }
+        })
+    }
+
+    /// What explicit parameter vectors fix: every option they all share.
+    pub fn of_params(params: &[Params<f32>]) -> Options {
+        Options::from_fn(|slot| {
+            let first = params.first().map(|p| p.choice(slot));
+            match first {
+                Some(c) if params.iter().all(|p| p.choice(slot) == c) => {
+                    (c as u32).min(Self::FREE - 1)
+                }
+                _ => Self::FREE,
+            }
+        })
+    }
+}
+
+/// The kernel's pipeline with `options` compiled in.
+fn compile(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+    options: Options,
+) -> wgpu::ComputePipeline {
+    let constants = [
+        ("TRANSLATIONAL", options.translational as f64),
+        ("ROTATIONAL", options.rotational as f64),
+        ("ROTATION_RATE", options.rotation_rate as f64),
+    ];
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("sweep"),
+        layout: Some(layout),
+        module,
+        entry_point: Some("sweep_main"),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            ..Default::default()
+        },
+        cache: None,
+    })
+}
+
 /// An open device with the compiled kernel.
 pub struct Gpu {
     pub adapter: AdapterSummary,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
+    module: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// The kernel compiled for each set of fixed options used so far ([`Options`]).
+    pipelines: Mutex<Vec<(Options, wgpu::ComputePipeline)>>,
     layout: wgpu::BindGroupLayout,
     /// Largest chunk (combinations) for one dispatch.
     max_chunk_rows: u64,
@@ -349,14 +433,7 @@ impl Gpu {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("sweep"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("sweep_main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let pipeline = compile(&device, &module, &pipeline_layout, Options::DYNAMIC);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(format!(
                 "the kernel failed to compile on {}: {e}",
@@ -371,7 +448,9 @@ impl Gpu {
             adapter: info,
             device,
             queue,
-            pipeline,
+            module,
+            pipeline_layout,
+            pipelines: Mutex::new(vec![(Options::DYNAMIC, pipeline)]),
             layout,
             max_chunk_rows: max_groups * WORKGROUP_SIZE as u64,
             max_binding,
@@ -389,6 +468,24 @@ impl Gpu {
     /// queries.
     pub fn last_kernel_seconds(&self) -> Option<f64> {
         *self.last_kernel_s.lock().unwrap()
+    }
+
+    /// The kernel compiled for `options` (compiled on first use, then cached).
+    fn pipeline_for(&self, options: Options) -> Result<wgpu::ComputePipeline, String> {
+        let mut cache = self.pipelines.lock().unwrap();
+        if let Some((_, p)) = cache.iter().find(|(o, _)| *o == options) {
+            return Ok(p.clone());
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let p = compile(&self.device, &self.module, &self.pipeline_layout, options);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(format!(
+                "the kernel failed to compile for {options:?} on {}: {e}",
+                self.adapter.name
+            ));
+        }
+        cache.push((options, p.clone()));
+        Ok(p)
     }
 
     /// Rows per chunk for a row width: within the binding size, the workgroup limit and
@@ -481,6 +578,7 @@ impl Gpu {
                 })
         };
         Ok(Prepared {
+            pipeline: self.pipeline_for(Options::of_spec(spec))?,
             base: mk("base", bytemuck::cast_slice(&base)),
             axes: mk("axes", bytemuck::cast_slice(&axes)),
             values: mk("axis_values", bytemuck::cast_slice(&values)),
@@ -522,7 +620,7 @@ impl Gpu {
         let mut s = start;
         while s < start + rows {
             let k = step.min(start + rows - s);
-            out.extend(self.dispatch(spec, prep, s, k, None)?);
+            out.extend(self.dispatch(spec, prep, &prep.pipeline, s, k, None)?);
             s += k;
         }
         Ok(out)
@@ -556,7 +654,16 @@ impl Gpu {
                     usage: wgpu::BufferUsages::STORAGE,
                 });
             let start = (i * step) as u64;
-            out.extend(self.dispatch(spec, prep, start, block.len() as u64, Some(&values))?);
+            // The options the block shares are compiled in, as a sweep's are (so validation
+            // checks the kernel that sweeps run).
+            let pipeline = self
+                .pipeline_for(Options::of_params(block))
+                .map_err(|message| GpuError {
+                    chunk_start: Some(start),
+                    message,
+                })?;
+            let rows = block.len() as u64;
+            out.extend(self.dispatch(spec, prep, &pipeline, start, rows, Some(&values))?);
         }
         Ok(out)
     }
@@ -565,6 +672,7 @@ impl Gpu {
         &self,
         spec: &Spec,
         prep: &Prepared,
+        pipeline: &wgpu::ComputePipeline,
         start: u64,
         rows: u64,
         explicit: Option<&wgpu::Buffer>,
@@ -712,7 +820,7 @@ impl Gpu {
                     }
                 }),
             });
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(rows.div_ceil(WORKGROUP_SIZE as u64) as u32, 1, 1);
         }
@@ -799,6 +907,8 @@ pub fn fourier_flat(f: &crate::kinematics::Fourier<f64>) -> Vec<f32> {
 
 /// Buffers uploaded once per sweep.
 pub struct Prepared {
+    /// The kernel for this sweep's fixed options ([`Options::of_spec`]).
+    pipeline: wgpu::ComputePipeline,
     base: wgpu::Buffer,
     axes: wgpu::Buffer,
     values: wgpu::Buffer,

@@ -314,3 +314,62 @@ fn parity_hover_map_sample() {
         );
     }
 }
+
+/// Options a sweep fixes are compiled into the kernel (`gpu::Options`, WGSL `override`
+/// constants), so each fixed value is its own pipeline: every translational set × rotational
+/// model × rotation rate, fixed, passes the same check as the per-combination kernel above
+/// (where the three are axes, read per combination). Sinusoidal kinematics: the options are
+/// under test here, and Berman–Wang's C_η = 50 edge case is sensitive on its own: it amplifies
+/// the f32 error of tanh beyond the validation bound for some option sets and draws (e.g.
+/// wang2004, constant, α̇ with seed 45), with the per-combination kernel as well.
+#[test]
+fn parity_options_compiled_in() {
+    use flapsweep::gpu::Options;
+    let kin = kinematics("sinusoid");
+    let sets = ["dickinson1999", "whitney-wood2010", "wang2004"];
+    let models = ["theory", "constant", "sd2002-measured"];
+    let rates = ["alpha-dot", "spanwise"];
+    let mut n = 0;
+    for (i, tr) in sets.iter().enumerate() {
+        for (j, ro) in models.iter().enumerate() {
+            for (k, rate) in rates.iter().enumerate() {
+                let model = MODEL
+                    .replace(
+                        "translational = [\"dickinson1999\", \"whitney-wood2010\", \"wang2004\"]",
+                        &format!("translational = \"{tr}\""),
+                    )
+                    .replace(
+                        "rotational = [\"theory\", \"constant\", \"sd2002-measured\"]",
+                        &format!("rotational = \"{ro}\""),
+                    )
+                    .replace(
+                        "rotation_rate = [\"alpha-dot\", \"spanwise\"]",
+                        &format!("rotation_rate = \"{rate}\""),
+                    );
+                let seed = 40 + n;
+                let spec = common::spec(&format!(
+                    "[wing]\npreset = \"robofly\"\n{FLUID}\n{kin}\n{BODY}\n{model}\n{RESOLUTION}\n[sampling]\nmode = \"random\"\ncount = 24\nseed = {seed}\n"
+                ));
+                let fixed = Options::of_spec(&spec);
+                assert_eq!(
+                    (fixed.translational, fixed.rotational, fixed.rotation_rate),
+                    (i as u32, j as u32, k as u32),
+                    "{tr}, {ro}, {rate}: the choice indices are compiled in"
+                );
+                check(&format!("compiled in: {tr}, {ro}, {rate}"), &spec, seed);
+                n += 1;
+            }
+        }
+    }
+    let free = Options::of_spec(&random_spec(
+        "preset = \"robofly\"",
+        &kinematics("sinusoid"),
+        8,
+        1,
+    ));
+    assert_eq!(
+        free,
+        Options::DYNAMIC,
+        "swept options are read per combination"
+    );
+}
