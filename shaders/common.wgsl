@@ -124,13 +124,8 @@ fn poly_sin_cyc(x: f32) -> f32 {
     let t2 = t * t;
     let s = t * (1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362880.0)))));
     let c = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
-    let qi = (i32(q) % 4 + 4) % 4;
-    switch qi {
-        case 0: { return s; }
-        case 1: { return c; }
-        case 2: { return -s; }
-        default: { return -c; }
-    }
+    let v = select(s, c, abs(q) == 1.0);
+    return select(v, -v, q < -0.5 || q > 1.5);
 }
 
 // Twin: real::sin_cyc — sin(2πx), x in cycles, reduced to [−1/2, 1/2) first.

@@ -31,7 +31,7 @@ use crate::model::{
     ROT_MEASURED, SD02_TABLE1, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
 };
 use crate::params::{Params, Slot};
-use crate::real::{poly_atan_unit, Vec3};
+use crate::real::{cos_cyc, poly_atan_unit, sin_cyc, Vec3};
 use crate::spec::Spec;
 use crate::wing::Element;
 use rayon::prelude::*;
@@ -187,6 +187,8 @@ struct Ctx {
     section_key: [f32; 10],
     /// Both wings' element sums at every time sample (scratch).
     sums: [SumsTrack; 2],
+    /// Both wings' force, torque, power and |force| at every time sample (scratch).
+    totals: [Vec<f32>; 8],
     cbar: f32,
     c_rot_const: f32,
     quarter_pi_rho: f32,
@@ -208,6 +210,7 @@ impl Ctx {
             sections: Default::default(),
             section_key: [f32::NAN; 10],
             sums: Default::default(),
+            totals: Default::default(),
             cbar: 0.0,
             c_rot_const: 0.0,
             quarter_pi_rho: 0.0,
@@ -343,37 +346,6 @@ fn tip(k: &Consts<f32>, w: &Pose<f32>, mirror: bool) -> Tip {
     Tip { s, u_tip, rate_tip }
 }
 
-/// `real::poly_sin_cyc` after `sin_cyc`'s reduction, without branches: sin(2πx).
-#[inline(always)]
-fn sin_cyc_bf(x: f32) -> f32 {
-    let x = x - (x + 0.5).floor();
-    let q = (4.0 * x + 0.5).floor();
-    let t = std::f32::consts::TAU * (x - 0.25 * q);
-    let t2 = t * t;
-    let s = t
-        * (1.0
-            + t2 * (-1.0 / 6.0
-                + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362880.0)))));
-    let c = 1.0
-        + t2 * (-0.5
-            + t2 * (1.0 / 24.0
-                + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
-    // q ∈ {−2, …, 2}: sin(θ + qπ/2) = ±s or ±c.
-    let qi = (q as i32) & 3;
-    let v = if qi & 1 == 1 { c } else { s };
-    if qi & 2 == 2 {
-        -v
-    } else {
-        v
-    }
-}
-
-/// cos(2πx) = sin(2π(x + ¼)).
-#[inline(always)]
-fn cos_cyc_bf(x: f32) -> f32 {
-    sin_cyc_bf(x + 0.25)
-}
-
 /// atan2(y, x) for y, x ≥ 0 with one polynomial: atan(min/max), reflected when y > x; 0 at
 /// the origin (where the reference does not call it).
 #[inline(always)]
@@ -404,8 +376,8 @@ fn coefficients<const TR: usize>(alpha: f32, sin_a: f32, cos_a: f32) -> (f32, f3
         _ => {
             let alpha_cyc = alpha * (1.0 / std::f64::consts::TAU) as f32;
             (
-                0.225 + 1.58 * sin_cyc_bf(2.13 * alpha_cyc - (7.2 / 360.0) as f32),
-                1.92 - 1.55 * cos_cyc_bf(2.04 * alpha_cyc - (9.82 / 360.0) as f32),
+                0.225 + 1.58 * sin_cyc(2.13 * alpha_cyc - (7.2 / 360.0) as f32),
+                1.92 - 1.55 * cos_cyc(2.04 * alpha_cyc - (9.82 / 360.0) as f32),
             )
         }
     }
@@ -663,33 +635,6 @@ fn lane_max_abs(v: &[f32]) -> f32 {
     chunks.remainder().iter().fold(m, |m, x| m.max(x.abs()))
 }
 
-/// What [`assemble`] reads at each instant: the axes ê_s, ĉ, n̂ (x, y, z slices), both wings'
-/// sums ([`sums_slices`]), the hinge and the torque option.
-struct Frame<'a> {
-    axes: [[&'a [f32]; 3]; 3],
-    sums: [[&'a [f32]; 7]; 2],
-    hinge: Vec3<f32>,
-    cop: bool,
-    lever: f32,
-}
-
-impl Frame<'_> {
-    /// Both wings at instant `t`: force, torque, power (the left wing mirrored), |force|.
-    #[inline(always)]
-    fn at(&self, t: usize) -> [f32; 8] {
-        let v = |a: &[&[f32]; 3]| Vec3::new(a[0][t], a[1][t], a[2][t]);
-        let axes = (v(&self.axes[0]), v(&self.axes[1]), v(&self.axes[2]));
-        let w = |s: &[&[f32]; 7]| (s[0][t], s[1][t] + s[2][t] + s[3][t], s[4][t], s[5][t]);
-        let (f0, t0) = wing_force(w(&self.sums[0]), axes, self.hinge, self.cop, self.lever);
-        let (f1, t1) = wing_force(w(&self.sums[1]), axes, self.hinge, self.cop, self.lever);
-        // The left wing is the mirror image: force (x, −y, z), torque −(x, −y, z).
-        let f = Vec3::new(f0.x + f1.x, f0.y - f1.y, f0.z + f1.z);
-        let tq = Vec3::new(t0.x - t1.x, t0.y + t1.y, t0.z - t1.z);
-        let power = self.sums[0][6][t] + self.sums[1][6][t];
-        [f.x, f.y, f.z, tq.x, tq.y, tq.z, power, f.length()]
-    }
-}
-
 /// Stroke sums of both wings' force and torque (about the centre of mass), power, and the
 /// peak |force| over the instants.
 struct Stroke {
@@ -699,43 +644,77 @@ struct Stroke {
     peak: f32,
 }
 
-/// Both wings' force and torque from their sums at every instant (the left wing mirrored,
-/// `model::wing_instant`), summed over the stroke in [`LANES`] independent partial sums.
+/// Both wings' force and torque from their sums at every instant (`model::wing_instant`, the
+/// left wing mirrored), summed over the stroke. The per-instant values go to `ctx.totals`
+/// first (a loop the vectoriser takes: its outputs are separate `&mut` slices), and are then
+/// summed in [`LANES`] independent partial sums.
 #[inline(always)]
-fn assemble(ctx: &Ctx, k: &Consts<f32>) -> Stroke {
+fn assemble(ctx: &mut Ctx, k: &Consts<f32>) -> Stroke {
     let nt = ctx.poses.len();
+    for v in ctx.totals.iter_mut() {
+        v.clear();
+        v.resize(nt, 0.0);
+    }
     let ax = &ctx.axes;
     fn xyz(a: &[Vec<f32>; 3], nt: usize) -> [&[f32]; 3] {
         [&a[0][..nt], &a[1][..nt], &a[2][..nt]]
     }
-    let (sp, ch, no) = (xyz(&ax.span, nt), xyz(&ax.chord, nt), xyz(&ax.normal, nt));
-    let frame = Frame {
-        axes: [sp, ch, no],
-        sums: [sums_slices(&ctx.sums[0], nt), sums_slices(&ctx.sums[1], nt)],
-        hinge: k.hinge,
-        cop: k.centre_of_pressure,
-        lever: CH10_CENTRE_OF_PRESSURE as f32 * k.length,
-    };
-    // acc[q][lane]: the seven sums, then the peak.
-    let mut acc = [[0f32; LANES]; 8];
-    let mut add = |lane: usize, v: [f32; 8]| {
-        for (q, a) in acc.iter_mut().enumerate() {
-            a[lane] = if q < 7 {
-                a[lane] + v[q]
-            } else {
-                a[lane].max(v[q])
-            };
-        }
-    };
-    for t in 0..nt {
-        add(t % LANES, frame.at(t));
-    }
-    let sum = |q: usize| acc[q].iter().sum::<f32>();
+    let [fx, fy, fz, tx, ty, tz, pw, fm] = &mut ctx.totals;
+    assemble_into(
+        [xyz(&ax.span, nt), xyz(&ax.chord, nt), xyz(&ax.normal, nt)],
+        [sums_slices(&ctx.sums[0], nt), sums_slices(&ctx.sums[1], nt)],
+        (
+            k.hinge,
+            k.centre_of_pressure,
+            CH10_CENTRE_OF_PRESSURE as f32 * k.length,
+        ),
+        [fx, fy, fz, tx, ty, tz, pw, fm],
+    );
+    let [fx, fy, fz, tx, ty, tz, pw, fm] = &ctx.totals;
     Stroke {
-        force: Vec3::new(sum(0), sum(1), sum(2)),
-        torque: Vec3::new(sum(3), sum(4), sum(5)),
-        power: sum(6),
-        peak: acc[7].iter().fold(0f32, |m, x| m.max(*x)),
+        force: Vec3::new(lane_sum(fx), lane_sum(fy), lane_sum(fz)),
+        torque: Vec3::new(lane_sum(tx), lane_sum(ty), lane_sum(tz)),
+        power: lane_sum(pw),
+        peak: lane_max_abs(fm),
+    }
+}
+
+/// [`assemble`]'s loop: from the axes ê_s, ĉ, n̂ (x, y, z slices), both wings' sums
+/// ([`sums_slices`]) and (hinge, centre-of-pressure torque, lever arm) to each instant's
+/// force, torque, power and |force| in `out`.
+#[inline(always)]
+fn assemble_into(
+    axes: [[&[f32]; 3]; 3],
+    sums: [[&[f32]; 7]; 2],
+    (h, cop, lever): (Vec3<f32>, bool, f32),
+    out: [&mut Vec<f32>; 8],
+) {
+    let [fx, fy, fz, tx, ty, tz, pw, fm] = out;
+    let nt = fx.len();
+    let (fx, fy, fz, tx) = (&mut fx[..nt], &mut fy[..nt], &mut fz[..nt], &mut tx[..nt]);
+    let (ty, tz, pw, fm) = (&mut ty[..nt], &mut tz[..nt], &mut pw[..nt], &mut fm[..nt]);
+    let [sp, ch, no] = axes.map(|a| a.map(|v| &v[..nt]));
+    let [r, l] = sums.map(|s| s.map(|v| &v[..nt]));
+    for t in 0..nt {
+        let axes = (
+            Vec3::new(sp[0][t], sp[1][t], sp[2][t]),
+            Vec3::new(ch[0][t], ch[1][t], ch[2][t]),
+            Vec3::new(no[0][t], no[1][t], no[2][t]),
+        );
+        let right = (r[0][t], r[1][t] + r[2][t] + r[3][t], r[4][t], r[5][t]);
+        let left = (l[0][t], l[1][t] + l[2][t] + l[3][t], l[4][t], l[5][t]);
+        let (f0, t0) = wing_force(right, axes, h, cop, lever);
+        let (f1, t1) = wing_force(left, axes, h, cop, lever);
+        // The left wing is the mirror image: force (x, −y, z), torque −(x, −y, z).
+        let f = Vec3::new(f0.x + f1.x, f0.y - f1.y, f0.z + f1.z);
+        fx[t] = f.x;
+        fy[t] = f.y;
+        fz[t] = f.z;
+        tx[t] = t0.x - t1.x;
+        ty[t] = t0.y + t1.y;
+        tz[t] = t0.z - t1.z;
+        pw[t] = r[6][t] + l[6][t];
+        fm[t] = f.length();
     }
 }
 

@@ -209,13 +209,13 @@ pub fn poly_sin_cyc(x: f32) -> f32 {
         + t2 * (-0.5
             + t2 * (1.0 / 24.0
                 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
-    // q ∈ {−2, −1, 0, 1, 2}: sin(θ + qπ/2).
-    let qi = (q as i32).rem_euclid(4);
-    match qi {
-        0 => s,
-        1 => c,
-        2 => -s,
-        _ => -c,
+    // q ∈ {−2, −1, 0, 1, 2}: sin(θ + qπ/2) is ±c for odd q, ±s for even q, negative for
+    // q ∈ {−2, −1, 2}; chosen with float compares (two selects, no branch, no integers).
+    let v = if q.abs() == 1.0 { c } else { s };
+    if !(-0.5..=1.5).contains(&q) {
+        -v
+    } else {
+        v
     }
 }
 
