@@ -25,7 +25,7 @@
 //! * **All cores**, in rayon tasks of [`TASK_ROWS`] combinations that reuse their buffers.
 
 use crate::gpu::row_width;
-use crate::kinematics::{self, Fourier};
+use crate::kinematics::{self, Angles, Fourier};
 use crate::model::{
     self, Consts, Pose, Section, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
     ROT_MEASURED, SD02_TABLE1, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
@@ -107,20 +107,22 @@ impl SectionTrack {
         }
     }
 
-    fn push(&mut self, t: &Tip) {
-        let s = &t.s;
-        self.a0.push(s.a0);
-        self.a1.push(s.a1);
-        self.b0.push(s.b0);
-        self.b1.push(s.b1);
-        self.da0.push(s.da0);
-        self.da1.push(s.da1);
-        self.db0.push(s.db0);
-        self.db1.push(s.db1);
-        self.omega_span.push(s.omega_span);
-        self.omega_span_dot.push(s.omega_span_dot);
-        self.u_tip.push(t.u_tip);
-        self.rate_tip.push(t.rate_tip);
+    /// The arrays in [`TIP`] order.
+    fn arrays(&mut self) -> [&mut Vec<f32>; TIP] {
+        [
+            &mut self.a0,
+            &mut self.a1,
+            &mut self.b0,
+            &mut self.b1,
+            &mut self.da0,
+            &mut self.da1,
+            &mut self.db0,
+            &mut self.db1,
+            &mut self.omega_span,
+            &mut self.omega_span_dot,
+            &mut self.u_tip,
+            &mut self.rate_tip,
+        ]
     }
 }
 
@@ -154,12 +156,95 @@ impl SumsTrack {
     }
 }
 
-/// The wing's axes ê_s, ĉ, n̂ at every time sample (x, y, z arrays of each).
-#[derive(Clone, Debug, Default)]
-struct AxesTrack {
-    span: [Vec<f32>; 3],
-    chord: [Vec<f32>; 3],
-    normal: [Vec<f32>; 3],
+/// A [`Pose`] as 15 numbers: ê_s, ĉ, n̂, ω_w, ω̇_w (x, y, z of each).
+const POSE: usize = 15;
+
+/// [`Tip`] as 12 numbers, in [`SectionTrack`]'s field order.
+const TIP: usize = 12;
+
+/// `model::pose` of [`LANES`] instants: angles (φ, θ, ψ, their rates, their accelerations;
+/// lanes = instants) to [`POSE`] components (a loop the vectoriser runs one lane per instant).
+#[inline(always)]
+fn pose_lanes(ang: &[[f32; LANES]; 9]) -> [[f32; LANES]; POSE] {
+    let mut out = [[0f32; LANES]; POSE];
+    for l in 0..LANES {
+        let a = Angles {
+            phi: ang[0][l],
+            theta: ang[1][l],
+            psi: ang[2][l],
+            dphi: ang[3][l],
+            dtheta: ang[4][l],
+            dpsi: ang[5][l],
+            ddphi: ang[6][l],
+            ddtheta: ang[7][l],
+            ddpsi: ang[8][l],
+        };
+        let w = model::pose(&a);
+        let v = [w.span, w.chord, w.normal, w.omega, w.omega_dot];
+        for (i, c) in v.iter().enumerate() {
+            out[3 * i][l] = c.x;
+            out[3 * i + 1][l] = c.y;
+            out[3 * i + 2][l] = c.z;
+        }
+    }
+    out
+}
+
+/// [`tip`] of [`LANES`] instants from their [`POSE`] components, as [`TIP`] components.
+#[inline(always)]
+fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f32; LANES]; TIP] {
+    let mut out = [[0f32; LANES]; TIP];
+    for l in 0..LANES {
+        let v = |i: usize| Vec3::new(pose[3 * i][l], pose[3 * i + 1][l], pose[3 * i + 2][l]);
+        let w = Pose {
+            span: v(0),
+            chord: v(1),
+            normal: v(2),
+            omega: v(3),
+            omega_dot: v(4),
+        };
+        let t = tip(k, &w, mirror);
+        let s = &t.s;
+        let c = [
+            s.a0,
+            s.a1,
+            s.b0,
+            s.b1,
+            s.da0,
+            s.da1,
+            s.db0,
+            s.db1,
+            s.omega_span,
+            s.omega_span_dot,
+            t.u_tip,
+            t.rate_tip,
+        ];
+        for (q, x) in c.iter().enumerate() {
+            out[q][l] = *x;
+        }
+    }
+    out
+}
+
+/// Lanes `t0 .. t0 + n` of `src` (n ≤ [`LANES`]) into `dst` (the rest of each lane row kept).
+#[inline(always)]
+fn load_lanes<const K: usize>(
+    dst: &mut [[f32; LANES]; K],
+    src: &[Vec<f32>; K],
+    t0: usize,
+    n: usize,
+) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        d[..n].copy_from_slice(&s[t0..t0 + n]);
+    }
+}
+
+/// The first `n` lanes of `src` appended to `dst`.
+#[inline(always)]
+fn store_lanes<const K: usize>(dst: &mut [Vec<f32>; K], src: &[[f32; LANES]; K], n: usize) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        d.extend_from_slice(&s[..n]);
+    }
 }
 
 /// Per-combination element factors and per-instant caches (buffers reused across a task's
@@ -174,12 +259,13 @@ struct Ctx {
     /// c² dr: added mass = (¼πρ Ȧ − π/16 ρ c̄ α̈) · afac.
     afac: Vec<f32>,
     x0: Vec<f32>,
-    /// The wing's pose at every time sample, and the kinematic parameters it was made from:
-    /// in a grid the model axes vary fastest, so consecutive combinations often share their
-    /// kinematics, and the poses are then reused instead of recomputed.
-    poses: Vec<Pose<f32>>,
+    /// The wing's angles (φ, θ, ψ, rates, accelerations) and pose ([`POSE`]) at every time
+    /// sample, and the kinematic parameters they were made from: in a grid the model axes
+    /// vary fastest, so consecutive combinations often share their kinematics, and the poses
+    /// are then reused instead of recomputed.
+    angles: [Vec<f32>; 9],
+    pose: [Vec<f32>; POSE],
     pose_key: Vec<f32>,
-    axes: AxesTrack,
     /// Both wings' section velocities at every time sample (right, left), made from `poses`
     /// and the slots in `section_key` (hinge, body velocity and rate, wing length): like the
     /// poses, reused while consecutive combinations share them.
@@ -204,9 +290,9 @@ impl Ctx {
             rfac: vec![0.0; n],
             afac: vec![0.0; n],
             x0: vec![0.0; n],
-            poses: Vec::new(),
+            angles: Default::default(),
+            pose: Default::default(),
             pose_key: Vec::new(),
-            axes: AxesTrack::default(),
             sections: Default::default(),
             section_key: [f32::NAN; 10],
             sums: Default::default(),
@@ -226,7 +312,7 @@ impl Ctx {
         let slots = kinematics::family_slots(family);
         let key_len = 3 + slots.len();
         let same = self.pose_key.len() == key_len
-            && self.poses.len() == time_samples
+            && self.nt() == time_samples
             && self.pose_key[0] == p[Slot::Family]
             && self.pose_key[1] == p[Slot::Frequency]
             && self.pose_key[2] == time_samples as f32
@@ -242,33 +328,32 @@ impl Ctx {
             .extend([p[Slot::Family], p[Slot::Frequency], time_samples as f32]);
         self.pose_key.extend(slots.iter().map(|s| p[*s]));
         let period = kinematics::period(p);
-        self.poses.clear();
-        for i in 0..time_samples {
-            let t = model::sample_time(period, i, time_samples);
-            self.poses
-                .push(model::pose(&kinematics::angles(p, fourier, t)));
-        }
-        let ax = &mut self.axes;
-        for v in ax
-            .span
-            .iter_mut()
-            .chain(&mut ax.chord)
-            .chain(&mut ax.normal)
-        {
+        for v in self.angles.iter_mut().chain(&mut self.pose) {
             v.clear();
         }
-        for w in &self.poses {
-            for (dst, v) in [
-                (&mut ax.span, w.span),
-                (&mut ax.chord, w.chord),
-                (&mut ax.normal, w.normal),
-            ] {
-                dst[0].push(v.x);
-                dst[1].push(v.y);
-                dst[2].push(v.z);
+        for i in 0..time_samples {
+            let t = model::sample_time(period, i, time_samples);
+            let a = kinematics::angles(p, fourier, t);
+            let v = [
+                a.phi, a.theta, a.psi, a.dphi, a.dtheta, a.dpsi, a.ddphi, a.ddtheta, a.ddpsi,
+            ];
+            for (dst, x) in self.angles.iter_mut().zip(v) {
+                dst.push(x);
             }
         }
+        let mut ang = [[0f32; LANES]; 9];
+        for t0 in (0..time_samples).step_by(LANES) {
+            let n = LANES.min(time_samples - t0);
+            load_lanes(&mut ang, &self.angles, t0, n);
+            store_lanes(&mut self.pose, &pose_lanes(&ang), n);
+        }
         true
+    }
+
+    /// Time samples in the caches.
+    #[inline(always)]
+    fn nt(&self) -> usize {
+        self.pose[0].len()
     }
 
     /// Makes `sections` those of `k` on `poses` (recomputed when the poses were, or when a
@@ -277,19 +362,24 @@ impl Ctx {
     fn sections_for(&mut self, k: &Consts<f32>, poses_changed: bool) {
         let (h, v, o) = (k.hinge, k.body_velocity, k.body_rate);
         let key = [h.x, h.y, h.z, v.x, v.y, v.z, o.x, o.y, o.z, k.length];
-        if !poses_changed
-            && self.sections[0].a0.len() == self.poses.len()
-            && key == self.section_key
-        {
+        if !poses_changed && self.sections[0].a0.len() == self.nt() && key == self.section_key {
             return;
         }
         self.section_key = key;
-        let [right, left] = &mut self.sections;
-        right.clear();
-        left.clear();
-        for w in &self.poses {
-            right.push(&tip(k, w, false));
-            left.push(&tip(k, w, true));
+        let nt = self.nt();
+        let mut pose = [[0f32; LANES]; POSE];
+        for s in self.sections.iter_mut() {
+            s.clear();
+        }
+        for t0 in (0..nt).step_by(LANES) {
+            let n = LANES.min(nt - t0);
+            load_lanes(&mut pose, &self.pose, t0, n);
+            for (w, s) in self.sections.iter_mut().enumerate() {
+                let lanes = tip_lanes(k, &pose, w == 1);
+                for (d, l) in s.arrays().into_iter().zip(&lanes) {
+                    d.extend_from_slice(&l[..n]);
+                }
+            }
         }
     }
 
@@ -650,18 +740,16 @@ struct Stroke {
 /// summed in [`LANES`] independent partial sums.
 #[inline(always)]
 fn assemble(ctx: &mut Ctx, k: &Consts<f32>) -> Stroke {
-    let nt = ctx.poses.len();
+    let nt = ctx.nt();
     for v in ctx.totals.iter_mut() {
         v.clear();
         v.resize(nt, 0.0);
     }
-    let ax = &ctx.axes;
-    fn xyz(a: &[Vec<f32>; 3], nt: usize) -> [&[f32]; 3] {
-        [&a[0][..nt], &a[1][..nt], &a[2][..nt]]
-    }
+    let ax = &ctx.pose;
+    let xyz = |i: usize| [&ax[3 * i][..nt], &ax[3 * i + 1][..nt], &ax[3 * i + 2][..nt]];
     let [fx, fy, fz, tx, ty, tz, pw, fm] = &mut ctx.totals;
     assemble_into(
-        [xyz(&ax.span, nt), xyz(&ax.chord, nt), xyz(&ax.normal, nt)],
+        [xyz(0), xyz(1), xyz(2)],
         [sums_slices(&ctx.sums[0], nt), sums_slices(&ctx.sums[1], nt)],
         (
             k.hinge,

@@ -453,7 +453,7 @@ fn psi_from_alpha_mid<T: Real>(p: &Params<T>) -> T {
     rad(T::k(90.0) - p[Slot::AlphaMid])
 }
 
-#[inline]
+#[inline(always)]
 fn family_sinusoid<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     let stroke = stroke_sinusoid(rad(p[Slot::StrokeAmplitude]) * T::k(0.5), n, tau);
     let theta = deviation(p, n, tau, stroke);
@@ -466,7 +466,7 @@ fn family_sinusoid<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     [stroke.offset(rad(p[Slot::StrokeOffset])), theta, psi]
 }
 
-#[inline]
+#[inline(always)]
 fn family_berman_wang<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     let amp = rad(p[Slot::StrokeAmplitude]) * T::k(0.5);
     let stroke = stroke_berman_wang(amp, p[Slot::StrokeShapeK], n, tau);
@@ -481,7 +481,7 @@ fn family_berman_wang<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     [stroke.offset(rad(p[Slot::StrokeOffset])), theta, psi]
 }
 
-#[inline]
+#[inline(always)]
 fn family_sane_dickinson<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     let amp = rad(p[Slot::StrokeAmplitude]) * T::k(0.5);
     let stroke = stroke_berman_wang(amp, p[Slot::StrokeShapeK], n, tau);
@@ -496,7 +496,7 @@ fn family_sane_dickinson<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     [stroke.offset(rad(p[Slot::StrokeOffset])), theta, psi]
 }
 
-#[inline]
+#[inline(always)]
 fn family_constant_rotation<T: Real>(p: &Params<T>, t: T) -> [Jet<T>; 3] {
     let rate = p[Slot::TipSpeed] / p[Slot::WingLength];
     let omega = p[Slot::AngularVelocity];
@@ -506,7 +506,7 @@ fn family_constant_rotation<T: Real>(p: &Params<T>, t: T) -> [Jet<T>; 3] {
     [phi, Jet::new(z, z, z), psi]
 }
 
-#[inline]
+#[inline(always)]
 fn family_fourier<T: Real>(f: &Fourier<T>, n: T, tau: T) -> [Jet<T>; 3] {
     [
         fourier_series(&f.phi, f.terms, n, tau),
@@ -515,7 +515,7 @@ fn family_fourier<T: Real>(f: &Fourier<T>, n: T, tau: T) -> [Jet<T>; 3] {
     ]
 }
 
-#[inline]
+#[inline(always)]
 fn family_two_actuator<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
     let half_v = p[Slot::VoltagePP] * T::k(0.5);
     let lag = p[Slot::ActuatorPhase] / T::k(360.0);
@@ -534,7 +534,7 @@ fn family_two_actuator<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
 /// The angles and their first and second time derivatives — all analytic, never finite
 /// differences. `fourier` is used only by the `fourier` family. An unknown family gives NaN
 /// (rejected earlier by [`validate`]).
-#[inline]
+#[inline(always)]
 pub fn angles<T: Real>(p: &Params<T>, fourier: &Fourier<T>, t: T) -> Angles<T> {
     let n = p[Slot::Frequency];
     let tau = n * t;
