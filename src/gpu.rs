@@ -617,11 +617,20 @@ impl Gpu {
         let step = self.rows_per_dispatch(spec);
         let mut out = Vec::with_capacity(rows as usize * row_width(prep.n_axes));
         *self.last_kernel_s.lock().unwrap() = None;
+        // Double-buffered: dispatch k + 1 is submitted before dispatch k is read back, so the
+        // device computes while the host copies the previous rows out of their staging buffer.
+        let mut in_flight: Option<InFlight> = None;
         let mut s = start;
         while s < start + rows {
             let k = step.min(start + rows - s);
-            out.extend(self.dispatch(spec, prep, &prep.pipeline, s, k, None)?);
+            let next = self.submit(spec, prep, &prep.pipeline, s, k, None)?;
+            if let Some(done) = in_flight.replace(next) {
+                out.extend(self.finish(done)?);
+            }
             s += k;
+        }
+        if let Some(done) = in_flight {
+            out.extend(self.finish(done)?);
         }
         Ok(out)
     }
@@ -668,6 +677,7 @@ impl Gpu {
         Ok(out)
     }
 
+    /// One dispatch, waited for.
     fn dispatch(
         &self,
         spec: &Spec,
@@ -677,6 +687,21 @@ impl Gpu {
         rows: u64,
         explicit: Option<&wgpu::Buffer>,
     ) -> Result<Vec<f32>, GpuError> {
+        let pending = self.submit(spec, prep, pipeline, start, rows, explicit)?;
+        self.finish(pending)
+    }
+
+    /// Submits rows `start .. start + rows` (compute pass, copy to a staging buffer, and the
+    /// request to map it) without waiting; [`Gpu::finish`] waits and reads them.
+    fn submit(
+        &self,
+        spec: &Spec,
+        prep: &Prepared,
+        pipeline: &wgpu::ComputePipeline,
+        start: u64,
+        rows: u64,
+        explicit: Option<&wgpu::Buffer>,
+    ) -> Result<InFlight, GpuError> {
         let fail = |message: String| GpuError {
             chunk_start: Some(start),
             message,
@@ -686,7 +711,7 @@ impl Gpu {
         }
         if rows == 0 {
             // Nothing to run (and wgpu cannot map an empty buffer).
-            return Ok(Vec::new());
+            return Ok(InFlight::empty(start));
         }
         let width = row_width(prep.n_axes);
         let bytes = rows * width as u64 * 4;
@@ -848,6 +873,34 @@ impl Gpu {
                 let _ = ts_tx.send(r);
             });
         }
+        Ok(InFlight {
+            start,
+            work: Some(Work {
+                index,
+                staging,
+                mapped: rx,
+                timestamps: queries.map(|(_, _, read)| (read, ts_rx)),
+            }),
+        })
+    }
+
+    /// Waits for a submitted dispatch and reads its rows back (and its kernel time, where the
+    /// adapter has timestamps).
+    fn finish(&self, pending: InFlight) -> Result<Vec<f32>, GpuError> {
+        let start = pending.start;
+        let fail = |message: String| GpuError {
+            chunk_start: Some(start),
+            message,
+        };
+        let Some(Work {
+            index,
+            staging,
+            mapped: rx,
+            timestamps,
+        }) = pending.work
+        else {
+            return Ok(Vec::new());
+        };
         match self.device.poll(wgpu::PollType::Wait {
             submission_index: Some(index),
             timeout: Some(self.timeout),
@@ -876,13 +929,15 @@ impl Gpu {
         drop(view);
         staging.unmap();
         let mut kernel_s = None;
-        if let (Some((_, _, read)), Ok(Ok(()))) = (&queries, ts_rx.try_recv()) {
-            if let Ok(v) = read.get_mapped_range(..) {
-                let t: &[u64] = bytemuck::cast_slice(&v);
-                let ticks = t[1].saturating_sub(t[0]) as f64;
-                kernel_s = Some(ticks * self.queue.get_timestamp_period() as f64 * 1e-9);
+        if let Some((read, ts_rx)) = &timestamps {
+            if let Ok(Ok(())) = ts_rx.try_recv() {
+                if let Ok(v) = read.get_mapped_range(..) {
+                    let t: &[u64] = bytemuck::cast_slice(&v);
+                    let ticks = t[1].saturating_sub(t[0]) as f64;
+                    kernel_s = Some(ticks * self.queue.get_timestamp_period() as f64 * 1e-9);
+                }
+                read.unmap();
             }
-            read.unmap();
         }
         // A chunk may take several dispatches: their compute passes add up.
         let mut total = self.last_kernel_s.lock().unwrap();
@@ -891,6 +946,31 @@ impl Gpu {
             (a, b) => a.or(b),
         };
         Ok(data)
+    }
+}
+
+/// A submitted dispatch ([`Gpu::submit`]) not yet read back ([`Gpu::finish`]).
+struct InFlight {
+    start: u64,
+    /// `None` for an empty dispatch (nothing submitted).
+    work: Option<Work>,
+}
+
+/// What [`Gpu::finish`] waits on: the submission, its staging buffer and map request, and the
+/// timestamp readback and its map request.
+struct Work {
+    index: wgpu::SubmissionIndex,
+    staging: wgpu::Buffer,
+    mapped: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    timestamps: Option<(
+        wgpu::Buffer,
+        std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    )>,
+}
+
+impl InFlight {
+    fn empty(start: u64) -> InFlight {
+        InFlight { start, work: None }
     }
 }
 

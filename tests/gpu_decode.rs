@@ -273,8 +273,9 @@ fn empty_chunks_and_too_many_sobol_axes() {
 }
 
 /// A chunk is split into dispatches of bounded work (`Gpu::max_work_per_dispatch`, so that no
-/// single wait on the device nears its timeout): the rows do not depend on the split, bit for
-/// bit, for grid chunks and for explicit parameter vectors.
+/// single wait on the device nears its timeout), double-buffered (each dispatch is submitted
+/// before the previous one is read back): the rows do not depend on the split, bit for bit,
+/// for grid chunks and for explicit parameter vectors.
 #[test]
 fn split_dispatches_give_the_same_rows() {
     let Some(mut g) = common::gpu("split_dispatches_give_the_same_rows") else {
