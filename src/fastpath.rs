@@ -696,8 +696,10 @@ fn wing_force(
     (force, if cop { at_cop } else { integrated })
 }
 
-/// A wing's sums at every instant as slices of one length (so the loop below has no bounds
-/// checks): F_c, F_n (all terms), M_c, M_n, power.
+/// A wing's sums at every instant as slices of one length (so the loops over them have no
+/// bounds checks), in [`SumsTrack`]'s field order. (`element_sums` and `collapsed_sums` take
+/// their mutable slices field by field: one array of them, made with `.map`, measured 20 %
+/// slower in the element loop.)
 #[inline(always)]
 fn sums_slices(s: &SumsTrack, nt: usize) -> [&[f32]; 7] {
     [
