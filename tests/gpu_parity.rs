@@ -321,7 +321,8 @@ fn parity_hover_map_sample() {
 /// (where the three are axes, read per combination). Sinusoidal kinematics: the options are
 /// under test here, and Berman–Wang's C_η = 50 edge case is sensitive on its own: it amplifies
 /// the f32 error of tanh beyond the validation bound for some option sets and draws (e.g.
-/// wang2004, constant, α̇ with seed 45), with the per-combination kernel as well.
+/// wang2004, constant, α̇: seed 54, its validation case 45), with the per-combination kernel as
+/// well.
 #[test]
 fn parity_options_compiled_in() {
     use flapsweep::gpu::Options;
