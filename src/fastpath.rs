@@ -612,7 +612,6 @@ fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
 /// wing, [`LANES`] instants at a time.
 #[inline(always)]
 fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
-    c: &Ctx,
     k: &Consts<f32>,
     m: &SpanMoments<f32>,
     s: &SectionTrack,
@@ -624,8 +623,11 @@ fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
     let half_rho = 0.5 * k.rho;
     let tq_scale = half_rho * cbar * len * len * len;
     let rn_scale = k.rho * cbar * cbar * len * len;
-    let am1_scale = c.quarter_pi_rho * cbar * cbar * len * len;
-    let am0_scale = c.sixteenth_pi_rho_cbar * cbar * cbar * len;
+    let quarter_pi_rho = (std::f64::consts::FRAC_PI_4 as f32) * k.rho * k.added_mass;
+    let sixteenth_pi_rho_cbar =
+        ((std::f64::consts::PI / 16.0) as f32) * k.rho * cbar * k.added_mass;
+    let am1_scale = quarter_pi_rho * cbar * cbar * len * len;
+    let am0_scale = sixteenth_pi_rho_cbar * cbar * cbar * len;
     let (a1, b1, da1, db1) = (&s.a1[..nt], &s.b1[..nt], &s.da1[..nt], &s.db1[..nt]);
     let (os, osd, ut) = (&s.omega_span[..nt], &s.omega_span_dot[..nt], &s.u_tip[..nt]);
     let (tc_o, tn_o, rn_o) = (
@@ -866,7 +868,9 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
     if model::collapses(&k) {
         k.collapse = lay.moments.map(|m| m.cast());
     }
-    ctx.fill(lay, &k);
+    if k.collapse.is_none() {
+        ctx.fill(lay, &k);
+    }
     let poses_changed = ctx.poses_for(p, fourier, time_samples);
     ctx.sections_for(&k, poses_changed);
     let mut sums = std::mem::take(&mut ctx.sums);
@@ -875,7 +879,7 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
         if w == 1 && k.wings != 2 {
             out.zero(time_samples);
         } else if let Some(m) = &k.collapse {
-            collapsed_sums::<TR, RO, SP>(ctx, &k, m, s, out);
+            collapsed_sums::<TR, RO, SP>(&k, m, s, out);
         } else {
             element_sums::<TR, RO, SP>(ctx, s, out);
         }

@@ -224,7 +224,7 @@ impl std::fmt::Display for OpenError {
 
 /// The element loop's options a pipeline may compile in (WGSL twins: the `override`
 /// constants `TRANSLATIONAL`, `ROTATIONAL`, `ROTATION_RATE` of shaders/model.wgsl), each a
-/// choice index or [`Options::FREE`] (read per combination): like the fast path's const
+/// choice index or [`Options::DYNAMIC`] (read per combination): like the fast path's const
 /// generics, a fixed option's branches fold away in the kernel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Options {
@@ -234,13 +234,13 @@ pub struct Options {
 }
 
 impl Options {
-    /// Read per combination (WGSL `DYNAMIC`).
-    pub const FREE: u32 = 255;
+    /// Read per combination. WGSL twin: `DYNAMIC`.
+    pub const DYNAMIC: u32 = 255;
     /// Nothing fixed: the kernel as written.
-    pub const DYNAMIC: Options = Options {
-        translational: Self::FREE,
-        rotational: Self::FREE,
-        rotation_rate: Self::FREE,
+    pub const NONE_FIXED: Options = Options {
+        translational: Self::DYNAMIC,
+        rotational: Self::DYNAMIC,
+        rotation_rate: Self::DYNAMIC,
     };
     const SLOTS: [Slot; 3] = [Slot::Translational, Slot::Rotational, Slot::RotationRate];
 
@@ -257,9 +257,9 @@ impl Options {
     pub fn of_spec(spec: &Spec) -> Options {
         Options::from_fn(|slot| {
             if spec.axes.iter().any(|a| a.slot == slot) {
-                Self::FREE
+                Self::DYNAMIC
             } else {
-                (spec.base.choice(slot) as u32).min(Self::FREE - 1)
+                (spec.base.choice(slot) as u32).min(Self::DYNAMIC - 1)
             }
         })
     }
@@ -270,9 +270,9 @@ impl Options {
             let first = params.first().map(|p| p.choice(slot));
             match first {
                 Some(c) if params.iter().all(|p| p.choice(slot) == c) => {
-                    (c as u32).min(Self::FREE - 1)
+                    (c as u32).min(Self::DYNAMIC - 1)
                 }
-                _ => Self::FREE,
+                _ => Self::DYNAMIC,
             }
         })
     }
@@ -433,7 +433,7 @@ impl Gpu {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = compile(&device, &module, &pipeline_layout, Options::DYNAMIC);
+        let pipeline = compile(&device, &module, &pipeline_layout, Options::NONE_FIXED);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(format!(
                 "the kernel failed to compile on {}: {e}",
@@ -450,7 +450,7 @@ impl Gpu {
             queue,
             module,
             pipeline_layout,
-            pipelines: Mutex::new(vec![(Options::DYNAMIC, pipeline)]),
+            pipelines: Mutex::new(vec![(Options::NONE_FIXED, pipeline)]),
             layout,
             max_chunk_rows: max_groups * WORKGROUP_SIZE as u64,
             max_binding,

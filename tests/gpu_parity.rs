@@ -370,7 +370,7 @@ fn parity_options_compiled_in() {
     ));
     assert_eq!(
         free,
-        Options::DYNAMIC,
+        Options::NONE_FIXED,
         "swept options are read per combination"
     );
 }
