@@ -3,10 +3,10 @@
 //! `cargo bench --bench hot`; the side-by-side figures of every path are `flapsweep bench`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use flapsweep::bench::{FORWARD_SPEC, HOVER_SPEC};
-use flapsweep::kinematics;
-use flapsweep::model::{self, Consts, Integration};
-use flapsweep::params::Params;
+use flapsweep::app::bench::{FORWARD_SPEC, HOVER_SPEC};
+use flapsweep::core::kinematics;
+use flapsweep::core::model::{self, Consts, Integration};
+use flapsweep::core::params::Params;
 use flapsweep::spec::Spec;
 use std::path::Path;
 
@@ -48,7 +48,7 @@ fn hot(c: &mut Criterion) {
     });
 
     // One wing at one instant: the element loop alone.
-    let t = 0.3 / p64[flapsweep::params::Slot::Frequency];
+    let t = 0.3 / p64[flapsweep::core::params::Slot::Frequency];
     let k64 = Consts::new(&p64);
     let a64 = kinematics::angles(&p64, &f64s, t);
     let w64 = model::pose(&a64);
@@ -75,10 +75,10 @@ fn hot(c: &mut Criterion) {
         b.iter(|| kinematics::angles(black_box(&p32), &f32s, black_box(t as f32)))
     });
 
-    let few = flapsweep::bench::subset(&fwd, 256);
+    let few = flapsweep::app::bench::subset(&fwd, 256);
     c.bench_function(
         "fastpath::rows (256 forward combinations, all cores)",
-        |b| b.iter(|| flapsweep::fastpath::rows(&few, &el, 0, few.combinations())),
+        |b| b.iter(|| flapsweep::backend::fastpath::rows(&few, &el, 0, few.combinations())),
     );
 }
 

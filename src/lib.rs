@@ -1,21 +1,24 @@
 //! flapsweep: the revised quasi-steady blade-element model of flapping wings (Sane & Dickinson
 //! 2002, the MFI force-map paper, Cheng et al. 2010), evaluated in f64 on the CPU and swept over
 //! millions of parameter combinations in WGSL on any wgpu backend.
+//!
+//! The modules are layers; each imports only from the layers above it in this list
+//! (`docs/ARCHITECTURE.md`):
+//!
+//! * [`core`]: the physics — numbers, parameter slots, wings, kinematics families, forces;
+//! * [`sampling`]: sweep axes and how a combination index becomes a parameter vector;
+//! * [`spec`]: the TOML spec, parsed and checked;
+//! * [`backend`]: the f64 reference, the CPU fast path and the GPU kernel, and their validation;
+//! * [`io`]: NPY and CSV writing, atomic files;
+//! * [`sweep`]: a whole sweep — chunks, manifest, resume, sidecar;
+//! * [`table`]: force-map lookup and inversion;
+//! * [`app`]: the commands, plots, benchmarks and the papers reproduced.
 
-pub mod bench;
-pub mod cli;
-pub mod fastpath;
-pub mod gpu;
-pub mod kinematics;
-pub mod model;
-pub mod output;
-pub mod params;
-pub mod plot;
-pub mod real;
-pub mod reproduce;
-pub mod sobol;
+pub mod app;
+pub mod backend;
+pub mod core;
+pub mod io;
+pub mod sampling;
 pub mod spec;
 pub mod sweep;
 pub mod table;
-pub mod validate;
-pub mod wing;

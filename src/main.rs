@@ -1,7 +1,7 @@
 //! The `flapsweep` command line.
 
 use clap::{Parser, Subcommand};
-use flapsweep::cli;
+use flapsweep::app::cli;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -39,11 +39,11 @@ enum Command {
     /// Look up a force map by interpolation (`table query`) or invert it (`table invert`).
     Table(flapsweep::table::TableArgs),
     /// Draw a force map as a heat map with contours, or force traces by component (PNG/SVG).
-    Plot(flapsweep::plot::PlotArgs),
+    Plot(flapsweep::app::plot::PlotArgs),
     /// Regenerate a reproduced paper result in results/NAME (spec, sweep, CSV, figures, README).
-    Reproduce(flapsweep::reproduce::ReproduceArgs),
+    Reproduce(flapsweep::app::reproduce::ReproduceArgs),
     /// Time the standard workload on every path (f64 reference, CPU fast path, each GPU).
-    Bench(flapsweep::bench::BenchArgs),
+    Bench(flapsweep::app::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -55,9 +55,9 @@ fn main() -> ExitCode {
         Command::Validate(a) => cli::validate(a),
         Command::Adapters => cli::adapters(),
         Command::Table(a) => flapsweep::table::run(a),
-        Command::Plot(a) => flapsweep::plot::run(a),
-        Command::Reproduce(a) => flapsweep::reproduce::cmd(a),
-        Command::Bench(a) => flapsweep::bench::run(a),
+        Command::Plot(a) => flapsweep::app::plot::run(a),
+        Command::Reproduce(a) => flapsweep::app::reproduce::cmd(a),
+        Command::Bench(a) => flapsweep::app::bench::run(a),
         Command::Params => {
             print!("{}", flapsweep::spec::slot_reference());
             Ok(())

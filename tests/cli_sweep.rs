@@ -5,10 +5,10 @@
 
 mod common;
 
-use flapsweep::gpu::row_width;
-use flapsweep::model::{self, QUANTITIES};
+use flapsweep::backend::row_width;
+use flapsweep::backend::validate::{self, Tolerance};
+use flapsweep::core::model::{self, QUANTITIES};
 use flapsweep::spec::Spec;
-use flapsweep::validate::{self, Tolerance};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

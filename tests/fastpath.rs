@@ -3,12 +3,12 @@
 //! element loop (forward flight: u0 ≠ 0) for every coefficient set and option, with an axis
 //! line (MFI eq. 8: x̂0 per element), and on the span-moment collapse (hover).
 
-use flapsweep::fastpath;
-use flapsweep::gpu::row_width;
-use flapsweep::params::Params;
+use flapsweep::backend::fastpath;
+use flapsweep::backend::row_width;
+use flapsweep::backend::validate;
+use flapsweep::backend::Engine;
+use flapsweep::core::params::Params;
 use flapsweep::spec::Spec;
-use flapsweep::sweep::Engine;
-use flapsweep::validate;
 use std::path::Path;
 
 fn spec(text: &str) -> Spec {

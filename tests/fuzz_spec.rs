@@ -11,11 +11,11 @@
 //!   `kinematics::validate` accepts the vector, the angles and their derivatives (f64 and the f32
 //!   mirror) and every stroke average of `model::evaluate` (f64) are finite.
 
-use flapsweep::kinematics::{self, Fourier, MAX_FOURIER_TERMS};
-use flapsweep::model;
-use flapsweep::params::{Kind, Params, Slot};
+use flapsweep::core::kinematics::{self, Fourier, MAX_FOURIER_TERMS};
+use flapsweep::core::model;
+use flapsweep::core::params::{Kind, Params, Slot};
+use flapsweep::core::wing::Wing;
 use flapsweep::spec::{Spec, HOVER_MAP};
-use flapsweep::wing::Wing;
 use proptest::prelude::*;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};

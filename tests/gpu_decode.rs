@@ -6,7 +6,8 @@
 
 mod common;
 
-use flapsweep::gpu::{row_width, Gpu};
+use flapsweep::backend::gpu::Gpu;
+use flapsweep::backend::row_width;
 use flapsweep::spec::Spec;
 
 /// Small resolution: these tests check the decoding, not the model.
@@ -204,7 +205,7 @@ fn sampled_list_index_is_exact() {
         return;
     };
     let seed = 33_736_299u64;
-    let k = flapsweep::sobol::shift(seed, 0) >> 8;
+    let k = flapsweep::sampling::sobol::shift(seed, 0) >> 8;
     let u = k as f32 / 16_777_216.0;
     assert_ne!(
         (u * 6.0) as u32,
@@ -216,7 +217,10 @@ fn sampled_list_index_is_exact() {
          alpha_mid_deg = [10, 20, 30, 40, 50, 60]\nrotation_phase = {{ from = -0.2, to = 0.2, steps = 3 }}\n\
          [sampling]\nmode = \"sobol\"\ncount = 8\nseed = {seed}\n{RES}"
     ));
-    assert_eq!(spec.params(0)[flapsweep::params::Slot::AlphaMid], 50.0);
+    assert_eq!(
+        spec.params(0)[flapsweep::core::params::Slot::AlphaMid],
+        50.0
+    );
     assert_sampled(&g, &spec, 0, 8, 8);
 }
 

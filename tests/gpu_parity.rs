@@ -29,11 +29,11 @@
 
 mod common;
 
-use flapsweep::model::QUANTITIES;
-use flapsweep::params::Slot;
+use flapsweep::backend::validate::{self, Report};
+use flapsweep::backend::Engine;
+use flapsweep::core::model::QUANTITIES;
+use flapsweep::core::params::Slot;
 use flapsweep::spec::Spec;
-use flapsweep::sweep::Engine;
-use flapsweep::validate::{self, Report};
 use std::sync::OnceLock;
 
 /// GPU − mirror bound, in ULPs (2⁻²³) of each output's scale S (see the module doc).
@@ -209,7 +209,7 @@ fn mirror_limit(q: usize, report: &Report) -> f64 {
 fn family_test(family: &str, seed: u64) {
     let spec = random_spec("preset = \"robofly\"", &kinematics(family), 96, seed);
     let fam = spec.base.choice(Slot::Family);
-    assert_eq!(flapsweep::params::FAMILIES[fam], family);
+    assert_eq!(flapsweep::core::params::FAMILIES[fam], family);
     check(family, &spec, seed);
 }
 
@@ -325,7 +325,7 @@ fn parity_hover_map_sample() {
 /// well.
 #[test]
 fn parity_options_compiled_in() {
-    use flapsweep::gpu::Options;
+    use flapsweep::backend::gpu::Options;
     let kin = kinematics("sinusoid");
     let sets = ["dickinson1999", "whitney-wood2010", "wang2004"];
     let models = ["theory", "constant", "sd2002-measured"];

@@ -20,10 +20,10 @@ mod paper_common;
 use paper_common as common;
 
 use common::{linear_fit, params_for, pct};
-use flapsweep::kinematics::{self, ch10_preset, Fourier};
-use flapsweep::model::{self, Consts};
-use flapsweep::params::{check, Params, Slot};
-use flapsweep::wing::{Element, Wing};
+use flapsweep::core::kinematics::{self, ch10_preset, Fourier};
+use flapsweep::core::model::{self, Consts};
+use flapsweep::core::params::{check, Params, Slot};
+use flapsweep::core::wing::{Element, Wing};
 
 const RHO_AIR: f64 = 1.225;
 const SAMPLES: usize = 1024;

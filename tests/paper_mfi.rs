@@ -9,10 +9,10 @@ mod paper_common;
 use paper_common as common;
 
 use common::{params_for, rel, sign0};
-use flapsweep::kinematics::{self, Fourier, FAMILY_SINUSOID, FAMILY_TWO_ACTUATOR};
-use flapsweep::model::{self, Consts};
-use flapsweep::params::{Params, Slot};
-use flapsweep::wing::{AxisLine, Element, Wing};
+use flapsweep::core::kinematics::{self, Fourier, FAMILY_SINUSOID, FAMILY_TWO_ACTUATOR};
+use flapsweep::core::model::{self, Consts};
+use flapsweep::core::params::{Params, Slot};
+use flapsweep::core::wing::{AxisLine, Element, Wing};
 
 const MM: f64 = 1e-3;
 const RHO_AIR: f64 = 1.225;

@@ -19,10 +19,10 @@ mod paper_common;
 use paper_common as common;
 
 use common::{linear_fit, params_for, rel, sign0};
-use flapsweep::kinematics::{self, Fourier, FAMILY_CONSTANT_ROTATION};
-use flapsweep::model::{self, Consts};
-use flapsweep::params::{Params, Slot};
-use flapsweep::wing::{Element, Wing};
+use flapsweep::core::kinematics::{self, Fourier, FAMILY_CONSTANT_ROTATION};
+use flapsweep::core::model::{self, Consts};
+use flapsweep::core::params::{Params, Slot};
+use flapsweep::core::wing::{Element, Wing};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// SD02 Methods: tip speed (m/s), stroke duration (s); Robofly R and c̄ (m).

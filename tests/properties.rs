@@ -11,10 +11,10 @@ mod paper_common;
 use paper_common as common;
 
 use common::params_for;
-use flapsweep::kinematics::{self, Fourier};
-use flapsweep::model::{self, Consts, Scales, Summary};
-use flapsweep::params::{Params, Slot, FAMILIES};
-use flapsweep::wing::{Element, Wing};
+use flapsweep::core::kinematics::{self, Fourier};
+use flapsweep::core::model::{self, Consts, Scales, Summary};
+use flapsweep::core::params::{Params, Slot, FAMILIES};
+use flapsweep::core::wing::{Element, Wing};
 
 const SINUSOID: usize = 0;
 const BERMAN_WANG: usize = 1;

@@ -2,7 +2,7 @@
 //! regenerated CSV tables match the committed ones to 1e-9 (relative), every committed figure is
 //! drawn again, and the checks the papers imply hold on the regenerated data.
 
-use flapsweep::reproduce;
+use flapsweep::app::reproduce;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 

@@ -6,19 +6,24 @@
 //! line). The f32 mirror (the kernel's arithmetic) must agree with the f64 reference within the
 //! validation bound either way.
 
-use flapsweep::kinematics::Fourier;
-use flapsweep::model::{self, Consts, Integration};
-use flapsweep::params::{Params, Slot};
+use flapsweep::backend::validate::{scale, Tolerance};
+use flapsweep::core::kinematics::Fourier;
+use flapsweep::core::model::{self, Consts, Integration};
+use flapsweep::core::params::{Params, Slot};
+use flapsweep::core::wing::{AxisLine, Wing};
 use flapsweep::spec::Spec;
-use flapsweep::validate::{scale, Tolerance};
-use flapsweep::wing::{AxisLine, Wing};
 
 fn hover() -> Spec {
     Spec::hover_map()
 }
 
 /// Largest |collapsed − element loop| / S over the 12 outputs.
-fn worst(p: &Params<f64>, f: &Fourier<f64>, el: &[flapsweep::wing::Element], nt: usize) -> f64 {
+fn worst(
+    p: &Params<f64>,
+    f: &Fourier<f64>,
+    el: &[flapsweep::core::wing::Element],
+    nt: usize,
+) -> f64 {
     let (a, sa) = model::evaluate_with(p, f, el, nt, Integration::Auto);
     let (b, sb) = model::evaluate_with(p, f, el, nt, Integration::Elements);
     let (a, b) = (a.to_array(), b.to_array());

@@ -251,7 +251,7 @@ blade_elements = 6
     let spec = flapsweep::spec::Spec::parse(spec_text, "t.toml", dir.path()).unwrap();
     let out = dir.path().join("m.npy");
     let (mut engine, _) =
-        flapsweep::sweep::Engine::open(flapsweep::sweep::BackendKind::Reference, None).unwrap();
+        flapsweep::backend::Engine::open(flapsweep::backend::BackendKind::Reference, None).unwrap();
     let opts = flapsweep::sweep::Options {
         out: out.clone(),
         force: true,

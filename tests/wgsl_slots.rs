@@ -3,8 +3,8 @@
 //! SCREAMING_SNAKE_CASE, with the trailing comment `section.key` of its `SlotInfo`),
 //! `N_SLOTS` is `params::N_SLOTS`, and `N_QUANTITIES` is `model::QUANTITIES.len()`.
 
-use flapsweep::model::QUANTITIES;
-use flapsweep::params::{Slot, N_SLOTS};
+use flapsweep::core::model::QUANTITIES;
+use flapsweep::core::params::{Slot, N_SLOTS};
 use std::collections::BTreeMap;
 
 /// `VoltagePP` → `VOLTAGE_P_P`, `AlphaMid` → `ALPHA_MID`.
@@ -101,7 +101,7 @@ fn wgsl_quantity_count_matches_model() {
         .expect("shaders/model.wgsl declares N_QUANTITIES");
     assert_eq!(n.1 as usize, QUANTITIES.len());
     // The row the kernel writes: the axes, the quantities, `valid`.
-    assert_eq!(flapsweep::gpu::row_width(3), 3 + QUANTITIES.len() + 1);
+    assert_eq!(flapsweep::backend::row_width(3), 3 + QUANTITIES.len() + 1);
 }
 
 #[test]

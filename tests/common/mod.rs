@@ -2,7 +2,7 @@
 //! finding out whether a GPU adapter is there.
 #![allow(dead_code)]
 
-use flapsweep::gpu::Gpu;
+use flapsweep::backend::gpu::Gpu;
 use flapsweep::spec::Spec;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -222,7 +222,7 @@ pub fn no_gpu_on_purpose() -> bool {
 /// there is no GPU). Panics (the test FAILS) when there is none, unless `FLAPSWEEP_NO_GPU=1`,
 /// in which case it says so loudly and returns `None`.
 pub fn gpu(test: &str) -> Option<Gpu> {
-    match flapsweep::validate::test_adapter() {
+    match flapsweep::backend::validate::test_adapter() {
         Ok(g) => Some(g),
         Err(e) if no_gpu_on_purpose() => {
             // Straight to the stderr handle, past the test harness's capture of eprintln!.

@@ -5,8 +5,8 @@
 
 #![allow(dead_code)]
 
-use flapsweep::params::{Params, Slot};
-use flapsweep::wing::Wing;
+use flapsweep::core::params::{Params, Slot};
+use flapsweep::core::wing::Wing;
 use std::path::PathBuf;
 
 /// |a − b| / |b| (|a − b| when b = 0).

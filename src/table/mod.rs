@@ -19,7 +19,7 @@
 //! Residuals are measured in units of each quantity's range over the map (max − min), times its
 //! weight, so quantities of different size count alike.
 
-use crate::params::{Kind, Slot};
+use crate::core::params::{Kind, Slot};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -299,7 +299,7 @@ impl ForceMap {
 
     /// Loads `MAP.npy` and its sidecar `MAP.json` (as written by `flapsweep sweep`).
     pub fn load(path: &Path) -> Result<ForceMap, String> {
-        let side = crate::output::sidecar_path(path);
+        let side = crate::io::sidecar_path(path);
         let text = std::fs::read_to_string(&side).map_err(|e| {
             format!(
                 "{}: cannot read the sidecar {} ({e}); a force map is the .npy + .json pair that `flapsweep sweep` writes",
@@ -1215,15 +1215,10 @@ fn query_cmd(a: QueryArgs) -> Result<(), String> {
     let units: Vec<String> = map.columns.iter().map(|c| c.1.clone()).collect();
     match &a.out {
         Some(p) => {
-            crate::output::check_target(p, a.force)?;
-            let mut w = crate::output::TableWriter::create(
-                p,
-                &names,
-                &units,
-                n as u64,
-                crate::output::Dtype::F64,
-            )
-            .map_err(|e| format!("--out {}: {e}", p.display()))?;
+            crate::io::check_target(p, a.force)?;
+            let mut w =
+                crate::io::TableWriter::create(p, &names, &units, n as u64, crate::io::Dtype::F64)
+                    .map_err(|e| format!("--out {}: {e}", p.display()))?;
             w.write_f64(&out)
                 .map_err(|e| format!("--out {}: {e}", p.display()))?;
             w.finish(&serde_json::json!({

@@ -24,16 +24,16 @@
 //!   reference and the kernel.
 //! * **All cores**, in rayon tasks of [`TASK_ROWS`] combinations that reuse their buffers.
 
-use crate::gpu::row_width;
-use crate::kinematics::{self, Angles, Fourier};
-use crate::model::{
+use crate::backend::row_width;
+use crate::core::kinematics::{self, Angles, Fourier};
+use crate::core::model::{
     self, Consts, Pose, Section, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
     ROT_MEASURED, SD02_TABLE1, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
 };
-use crate::params::{Params, Slot};
-use crate::real::{cos_cyc, poly_atan_unit, sin_cyc, Vec3};
+use crate::core::params::{Params, Slot};
+use crate::core::real::{cos_cyc, poly_atan_unit, sin_cyc, Vec3};
+use crate::core::wing::Element;
 use crate::spec::Spec;
-use crate::wing::Element;
 use rayon::prelude::*;
 
 /// Time samples evaluated side by side (eight f32 lanes fill one AVX2 register).

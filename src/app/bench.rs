@@ -29,20 +29,21 @@
 //! Speed is never asserted here: the figures go to the screen, `--json` or `--markdown`
 //! (`flapsweep bench --markdown > results/BENCHMARKS.md` regenerates the record).
 
-use crate::gpu::{self, Api, Gpu};
-use crate::model::{self, Integration};
-use crate::params::Params;
+use crate::backend::gpu::{self, Api, Gpu};
+use crate::backend::Engine;
+use crate::backend::{fastpath, validate};
+use crate::core::model::{self, Integration};
+use crate::core::params::Params;
 use crate::spec::Spec;
-use crate::sweep::{self, Engine, OnDeviceError};
-use crate::{fastpath, validate};
+use crate::sweep::{self, OnDeviceError};
 use clap::Args;
 use std::path::Path;
 use std::time::Instant;
 
 /// The standard workload's spec text.
-pub const FORWARD_SPEC: &str = include_str!("../examples/bench-forward.toml");
+pub const FORWARD_SPEC: &str = include_str!("../../examples/bench-forward.toml");
 /// The collapsed workload's spec text.
-pub const HOVER_SPEC: &str = include_str!("../examples/hover-map.toml");
+pub const HOVER_SPEC: &str = include_str!("../../examples/hover-map.toml");
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
@@ -130,7 +131,7 @@ fn load(text: &str, name: &str) -> Result<Spec, String> {
 }
 
 fn evals_per_combination(spec: &Spec) -> f64 {
-    let wings = if spec.base[crate::params::Slot::Wings] >= 1.5 {
+    let wings = if spec.base[crate::core::params::Slot::Wings] >= 1.5 {
         2.0
     } else {
         1.0
@@ -238,7 +239,7 @@ fn fast(a: &BenchArgs, spec: &Spec) -> Result<(u64, Vec<f64>), String> {
 /// device-timestamp kernel rate (median), where the adapter has timestamp queries.
 fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>), String> {
     let prep = g.prepare(spec)?;
-    let chunk = g.chunk_rows(gpu::row_width(spec.axes.len()), 1 << 20);
+    let chunk = g.chunk_rows(crate::backend::row_width(spec.axes.len()), 1 << 20);
     let max = spec.combinations();
     let mut kernel: Vec<Option<f64>> = Vec::new();
     let r = time_path(a.reps, a.seconds, 1024, max, |n| {
@@ -294,7 +295,7 @@ fn end_to_end(
 ) -> Result<EndToEnd, String> {
     let s = subset(spec, a.e2e_rows);
     let rows = s.combinations();
-    let width = gpu::row_width(s.axes.len());
+    let width = crate::backend::row_width(s.axes.len());
     let chunk = match engine {
         Engine::Gpu(g) => g.chunk_rows(width, 1 << 20),
         _ => 1 << 16,
@@ -345,7 +346,7 @@ fn end_to_end(
         kern.push(t.elapsed().as_secs_f64());
     }
     let _ = std::fs::remove_file(&out);
-    let _ = std::fs::remove_file(crate::output::sidecar_path(&out));
+    let _ = std::fs::remove_file(crate::io::sidecar_path(&out));
     let (e, k, c, w) = (
         median(&mut e2e),
         median(&mut kern),

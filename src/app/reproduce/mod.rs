@@ -13,10 +13,11 @@
 //! | `mfi-force-map` | MFI Figs. 3–5, 11 | two-actuator lift and thrust maps over phase × voltage |
 //! | `cheng2010-damping` | CH10 Table 2, Fig. 7 | damping coefficients for kinematics A–G, linearity |
 
-use crate::output::{self, Dtype, TableWriter};
-use crate::plot::{self, HeatMap, Lines};
+use crate::app::plot::{self, HeatMap, Lines};
+use crate::backend::{BackendKind, Engine};
+use crate::io::{self, Dtype, TableWriter};
 use crate::spec::Spec;
-use crate::sweep::{self, BackendKind, Engine, OnDeviceError};
+use crate::sweep::{self, OnDeviceError};
 use crate::table::ForceMap;
 use plotters::style::RGBColor;
 use std::fmt::Write as _;
@@ -31,10 +32,11 @@ pub const NAMES: &[&str] = &[
 ];
 
 const SD02_TABLE1: &str =
-    include_str!("../results/sd2002-rotational-coefficient/sd2002_table1.csv");
+    include_str!("../../../results/sd2002-rotational-coefficient/sd2002_table1.csv");
 const CH10_TABLE1: &str =
-    include_str!("../results/cheng2010-damping/cheng2010_table1_kinematics.csv");
-const CH10_TABLE2: &str = include_str!("../results/cheng2010-damping/cheng2010_table2_damping.csv");
+    include_str!("../../../results/cheng2010-damping/cheng2010_table1_kinematics.csv");
+const CH10_TABLE2: &str =
+    include_str!("../../../results/cheng2010-damping/cheng2010_table2_damping.csv");
 
 /// Regenerates result `name` into `dir` (created if missing). Returns the files written.
 pub fn run(name: &str, dir: &Path) -> Result<Vec<PathBuf>, String> {
@@ -73,7 +75,7 @@ impl Out {
 
     fn text(&mut self, name: &str, text: &str) -> Result<(), String> {
         let p = self.path(name);
-        output::write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
+        io::write_atomic(&p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))
     }
 
     /// Writes a spec, sweeps it on the f64 reference and loads the map.
@@ -82,7 +84,7 @@ impl Out {
         let spec = Spec::parse(spec_text, &format!("{stem}.toml"), &self.dir)
             .map_err(|e| e.to_string())?;
         let npy = self.path(&format!("{stem}.npy"));
-        self.files.push(output::sidecar_path(&npy));
+        self.files.push(io::sidecar_path(&npy));
         let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
         let opts = sweep::Options {
             out: npy.clone(),
@@ -105,7 +107,7 @@ impl Out {
         }
         let bytes = w.into_inner().map_err(|e| e.to_string())?;
         let p = self.path(name);
-        output::write_atomic(&p, &bytes).map_err(|e| format!("{}: {e}", p.display()))
+        io::write_atomic(&p, &bytes).map_err(|e| format!("{}: {e}", p.display()))
     }
 
     /// A trace CSV (`flapsweep trace`'s columns) of a single-combination spec.
@@ -113,17 +115,17 @@ impl Out {
         self.text(&format!("{stem}.toml"), spec_text)?;
         let spec = Spec::parse(spec_text, &format!("{stem}.toml"), &self.dir)
             .map_err(|e| e.to_string())?;
-        let rows = crate::cli::trace_rows(&spec, 0);
-        let names: Vec<String> = crate::cli::TRACE_COLUMNS
+        let rows = crate::backend::reference::trace(&spec, 0);
+        let names: Vec<String> = crate::core::trace::TRACE_COLUMNS
             .iter()
             .map(|c| c.0.to_string())
             .collect();
-        let units: Vec<String> = crate::cli::TRACE_COLUMNS
+        let units: Vec<String> = crate::core::trace::TRACE_COLUMNS
             .iter()
             .map(|c| c.1.to_string())
             .collect();
         let p = self.path(&format!("{stem}.csv"));
-        self.files.push(output::sidecar_path(&p));
+        self.files.push(io::sidecar_path(&p));
         let mut w = TableWriter::create(&p, &names, &units, rows.len() as u64, Dtype::F64)
             .map_err(|e| e.to_string())?;
         let flat: Vec<f64> = rows.iter().flatten().copied().collect();
@@ -236,11 +238,11 @@ blade_elements = 32
     // forces, which `trace` computes for each combination of the same spec.
     let _map = out.sweep("trials", &spec)?;
     let parsed = Spec::parse(&spec, "trials.toml", &out.dir).map_err(|e| e.to_string())?;
-    let wing = crate::wing::Wing::preset("robofly")?;
+    let wing = crate::core::wing::Wing::preset("robofly")?;
     let m = wing.morphology();
     let (rho, ut, cbar, r) = (880.0, 0.272, m.mean_chord_m, m.length_m);
     let col = |n: &str| {
-        crate::cli::TRACE_COLUMNS
+        crate::core::trace::TRACE_COLUMNS
             .iter()
             .position(|c| c.0 == n)
             .unwrap()
@@ -256,12 +258,12 @@ blade_elements = 32
         let idx = (0..parsed.combinations())
             .find(|i| {
                 let p = parsed.params(*i);
-                p[crate::params::Slot::AngularVelocity] == om
-                    && p[crate::params::Slot::Axis] == x0
-                    && p[crate::params::Slot::Rotational] == model
+                p[crate::core::params::Slot::AngularVelocity] == om
+                    && p[crate::core::params::Slot::Axis] == x0
+                    && p[crate::core::params::Slot::Rotational] == model
             })
             .ok_or("internal: trial not in the spec")?;
-        let rows = crate::cli::trace_rows(&parsed, idx);
+        let rows = crate::backend::reference::trace(&parsed, idx);
         let k = rho * ut * om * cbar * cbar * r * m.rc2_hat;
         let mut sum = 0.0;
         for row in &rows {
@@ -498,7 +500,7 @@ the theory, SD02 Fig. 2C).
     out.text("README.md", &readme)?;
     let _ = out.path("sd2002_table1.csv");
     let p = out.dir.join("sd2002_table1.csv");
-    output::write_atomic(&p, SD02_TABLE1.as_bytes()).map_err(|e| e.to_string())?;
+    io::write_atomic(&p, SD02_TABLE1.as_bytes()).map_err(|e| e.to_string())?;
     Ok(())
 }
 
@@ -1294,7 +1296,7 @@ convention is CH10's: positive C is a counter-torque.
         ("cheng2010_table2_damping.csv", CH10_TABLE2),
     ] {
         let p = out.dir.join(name);
-        output::write_atomic(&p, text.as_bytes()).map_err(|e| e.to_string())?;
+        io::write_atomic(&p, text.as_bytes()).map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -11,128 +11,14 @@
 //! `FLAPSWEEP_POLL_TIMEOUT_MS=T` sets the GPU poll timeout, `FLAPSWEEP_TEST_CHUNK_DELAY_MS=T`
 //! pauses after each durable chunk (so that tests can kill a sweep mid-run).
 
-use crate::gpu::{self, Api, Gpu, Prepared};
-use crate::model::{self, QUANTITIES};
-use crate::output::{self, Dtype, TableWriter};
-use crate::params::{Params, Slot};
-use crate::real::Real;
+use crate::backend::gpu::Prepared;
+use crate::backend::{cpu_rows, Engine, Rows};
+use crate::core::model::{self, QUANTITIES};
+use crate::core::params::Slot;
+use crate::io::{self, TableWriter};
 use crate::spec::Spec;
-use crate::wing::Element;
-use rayon::prelude::*;
-use std::io;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// The `--backend` choices.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum BackendKind {
-    /// A hardware GPU if there is one, else a software GPU (lavapipe, llvmpipe), else the CPU path.
-    Auto,
-    Vulkan,
-    Metal,
-    Dx12,
-    Gl,
-    /// The model in f32 on all CPU cores (the kernel's mirror).
-    Cpu,
-    /// The f64 reference on all CPU cores.
-    Reference,
-}
-
-/// An open backend.
-pub enum Engine {
-    Gpu(Box<Gpu>),
-    Cpu,
-    Reference,
-}
-
-impl Engine {
-    /// Opens a backend. Returns it and a line saying what was chosen (and why, for `auto`).
-    pub fn open(kind: BackendKind, adapter: Option<&str>) -> Result<(Engine, String), String> {
-        let api = match kind {
-            BackendKind::Cpu => return Ok((Engine::Cpu, "backend: cpu (f32, all cores)".into())),
-            BackendKind::Reference => {
-                return Ok((
-                    Engine::Reference,
-                    "backend: reference (f64, all cores)".into(),
-                ))
-            }
-            BackendKind::Auto => Api::Any,
-            BackendKind::Vulkan => Api::Vulkan,
-            BackendKind::Metal => Api::Metal,
-            BackendKind::Dx12 => Api::Dx12,
-            BackendKind::Gl => Api::Gl,
-        };
-        match Gpu::open(api, adapter) {
-            Ok(mut g) => {
-                if let Some(n) = fail_chunk_from_env() {
-                    g.fail_chunk = Some(n);
-                }
-                if let Some(ms) = poll_timeout_from_env() {
-                    g.timeout = Duration::from_millis(ms);
-                }
-                let kind_word = if g.adapter.is_software() {
-                    "software GPU"
-                } else {
-                    "GPU"
-                };
-                let line = format!(
-                    "backend: {kind_word} {} ({})",
-                    g.adapter.name, g.adapter.backend
-                );
-                Ok((Engine::Gpu(Box::new(g)), line))
-            }
-            Err(gpu::OpenError::NoAdapter(_)) if kind == BackendKind::Auto && adapter.is_none() => {
-                Ok((
-                    Engine::Cpu,
-                    format!(
-                        "backend: cpu (f32, all cores) — notice: no GPU adapter found, running on \
-                         the CPU instead; for a GPU, {}",
-                        gpu::install_hint(Api::Any)
-                    ),
-                ))
-            }
-            Err(e) => Err(e.to_string()),
-        }
-    }
-
-    pub fn dtype(&self) -> Dtype {
-        match self {
-            Engine::Reference => Dtype::F64,
-            _ => Dtype::F32,
-        }
-    }
-
-    /// The backend as stored in the sidecar.
-    pub fn describe(&self) -> serde_json::Value {
-        match self {
-            Engine::Gpu(g) => serde_json::json!({ "kind": "gpu", "adapter": g.adapter }),
-            Engine::Cpu => serde_json::json!({ "kind": "cpu", "precision": "f32" }),
-            Engine::Reference => serde_json::json!({ "kind": "reference", "precision": "f64" }),
-        }
-    }
-
-    pub fn short_name(&self) -> String {
-        match self {
-            Engine::Gpu(g) => format!("gpu:{}", g.adapter.name),
-            Engine::Cpu => "cpu".into(),
-            Engine::Reference => "reference".into(),
-        }
-    }
-}
-
-/// `FLAPSWEEP_FAIL_CHUNK=N`: the test hook that makes the GPU fail its N-th chunk (0-based).
-pub fn fail_chunk_from_env() -> Option<u64> {
-    std::env::var("FLAPSWEEP_FAIL_CHUNK").ok()?.parse().ok()
-}
-
-/// `FLAPSWEEP_POLL_TIMEOUT_MS=T`: the test hook that sets the GPU's poll timeout (normally 600 s),
-/// so that the timeout path can be exercised.
-pub fn poll_timeout_from_env() -> Option<u64> {
-    std::env::var("FLAPSWEEP_POLL_TIMEOUT_MS")
-        .ok()?
-        .parse()
-        .ok()
-}
 
 /// `FLAPSWEEP_TEST_CHUNK_DELAY_MS=T`: the test hook that pauses T ms after each durable chunk, so
 /// that the kill-and-resume test can stop a sweep mid-run on however fast a machine.
@@ -145,8 +31,8 @@ fn chunk_delay_from_env() -> Option<Duration> {
 }
 
 /// An I/O error while writing `out`, with what to do about a full disk.
-fn write_error(out: &Path, e: &io::Error, resumable: bool) -> String {
-    let full = e.raw_os_error() == Some(28) || e.kind() == io::ErrorKind::StorageFull;
+fn write_error(out: &Path, e: &std::io::Error, resumable: bool) -> String {
+    let full = e.raw_os_error() == Some(28) || e.kind() == std::io::ErrorKind::StorageFull;
     let again = if resumable {
         "; the rows done so far are kept: `--resume` continues from there"
     } else {
@@ -160,65 +46,6 @@ fn write_error(out: &Path, e: &io::Error, resumable: bool) -> String {
     } else {
         format!("writing {}: {e}{again}", out.display())
     }
-}
-
-/// A chunk of output rows.
-pub enum Rows {
-    F32(Vec<f32>),
-    F64(Vec<f64>),
-}
-
-impl Rows {
-    pub fn len(&self) -> usize {
-        match self {
-            Rows::F32(v) => v.len(),
-            Rows::F64(v) => v.len(),
-        }
-    }
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    pub fn get(&self, i: usize) -> f64 {
-        match self {
-            Rows::F32(v) => v[i] as f64,
-            Rows::F64(v) => v[i],
-        }
-    }
-    fn write(&self, w: &mut TableWriter) -> io::Result<()> {
-        match self {
-            Rows::F32(v) => w.write_f32(v),
-            Rows::F64(v) => w.write_f64(v),
-        }
-    }
-}
-
-/// One combination's output row in precision `T`: the axis values, the quantities, `valid`.
-/// Invalid (non-finite) results are written as zeros with `valid` = 0, as the kernel does.
-pub fn row<T: Real>(spec: &Spec, p: &Params<f64>, elements: &[Element], out: &mut [T]) {
-    let pt: Params<T> = p.cast();
-    let fourier = spec.fourier.cast::<T>();
-    let (summary, _) = model::evaluate(&pt, &fourier, elements, spec.time_samples);
-    let q = summary.to_array();
-    let n = spec.axes.len();
-    for (j, a) in spec.axes.iter().enumerate() {
-        out[j] = pt[a.slot];
-    }
-    let valid = q.iter().all(|v| v.is_finite());
-    for (i, v) in q.iter().enumerate() {
-        out[n + i] = if valid { *v } else { T::zero() };
-    }
-    out[n + q.len()] = if valid { T::one() } else { T::zero() };
-}
-
-/// Rows `start .. start + count` on the CPU (f32 mirror or f64 reference), all cores.
-pub fn cpu_rows<T: Real>(spec: &Spec, elements: &[Element], start: u64, count: u64) -> Vec<T> {
-    let width = gpu::row_width(spec.axes.len());
-    let mut out = vec![T::zero(); count as usize * width];
-    out.par_chunks_mut(width).enumerate().for_each(|(i, r)| {
-        let p = spec.params(start + i as u64);
-        row(spec, &p, elements, r);
-    });
-    out
 }
 
 /// What a sweep did.
@@ -326,7 +153,7 @@ pub fn sidecar(
                 "values": a.values,
                 "log": a.log,
                 "continuous": a.continuous,
-                "choices": match a.slot.info().kind { crate::params::Kind::Choice(c) => serde_json::json!(c), _ => serde_json::Value::Null },
+                "choices": match a.slot.info().kind { crate::core::params::Kind::Choice(c) => serde_json::json!(c), _ => serde_json::Value::Null },
             })
         })
         .collect();
@@ -372,7 +199,7 @@ pub fn sidecar(
 /// span-moment collapse (`model::collapses`: no body translation, and no body rotation or no
 /// hinge offset, with a constant axis) or the blade-element loop.
 pub fn span_integration(spec: &Spec) -> serde_json::Value {
-    use crate::params::Slot as S;
+    use crate::core::params::Slot as S;
     let deciding = [
         S::BodyVelocityX,
         S::BodyVelocityY,
@@ -433,7 +260,7 @@ pub fn run(
     let mut resumed_at = 0;
     let mut resumed_fallback: (Option<String>, u64) = (None, 0);
     let mut writer = None;
-    if opts.resume && output::is_special(&opts.out) {
+    if opts.resume && io::is_special(&opts.out) {
         return Err(format!(
             "--resume: --out {} is a device or pipe, which keeps no partial output to resume",
             opts.out.display()
@@ -469,7 +296,7 @@ pub fn run(
     let mut writer = match writer {
         Some(w) => w,
         None => {
-            output::check_target(&opts.out, opts.force)?;
+            io::check_target(&opts.out, opts.force)?;
             let w = TableWriter::create(&opts.out, &names, &units, total, dtype)
                 .map_err(|e| format!("--out {}: {e}", opts.out.display()))?;
             // A manifest of an older killed run would now describe the wrong partial file.
@@ -526,7 +353,7 @@ pub fn run(
             }
             (Engine::Reference, _) => Rows::F64(cpu_rows::<f64>(spec, &elements, start, n)),
             // The CPU path: the vectorised f32 fast path (src/fastpath.rs).
-            _ => Rows::F32(crate::fastpath::rows(spec, &elements, start, n)),
+            _ => Rows::F32(crate::backend::fastpath::rows(spec, &elements, start, n)),
         };
         if on_cpu {
             report.fallback_chunks += 1;
@@ -534,7 +361,7 @@ pub fn run(
         report.compute += tc.elapsed();
         let tw = Instant::now();
         let resumable = !writer.is_direct();
-        let io_err = |e: io::Error| write_error(&opts.out, &e, resumable);
+        let io_err = |e: std::io::Error| write_error(&opts.out, &e, resumable);
         if let Err(e) = rows.write(&mut writer).and_then(|_| writer.sync()) {
             bar.abandon();
             if writer.is_direct() {
@@ -551,7 +378,7 @@ pub fn run(
                 fallback_reason: report.fallback_reason.clone(),
                 fallback_chunks: report.fallback_chunks,
             };
-            output::write_atomic(
+            io::write_atomic(
                 &manifest_file,
                 serde_json::to_string(&m).unwrap().as_bytes(),
             )

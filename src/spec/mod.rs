@@ -1,20 +1,22 @@
 //! The sweep spec (TOML): the wing, fluid, kinematics, body and model parameters, any of which
 //! may be a sweep axis, plus resolution and sampling.
 //!
-//! A scalar slot (see [`crate::params`]) may be given as a single value, a list, `{ from, to,
+//! A scalar slot (see [`crate::core::params`]) may be given as a single value, a list, `{ from, to,
 //! steps }`, `{ from, to, step }`, or with `spacing = "log"`. Every error names the file, the
 //! line and column, the key, the value and what is allowed.
 
-use crate::kinematics::{self, Fourier};
-use crate::params::{self, Kind, Params, Slot};
-use crate::wing::{AxisLine, Element, Planform, Wing};
+use crate::core::kinematics::{self, Fourier};
+use crate::core::params::{self, Kind, Params, Slot};
+use crate::core::wing::{AxisLine, Element, Planform, Wing};
+use crate::sampling::pcg::unit_hash;
+pub use crate::sampling::{Axis, Sampling};
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml_edit::{ImDocument, Item, TableLike, Value};
 
 /// The example of issue #3: a 1,370,250-combination hover map of the robofly wing.
-pub const HOVER_MAP: &str = include_str!("../examples/hover-map.toml");
+pub const HOVER_MAP: &str = include_str!("../../examples/hover-map.toml");
 
 /// Upper bounds the engine accepts for the resolution.
 pub const MAX_TIME_SAMPLES: usize = 65_536;
@@ -41,42 +43,6 @@ impl fmt::Display for SpecError {
 }
 
 impl std::error::Error for SpecError {}
-
-/// How the combinations are chosen.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Sampling {
-    /// The Cartesian product of the axes, the last axis varying fastest.
-    Grid,
-    /// `count` points, each axis drawn independently and uniformly (log-uniformly for log axes)
-    /// over its range from a counter-based hash of (seed, index, axis): decodable anywhere.
-    Random { count: u64, seed: u64 },
-    /// `count` points of the Sobol' sequence (Joe–Kuo direction numbers), scrambled by a
-    /// random digital shift from the seed.
-    Sobol { count: u64, seed: u64 },
-}
-
-/// One swept parameter.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Axis {
-    pub slot: Slot,
-    /// The grid values (for list axes: the listed values; categorical: option indices).
-    pub values: Vec<f64>,
-    pub log: bool,
-    /// True for `{ from, to, … }` axes: random and Sobol sampling draw from the range.
-    pub continuous: bool,
-}
-
-impl Axis {
-    pub fn name(&self) -> &'static str {
-        self.slot.info().name
-    }
-    fn lo(&self) -> f64 {
-        self.values[0]
-    }
-    fn hi(&self) -> f64 {
-        *self.values.last().unwrap()
-    }
-}
 
 /// A parsed spec.
 #[derive(Clone, Debug)]
@@ -398,10 +364,10 @@ impl Spec {
             let span = section("sampling")
                 .and_then(|t| t.get("mode"))
                 .and_then(|i| i.span());
-            if axes.len() > crate::sobol::MAX_DIMS {
+            if axes.len() > crate::sampling::sobol::MAX_DIMS {
                 return Err(cx.err(span, format!(
                     "sampling.mode = \"sobol\" takes at most {} axes (the direction numbers shipped); this spec sweeps {}: use mode = \"random\"",
-                    crate::sobol::MAX_DIMS,
+                    crate::sampling::sobol::MAX_DIMS,
                     axes.len()
                 )));
             }
@@ -502,7 +468,7 @@ impl Spec {
             }
             Sampling::Sobol { seed, .. } => {
                 for (j, a) in self.axes.iter().enumerate() {
-                    p[a.slot] = a.sample(crate::sobol::point(index, j, seed));
+                    p[a.slot] = a.sample(crate::sampling::sobol::point(index, j, seed));
                 }
             }
         }
@@ -520,41 +486,6 @@ impl Spec {
         let p = self.params(index);
         self.axes.iter().map(|a| p[a.slot]).collect()
     }
-}
-
-impl Axis {
-    /// Maps a uniform u ∈ [0, 1) onto the axis: over the range for `{from, to}` axes (in the log
-    /// for log axes), else to one of the listed values.
-    pub fn sample(&self, u: f64) -> f64 {
-        if self.continuous {
-            let (lo, hi) = (self.lo(), self.hi());
-            if self.log {
-                (lo.ln() + (hi.ln() - lo.ln()) * u).exp()
-            } else {
-                lo + (hi - lo) * u
-            }
-        } else {
-            let i = ((u * self.values.len() as f64) as usize).min(self.values.len() - 1);
-            self.values[i]
-        }
-    }
-}
-
-/// A counter-based uniform number in [0, 1) from (seed, index, axis): PCG-style hashing of the
-/// triple, 24 bits of result (exact in f32; the kernel computes the same bits).
-pub fn unit_hash(seed: u64, index: u64, axis: u64) -> f64 {
-    let lo = index as u32;
-    let hi = (index >> 32) as u32;
-    let mut h = pcg(lo ^ pcg(hi ^ pcg(axis as u32 ^ pcg(seed as u32 ^ pcg((seed >> 32) as u32)))));
-    h = pcg(h);
-    (h >> 8) as f64 / (1u32 << 24) as f64
-}
-
-/// The PCG hash of Jarzynski & Olano 2020 (the kernel's `pcg`).
-pub fn pcg(v: u32) -> u32 {
-    let state = v.wrapping_mul(747796405).wrapping_add(2891336453);
-    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277803737);
-    (word >> 22) ^ word
 }
 
 fn show(item: &Item) -> String {

@@ -371,7 +371,7 @@ fn render(
 ) -> Result<(), String> {
     ensure_font()?;
     let k = kind(out)?;
-    let temp = crate::output::temp_path(out);
+    let temp = crate::io::temp_path(out);
     let temp = temp.with_extension(k);
     let result = if k == "png" {
         let root = BitMapBackend::new(&temp, size).into_drawing_area();

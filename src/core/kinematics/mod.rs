@@ -20,7 +20,7 @@
 //! where WGSL's `sin`/`cos` are specified). All derivatives are analytic, never finite
 //! differences (the added-mass force needs φ̈ and α̈).
 //!
-//! # Families (`kinematics.family`, an index into [`crate::params::FAMILIES`])
+//! # Families (`kinematics.family`, an index into [`crate::core::params::FAMILIES`])
 //!
 //! The deviation of every flapping family ("deviation as sinusoid") is
 //! θ = (Θ/2) cos(4πτ + β) + Θ0 + k_G (φ − φ0), with Θ = `deviation_amplitude_deg` (peak to
@@ -67,13 +67,13 @@
 //! way the WGSL kernel writes them (`Jet` is the kernel's `vec3<f32>` of value, first and second
 //! time derivative; the small-argument branches are `select`s).
 
-use crate::params::{check, Params, Slot};
-use crate::real::{asin, cos_cyc, rad, sin_cyc, Real};
+use crate::core::params::{check, Params, Slot};
+use crate::core::real::{asin, cos_cyc, rad, sin_cyc, Real};
 use nalgebra::{DMatrix, SVD};
 use std::f64::consts::TAU;
 use std::path::Path;
 
-/// Family index of `sinusoid` in [`crate::params::FAMILIES`] (the kernel's `FAMILY_SINUSOID`).
+/// Family index of `sinusoid` in [`crate::core::params::FAMILIES`] (the kernel's `FAMILY_SINUSOID`).
 pub const FAMILY_SINUSOID: usize = 0;
 /// Family index of `berman-wang`.
 pub const FAMILY_BERMAN_WANG: usize = 1;
@@ -695,7 +695,7 @@ pub fn ch10_preset(name: &str) -> Result<Vec<(Slot, f64)>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::FAMILIES;
+    use crate::core::params::FAMILIES;
 
     /// A small fixed-seed generator (PCG-style LCG).
     struct Lcg(u64);

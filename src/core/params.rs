@@ -5,7 +5,7 @@
 //! as `const S_…`). Categorical options (coefficient sets, families, torque model) are slots
 //! holding small integers, so they can be swept like any other parameter.
 
-use crate::real::Real;
+use crate::core::real::Real;
 use std::ops::{Index, IndexMut};
 
 /// What values a slot accepts.

@@ -7,8 +7,8 @@
 //! fit the adapter's binding size and workgroup-count limits; every wait on the device has a
 //! timeout, and a lost device, a failed pipeline or a timeout is an error naming the chunk.
 
-use crate::model::QUANTITIES;
-use crate::params::{Params, Slot, N_SLOTS};
+use super::row_width;
+use crate::core::params::{Params, Slot, N_SLOTS};
 use crate::spec::{Sampling, Spec};
 use bytemuck::{Pod, Zeroable};
 use std::sync::{Arc, Mutex};
@@ -16,9 +16,9 @@ use std::time::Duration;
 
 /// The kernel source (all of `shaders/`, concatenated in order).
 pub const SHADER: &str = concat!(
-    include_str!("../shaders/common.wgsl"),
-    include_str!("../shaders/kinematics.wgsl"),
-    include_str!("../shaders/model.wgsl")
+    include_str!("../../shaders/common.wgsl"),
+    include_str!("../../shaders/kinematics.wgsl"),
+    include_str!("../../shaders/model.wgsl")
 );
 
 /// Most element evaluations (rows × time samples × blade elements × 2 wings) behind one wait on
@@ -88,11 +88,6 @@ pub struct ElementGpu {
     pub w_hat: f32,
     pub c_hat: f32,
     pub x0_hat: f32,
-}
-
-/// Columns of a sweep row: the axes, then [`QUANTITIES`], then `valid`.
-pub fn row_width(n_axes: usize) -> usize {
-    n_axes + QUANTITIES.len() + 1
 }
 
 /// Which wgpu backend to ask for.
@@ -505,11 +500,11 @@ impl Gpu {
             ));
         }
         if matches!(spec.sampling, Sampling::Sobol { .. })
-            && spec.axes.len() > crate::sobol::MAX_DIMS
+            && spec.axes.len() > crate::sampling::sobol::MAX_DIMS
         {
             return Err(format!(
                 "sampling.mode = \"sobol\" takes at most {} axes (its direction numbers); this spec has {}: use mode = \"random\"",
-                crate::sobol::MAX_DIMS,
+                crate::sampling::sobol::MAX_DIMS,
                 spec.axes.len()
             ));
         }
@@ -552,7 +547,7 @@ impl Gpu {
         let n_elements = elements.len();
         // The span moments of the exact collapse (model::span_moments, f64 → f32), read by the
         // kernel's `span_moments()` from the two entries after the elements.
-        let m = crate::model::span_moments(&spec_elements).unwrap_or_default();
+        let m = crate::core::model::span_moments(&spec_elements).unwrap_or_default();
         elements.push(ElementGpu {
             r_hat: m.c_r2 as f32,
             w_hat: m.c_r3 as f32,
@@ -564,7 +559,7 @@ impl Gpu {
             ..Default::default()
         });
         let fourier = fourier_flat(&spec.fourier);
-        let sobol: Vec<u32> = crate::sobol::direction_numbers()
+        let sobol: Vec<u32> = crate::sampling::sobol::direction_numbers()
             .iter()
             .flatten()
             .copied()
@@ -747,7 +742,7 @@ impl Gpu {
                 u.seed_hi = (seed >> 32) as u32;
                 if u.sampling == 2 {
                     for j in 0..prep.n_axes {
-                        u.start_digits[j] = crate::sobol::shift(seed, j);
+                        u.start_digits[j] = crate::sampling::sobol::shift(seed, j);
                     }
                 }
             }
@@ -975,7 +970,7 @@ impl InFlight {
 }
 
 /// The Fourier coefficients as the kernel reads them: per angle (φ, θ, ψ) a0, a[8], b[8].
-pub fn fourier_flat(f: &crate::kinematics::Fourier<f64>) -> Vec<f32> {
+pub fn fourier_flat(f: &crate::core::kinematics::Fourier<f64>) -> Vec<f32> {
     let mut out = Vec::with_capacity(51);
     for s in [&f.phi, &f.theta, &f.psi] {
         out.push(s.a0 as f32);

@@ -26,12 +26,14 @@
 //! quantities: there the two f32 paths each stay within the bound but can sit on opposite
 //! sides of the reference, hundreds of ULP of S apart (tests/gpu_parity.rs states the bounds).
 
-use crate::gpu::{self, row_width};
-use crate::model::{self, Scales, QUANTITIES};
-use crate::params::{check, Params, Slot};
-use crate::spec::{unit_hash, Spec};
-use crate::sweep::Engine;
-use crate::wing::Element;
+use crate::backend::gpu;
+use crate::backend::row_width;
+use crate::backend::Engine;
+use crate::core::model::{self, Scales, QUANTITIES};
+use crate::core::params::{check, Params, Slot};
+use crate::core::wing::Element;
+use crate::sampling::pcg::unit_hash;
+use crate::spec::Spec;
 use std::fmt::Write as _;
 
 const U: f64 = 1.0 / 16_777_216.0; // 2⁻²⁴
@@ -304,7 +306,7 @@ pub fn choose(spec: &Spec, sample: Option<u64>, seed: u64) -> Vec<(String, Param
                 }
                 p[*slot] = v;
             }
-            if ok && crate::kinematics::validate(&p).is_ok() {
+            if ok && crate::core::kinematics::validate(&p).is_ok() {
                 out.push((format!("{label}, #{base}"), p));
             }
         }
@@ -317,7 +319,7 @@ fn rounded(p: &Params<f64>) -> Params<f64> {
     p.cast::<f32>().cast::<f64>()
 }
 
-fn arr12<T: crate::real::Real>(s: &model::Summary<T>) -> [f64; 12] {
+fn arr12<T: crate::core::real::Real>(s: &model::Summary<T>) -> [f64; 12] {
     s.to_array().map(|v| v.f64())
 }
 
@@ -350,7 +352,7 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
             out
         }
         // The CPU backend is the fast path (src/fastpath.rs), the code `--backend cpu` runs.
-        Engine::Cpu => crate::fastpath::evaluate_params(spec, &elements, &f32_params)
+        Engine::Cpu => crate::backend::fastpath::evaluate_params(spec, &elements, &f32_params)
             .iter()
             .map(|s| {
                 let q = arr12(s);

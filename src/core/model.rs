@@ -31,10 +31,10 @@
 //!   exactly zero; α̈ is the spanwise angular acceleration of the wing (equal to α̈ for the
 //!   2-D case SD02 wrote).
 
-use crate::kinematics::{self, Angles, Fourier};
-use crate::params::{Params, Slot};
-use crate::real::{atan2_pos, cos_cyc, cos_rad, rad, sin_cyc, sin_rad, Real, Vec3};
-use crate::wing::Element;
+use crate::core::kinematics::{self, Angles, Fourier};
+use crate::core::params::{Params, Slot};
+use crate::core::real::{atan2_pos, cos_cyc, cos_rad, rad, sin_cyc, sin_rad, Real, Vec3};
+use crate::core::wing::Element;
 
 /// Translational coefficient sets (`params::TRANSLATIONAL`).
 pub const TRANS_DICKINSON1999: usize = 0;

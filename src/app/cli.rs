@@ -1,14 +1,14 @@
 //! The subcommands behind `src/main.rs`.
 
-use crate::gpu::{self, Api};
-use crate::model::{self, Consts};
-use crate::output::{self, Dtype, TableWriter};
-use crate::params::Slot;
-use crate::real::Vec3;
+use crate::backend::gpu::{self, Api};
+use crate::backend::validate;
+use crate::backend::{BackendKind, Engine};
+use crate::core::model;
+use crate::core::trace::TRACE_COLUMNS;
+use crate::core::wing::Wing;
+use crate::io::{self, Dtype, TableWriter};
 use crate::spec::Spec;
-use crate::sweep::{self, BackendKind, Engine, OnDeviceError};
-use crate::validate;
-use crate::wing::Wing;
+use crate::sweep::{self, OnDeviceError};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -80,91 +80,6 @@ pub struct TraceArgs {
     pub force: bool,
 }
 
-/// Columns of a trace: (name, unit).
-pub const TRACE_COLUMNS: &[(&str, &str)] = &[
-    ("t", "s"),
-    ("phase", "cycle"),
-    ("phi", "deg"),
-    ("theta", "deg"),
-    ("psi", "deg"),
-    ("alpha_r2", "deg"),
-    ("speed_r2", "m/s"),
-    ("trans_x", "N"),
-    ("trans_y", "N"),
-    ("trans_z", "N"),
-    ("rot_x", "N"),
-    ("rot_y", "N"),
-    ("rot_z", "N"),
-    ("added_x", "N"),
-    ("added_y", "N"),
-    ("added_z", "N"),
-    ("force_x", "N"),
-    ("force_y", "N"),
-    ("force_z", "N"),
-    ("torque_x", "N m"),
-    ("torque_y", "N m"),
-    ("torque_z", "N m"),
-    ("power", "W"),
-    ("force_xb", "N"),
-    ("force_zb", "N"),
-];
-
-/// The time series of one combination: one row per sample, [`TRACE_COLUMNS`].
-pub fn trace_rows(spec: &Spec, index: u64) -> Vec<[f64; 25]> {
-    let p = spec.params(index);
-    let k = Consts::new(&p);
-    let elements = spec.elements();
-    let period = crate::kinematics::period(&p);
-    let r2 = spec.wing.morphology().r2_hat * p[Slot::WingLength];
-    let chi = p[Slot::BodyAngle].to_radians();
-    (0..spec.time_samples)
-        .map(|i| {
-            let t = model::sample_time(period, i, spec.time_samples);
-            let (a, w) = model::instant(&p, &k, &spec.fourier, &elements, t);
-            // Angle of attack and speed of the right wing at r̂2 (folded into [0°, 90°]).
-            let pose = model::pose(&a);
-            let s = model::section(&pose, k.hinge, k.body_velocity, k.body_rate);
-            let (aa, bb) = (s.a0 + r2 * s.a1, s.b0 + r2 * s.b1);
-            let sum = |f: fn(&model::WingInstant<f64>) -> Vec3<f64>| f(&w[0]) + f(&w[1]);
-            let (tr, ro, ad, fo, to) = (
-                sum(|x| x.trans),
-                sum(|x| x.rot),
-                sum(|x| x.added),
-                sum(|x| x.force),
-                sum(|x| x.torque),
-            );
-            [
-                t,
-                t * p[Slot::Frequency],
-                a.phi.to_degrees(),
-                a.theta.to_degrees(),
-                a.psi.to_degrees(),
-                aa.abs().atan2(bb.abs()).to_degrees(),
-                (aa * aa + bb * bb).sqrt(),
-                tr.x,
-                tr.y,
-                tr.z,
-                ro.x,
-                ro.y,
-                ro.z,
-                ad.x,
-                ad.y,
-                ad.z,
-                fo.x,
-                fo.y,
-                fo.z,
-                to.x,
-                to.y,
-                to.z,
-                w[0].power + w[1].power,
-                // Body frame: x_b pitched up by χ0 from x_s (as in model::Summary).
-                fo.x * chi.cos() + fo.z * chi.sin(),
-                -fo.x * chi.sin() + fo.z * chi.cos(),
-            ]
-        })
-        .collect()
-}
-
 pub fn trace(a: TraceArgs) -> Result<(), String> {
     let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
     let n = spec.combinations();
@@ -181,14 +96,14 @@ pub fn trace(a: TraceArgs) -> Result<(), String> {
         }
         None => 0,
     };
-    if !output::is_special(&a.out) && output::Format::from_path(&a.out)? != output::Format::Csv {
+    if !io::is_special(&a.out) && io::Format::from_path(&a.out)? != io::Format::Csv {
         return Err(format!(
             "--out {}: a trace is written as CSV; name it .csv",
             a.out.display()
         ));
     }
-    output::check_target(&a.out, a.force)?;
-    let rows = trace_rows(&spec, index);
+    io::check_target(&a.out, a.force)?;
+    let rows = crate::backend::reference::trace(&spec, index);
     let names: Vec<String> = TRACE_COLUMNS.iter().map(|c| c.0.to_string()).collect();
     let units: Vec<String> = TRACE_COLUMNS.iter().map(|c| c.1.to_string()).collect();
     let io_err = |e: std::io::Error| {
@@ -203,7 +118,7 @@ pub fn trace(a: TraceArgs) -> Result<(), String> {
     };
     let mut w = TableWriter::create_as(
         &a.out,
-        output::Format::Csv,
+        io::Format::Csv,
         &names,
         &units,
         rows.len() as u64,
@@ -231,7 +146,7 @@ pub fn trace(a: TraceArgs) -> Result<(), String> {
         "wrote {} samples to {} (sidecar {})",
         rows.len(),
         a.out.display(),
-        output::sidecar_path(&a.out).display()
+        io::sidecar_path(&a.out).display()
     );
     println!("stroke averages (both wings):");
     for ((name, unit, _), v) in model::QUANTITIES.iter().zip(s.to_array()) {
@@ -291,7 +206,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), String> {
         None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
     };
     let out = a.out.clone().unwrap_or(default_out);
-    output::Format::from_path(&out)?;
+    io::Format::from_path(&out)?;
     let n = spec.combinations();
     if n > a.max_combinations {
         return Err(format!(
@@ -301,7 +216,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), String> {
         ));
     }
     if !a.resume {
-        output::check_target(&out, a.force)?;
+        io::check_target(&out, a.force)?;
     }
     if a.chunk_rows == Some(0) {
         return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());

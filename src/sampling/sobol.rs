@@ -60,8 +60,8 @@ pub fn shift(seed: u64, dim: usize) -> u32 {
     if seed == 0 {
         0
     } else {
-        crate::spec::pcg(
-            crate::spec::pcg(seed as u32 ^ crate::spec::pcg((seed >> 32) as u32)) ^ dim as u32,
+        super::pcg::pcg(
+            super::pcg::pcg(seed as u32 ^ super::pcg::pcg((seed >> 32) as u32)) ^ dim as u32,
         )
     }
 }

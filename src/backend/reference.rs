@@ -1,0 +1,52 @@
+//! The f64 reference path (and its f32 mirror, the kernel's twin on the CPU): one combination at
+//! a time through [`crate::core::model::evaluate`], rows in parallel on all cores.
+
+use super::row_width;
+use crate::core::model;
+use crate::core::params::Params;
+use crate::core::real::Real;
+use crate::core::trace::{self, TRACE_COLUMNS};
+use crate::core::wing::Element;
+use crate::spec::Spec;
+use rayon::prelude::*;
+
+/// One combination's output row in precision `T`: the axis values, the quantities, `valid`.
+/// Invalid (non-finite) results are written as zeros with `valid` = 0, as the kernel does.
+pub fn row<T: Real>(spec: &Spec, p: &Params<f64>, elements: &[Element], out: &mut [T]) {
+    let pt: Params<T> = p.cast();
+    let fourier = spec.fourier.cast::<T>();
+    let (summary, _) = model::evaluate(&pt, &fourier, elements, spec.time_samples);
+    let q = summary.to_array();
+    let n = spec.axes.len();
+    for (j, a) in spec.axes.iter().enumerate() {
+        out[j] = pt[a.slot];
+    }
+    let valid = q.iter().all(|v| v.is_finite());
+    for (i, v) in q.iter().enumerate() {
+        out[n + i] = if valid { *v } else { T::zero() };
+    }
+    out[n + q.len()] = if valid { T::one() } else { T::zero() };
+}
+
+/// Rows `start .. start + count` on the CPU (f32 mirror or f64 reference), all cores.
+pub fn cpu_rows<T: Real>(spec: &Spec, elements: &[Element], start: u64, count: u64) -> Vec<T> {
+    let width = row_width(spec.axes.len());
+    let mut out = vec![T::zero(); count as usize * width];
+    out.par_chunks_mut(width).enumerate().for_each(|(i, r)| {
+        let p = spec.params(start + i as u64);
+        row(spec, &p, elements, r);
+    });
+    out
+}
+
+/// The time series of combination `index` of a spec ([`trace::rows`]).
+pub fn trace(spec: &Spec, index: u64) -> Vec<[f64; TRACE_COLUMNS.len()]> {
+    let p = spec.params(index);
+    trace::rows(
+        &p,
+        &spec.fourier,
+        &spec.elements(),
+        spec.wing.morphology().r2_hat,
+        spec.time_samples,
+    )
+}

@@ -1,0 +1,62 @@
+//! What a sweep visits: its axes, and how they are sampled (a grid, a random sample, or a
+//! scrambled Sobol' sequence). The counter-based hash ([`pcg`]) and the Sobol' generator
+//! ([`sobol`]) let any backend decode a combination from its index alone.
+
+pub mod pcg;
+pub mod sobol;
+
+use crate::core::params::Slot;
+
+/// How the combinations are chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Sampling {
+    /// The Cartesian product of the axes, the last axis varying fastest.
+    Grid,
+    /// `count` points, each axis drawn independently and uniformly (log-uniformly for log axes)
+    /// over its range from a counter-based hash of (seed, index, axis): decodable anywhere.
+    Random { count: u64, seed: u64 },
+    /// `count` points of the Sobol' sequence (Joe–Kuo direction numbers), scrambled by a
+    /// random digital shift from the seed.
+    Sobol { count: u64, seed: u64 },
+}
+
+/// One swept parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    pub slot: Slot,
+    /// The grid values (for list axes: the listed values; categorical: option indices).
+    pub values: Vec<f64>,
+    pub log: bool,
+    /// True for `{ from, to, … }` axes: random and Sobol sampling draw from the range.
+    pub continuous: bool,
+}
+
+impl Axis {
+    pub fn name(&self) -> &'static str {
+        self.slot.info().name
+    }
+    pub(crate) fn lo(&self) -> f64 {
+        self.values[0]
+    }
+    pub(crate) fn hi(&self) -> f64 {
+        *self.values.last().unwrap()
+    }
+}
+
+impl Axis {
+    /// Maps a uniform u ∈ [0, 1) onto the axis: over the range for `{from, to}` axes (in the log
+    /// for log axes), else to one of the listed values.
+    pub fn sample(&self, u: f64) -> f64 {
+        if self.continuous {
+            let (lo, hi) = (self.lo(), self.hi());
+            if self.log {
+                (lo.ln() + (hi.ln() - lo.ln()) * u).exp()
+            } else {
+                lo + (hi - lo) * u
+            }
+        } else {
+            let i = ((u * self.values.len() as f64) as usize).min(self.values.len() - 1);
+            self.values[i]
+        }
+    }
+}
