@@ -1,4 +1,4 @@
-//! Cheng et al. 2010 (CH10, `shared/seeds/002_…`): flapping counter-torque (FCT) and the
+//! Cheng et al. 2010 (CH10, J. Exp. Biol. 213, 602–612): flapping counter-torque (FCT) and the
 //! damping coefficients of Table 2, with CH10's simulation set-up:
 //!
 //! * Drosophila wing (`Wing::preset("drosophila")`: R = 2.5 mm, c̄ = R/3.75, Beta planform
@@ -34,8 +34,8 @@ const AXES: [Slot; 3] = [Slot::BodyRollRate, Slot::BodyPitchRate, Slot::BodyYawR
 const AXIS_NAMES: [&str; 3] = ["xs", "ys", "zs"];
 const RATES: [f64; 3] = [2000.0, 1000.0, 2000.0];
 
-/// CH10 Table 2 (10⁻¹² N m s), the paper's numbers (`shared/data/cheng2010_table2_damping.csv`
-/// holds the same), in its column order: roll rotation C_xs−xs, C_ys−xs, C_zs−xs; pitch rotation
+/// CH10 Table 2 (10⁻¹² N m s), the paper's numbers ([`common::CH10_TABLE2_CSV`] holds the
+/// same), in its column order: roll rotation C_xs−xs, C_ys−xs, C_zs−xs; pitch rotation
 /// C_xs−ys, C_ys−ys, C_zs−ys; yaw rotation C_xs−zs, C_ys−zs, C_zs−zs.
 const TABLE2: [[f64; 9]; 7] = [
     [18.33, 0.0, 0.0, 0.0, 6.42, 0.0, 0.0, 0.0, 26.84],
@@ -87,16 +87,63 @@ fn coefficients(set: &str, j: usize, rate: f64, el: &[Element]) -> [f64; 3] {
     tau.map(|t| -t / omega * 1e12)
 }
 
-/// The rows of Table 2 in `shared/data` are the paper's, as used here.
+/// CH10 Table 2 as data (`results/cheng2010-damping/cheng2010_table2_damping.csv`, the table
+/// `flapsweep reproduce` reads): its rows are the constants these tests use.
 #[test]
-fn ch10_table2_constants_match_shared_data() {
-    let text = common::data_file("cheng2010_table2_damping.csv").expect("shared/data/cheng2010_table2_damping.csv (beside the repository, as in CI) is needed for this check");
-    let rows = common::csv_rows(&text);
+fn ch10_table2_constants_match_the_paper_table() {
+    let rows = common::csv_rows(common::CH10_TABLE2_CSV);
     assert_eq!(rows.len(), TABLE2.len());
     for ((row, want), set) in rows.iter().zip(TABLE2).zip(SETS) {
         assert_eq!(row[0], set);
         let got: Vec<f64> = row[1..].iter().map(|f| f.parse().unwrap()).collect();
         assert_eq!(got, want.to_vec());
+    }
+}
+
+/// CH10 Table 1 as data (`results/cheng2010-damping/cheng2010_table1_kinematics.csv`): the
+/// stroke amplitude Φ, deviation amplitude Θ, timing β and offset Θ0 of sets A–G are those of
+/// `kinematics::ch10_preset`. Set G leaves the deviation cells empty: its deviation is linear in
+/// the stroke position, 30° at the reversals (CH10 Fig. 2G), i.e. k_G·Φ/2 = 30° with Θ = 0.
+#[test]
+fn ch10_table1_matches_the_presets() {
+    let text = common::CH10_TABLE1_CSV;
+    let rows = common::csv_rows(text);
+    let columns = [
+        ("stroke_amplitude_deg", Slot::StrokeAmplitude),
+        ("deviation_amplitude_deg", Slot::DeviationAmplitude),
+        ("deviation_phase_deg", Slot::DeviationPhase),
+        ("deviation_offset_deg", Slot::DeviationOffset),
+    ]
+    .map(|(name, slot)| (common::csv_column(text, name), slot));
+    let set_column = common::csv_column(text, "set");
+    assert_eq!(rows.len(), SETS.len());
+    for (row, set) in rows.iter().zip(SETS) {
+        assert_eq!(row[set_column], set);
+        let preset: Vec<(Slot, f64)> = ch10_preset(set).unwrap();
+        let value = |slot: Slot| {
+            preset
+                .iter()
+                .find(|(s, _)| *s == slot)
+                .unwrap_or_else(|| panic!("set {set}: the preset lacks {slot:?}"))
+                .1
+        };
+        for &(i, slot) in &columns {
+            if row[i].is_empty() {
+                continue;
+            }
+            let want: f64 = row[i].parse().unwrap();
+            assert_eq!(value(slot), want, "set {set}, {slot:?}");
+        }
+        if row[columns[1].0].is_empty() {
+            assert_eq!(value(Slot::DeviationAmplitude), 0.0, "set {set}");
+            let at_reversal = value(Slot::DeviationSlope) * value(Slot::StrokeAmplitude) / 2.0;
+            assert!(
+                (at_reversal - 30.0).abs() < 1e-12,
+                "set {set}: {at_reversal}°"
+            );
+        } else {
+            assert_eq!(value(Slot::DeviationSlope), 0.0, "set {set}");
+        }
     }
 }
 

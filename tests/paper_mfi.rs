@@ -1,4 +1,5 @@
-//! MFI force-map paper (MFI, `shared/seeds/001_…`): the wing of MFI eq. 9 through the public
+//! MFI force-map paper (MFI, *Wing force map characterization and simulation for the
+//! Micromechanical Flying Insect*): the wing of MFI eq. 9 through the public
 //! `Wing::preset("mfi")`, the integrated blade-element forces of MFI eq. 5–7 for a wing whose
 //! elements see U = φ̇_f r, and the ideal two-actuator drive of MFI §III-C.
 //!
@@ -23,8 +24,8 @@ fn mfi() -> Wing {
     Wing::preset("mfi").unwrap()
 }
 
-/// MFI eq. 9 (with the sign fix of MODEL.md §6), integrated here by Simpson's rule on each of
-/// its two linear segments (exact for the cubic integrands used below): ∫ f(r, c(r)) dr in m.
+/// MFI eq. 9 (with the sign fix of docs/MODEL.md §14), integrated here by Simpson's rule on each
+/// of its two linear segments (exact for the cubic integrands used below): ∫ f(r, c(r)) dr in m.
 fn mfi_integral(f: impl Fn(f64, f64) -> f64) -> f64 {
     let chord = |r: f64| {
         if r < 8.0 * MM {
@@ -61,7 +62,7 @@ fn pure_stroke() -> Params<f64> {
     p
 }
 
-/// The translational coefficients as MODEL.md §3 states them (α in degrees inside the
+/// The translational coefficients as docs/MODEL.md §6 states them (α in degrees inside the
 /// Dickinson fit): (C_L, C_D) at α in radians, for sets 0 dickinson1999, 1 whitney-wood2010,
 /// 2 wang2004.
 fn coefficients(set: usize, alpha: f64) -> (f64, f64) {

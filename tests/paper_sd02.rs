@@ -1,4 +1,4 @@
-//! Sane & Dickinson 2002 (SD02, `shared/seeds/000_…`): the constant-rotation trials of the
+//! Sane & Dickinson 2002 (SD02, J. Exp. Biol. 205, 1087–1096): the constant-rotation trials of the
 //! Robofly wing and the inversion SD02 used to measure rotational coefficients (eq. 7, eq. 12),
 //! run on the model's own forces.
 //!
@@ -39,7 +39,7 @@ const OMEGA_STEP: f64 = 0.0846;
 const SAMPLES: usize = 64;
 const ELEMENTS: usize = 64;
 
-/// SD02 Table 1 (the paper's numbers; `shared/data/sd2002_table1.csv` holds the same): ω (rad/s),
+/// SD02 Table 1 (the paper's numbers; [`common::SD02_TABLE1_CSV`] holds the same): ω (rad/s),
 /// ω̂, slope, x̂0-intercept, C_rot-intercept and r² of the regressions of C_rot,exp on x̂0.
 const TABLE1: [[f64; 6]; 11] = [
     [0.677, 0.166, -1.21, 0.57, 0.69, 0.80],
@@ -169,18 +169,26 @@ fn regression(omega: f64, el: &[Element]) -> (f64, f64, f64) {
     linear_fit(&xs, &cs)
 }
 
-/// The rows of Table 1 in `shared/data/sd2002_table1.csv` are the paper's (when the checkout has
-/// the data folder); the constants above are what the tests use.
+/// SD02 Table 1 as data (`results/sd2002-rotational-coefficient/sd2002_table1.csv`, the table
+/// `flapsweep reproduce` reads): its rows are the constants these tests use, and the columns ω̂,
+/// slope and C_rot-intercept are the model's `SD02_TABLE1` (the `sd2002-measured` lines).
 #[test]
-fn sd02_table1_constants_match_shared_data() {
-    let text = common::data_file("sd2002_table1.csv").expect(
-        "shared/data/sd2002_table1.csv (beside the repository, as in CI) is needed for this check",
-    );
-    let rows = common::csv_rows(&text);
+fn sd02_table1_constants_match_the_paper_table() {
+    let text = common::SD02_TABLE1_CSV;
+    let rows = common::csv_rows(text);
     assert_eq!(rows.len(), TABLE1.len());
+    assert_eq!(rows.len(), model::SD02_TABLE1.len());
     for (row, want) in rows.iter().zip(TABLE1) {
         let got: Vec<f64> = row.iter().map(|f| f.parse().unwrap()).collect();
         assert_eq!(got, want.to_vec());
+    }
+    let columns = ["omega_hat", "slope", "crot_intercept"].map(|c| common::csv_column(text, c));
+    for (row, model_row) in rows.iter().zip(model::SD02_TABLE1) {
+        let got = columns.map(|i| row[i].parse::<f64>().unwrap());
+        assert_eq!(
+            got, model_row,
+            "model::SD02_TABLE1 against the table's row {row:?}"
+        );
     }
 }
 
@@ -359,7 +367,7 @@ fn sd02_table1_between_rows_at_grid_omegas() {
     }
 }
 
-/// SD02 revised model (Results, "Rotational coefficients", and MODEL.md §3): the constant
+/// SD02 revised model (Results, "Rotational coefficients", and docs/MODEL.md §7): the constant
 /// C_rot = 1.55 is Table 1's line at ω̂ = 0.374 evaluated at x̂0 = 0.25,
 /// −3.51·0.25 + 2.43 = 1.5525, which SD02 prints as 1.55. The sd2002-measured model inverted at
 /// that trial gives 1.5525 to round-off (1e-9), and rotational = constant (1.55) gives 1.55.
@@ -384,10 +392,9 @@ fn sd02_revised_model_constant_1_55() {
     }
 }
 
-/// SD02 Table 1 outside its range (MODEL.md §3: "say what happens outside that range"): below
-/// ω̂ = 0.166 (ω < 0.677 rad/s; SD02 ignores ω̂ < 0.123, where C_rot,exp "tends towards
-/// infinity") and above ω̂ = 0.374 the model holds the first and the last row's line: the
-/// inverted coefficients at every axis equal that row's slope·x̂0 + intercept to round-off
+/// SD02 Table 1 outside its range (docs/MODEL.md §7): below ω̂ = 0.166 (ω < 0.677 rad/s; SD02
+/// ignores ω̂ < 0.123, where C_rot,exp "tends towards infinity") and above ω̂ = 0.374 the model
+/// holds the first and the last row's line: the inverted coefficients at every axis equal that row's slope·x̂0 + intercept to round-off
 /// (1e-9). Checked at the grid's ω below the Table (k = 1..7, ω̂ = 0.021…0.146), at k = 18
 /// (ω̂ = 0.3751) and at ω = 2 and 3 rad/s (ω̂ = 0.49, 0.74).
 #[test]

@@ -46,7 +46,7 @@ pub const ROT_CONSTANT: usize = 1;
 pub const ROT_MEASURED: usize = 2;
 
 /// SD02 Table 1: ω̂, slope and C_rot-intercept of the C_rot,exp-against-x̂0 regressions.
-/// (`shared/data/sd2002_table1.csv`; the kernel holds the same numbers.)
+/// (`results/sd2002-rotational-coefficient/sd2002_table1.csv`; the kernel holds the same.)
 pub const SD02_TABLE1: [[f64; 3]; 11] = [
     [0.166, -1.21, 0.69],
     [0.187, -1.35, 0.75],

@@ -1,6 +1,6 @@
 //! Wing geometry: planforms, morphology and blade-element quadrature.
 //!
-//! Conventions (MODEL.md §1):
+//! Conventions (docs/MODEL.md §3):
 //! - the spanwise coordinate `r` is measured from the flapping axis (the hinge), in metres;
 //! - the leading edge is the straight line `y = 0` along the span and the chord extends to
 //!   `y = −c(r)`, so the trailing edge is at negative `y`;
@@ -199,7 +199,7 @@ impl Wing {
     ///   2R/c̄ = 7.46, "7.5" in SD02), a scaled Drosophila planform. SD02 does not give r̂1, r̂2:
     ///   the Beta planform with r̂1 = 0.49, r̂2 = 0.55 is our choice for a Drosophila-like wing
     ///   (r̂2 from Ellington's 1984 correlation r̂2 ≈ 0.929 r̂1^0.732 = 0.551). No root offset.
-    /// - `mfi` — MFI eq. 9 with the sign fix of MODEL.md §6: c = 0.4 r + 0.8 mm for
+    /// - `mfi` — MFI eq. 9 with the sign fix of docs/MODEL.md §14: c = 0.4 r + 0.8 mm for
     ///   3 ≤ r < 8 mm and c = −(4/3) r + 44/3 mm for 8 ≤ r ≤ 11 mm, i.e. knots
     ///   (3, 2), (8, 4), (11, 0) mm; R = 11 mm, root offset 3 mm, S = 21 mm².
     /// - `drosophila` — R = 2.5 mm (Drosophila melanogaster wing length as used for the Robofly

@@ -1,13 +1,12 @@
 //! Helpers shared by the physics validation tests (`paper_*.rs`, `properties.rs`).
 //!
 //! Nothing here computes a model output: these are fits, tolerances, table printing and the
-//! reading of the papers' tables from `shared/data/*.csv`.
+//! papers' tables as the repository holds them (the CSV files `flapsweep reproduce` also reads).
 
 #![allow(dead_code)]
 
 use flapsweep::core::params::{Params, Slot};
 use flapsweep::core::wing::Wing;
-use std::path::PathBuf;
 
 /// |a − b| / |b| (|a − b| when b = 0).
 pub fn rel(a: f64, b: f64) -> f64 {
@@ -55,16 +54,40 @@ pub fn params_for(wing: &Wing) -> Params<f64> {
     p
 }
 
-/// A data table of the papers (`shared/data/<name>`), if this checkout has it: beside the
-/// repository (`../shared`) or inside it (`shared/`).
-pub fn data_file(name: &str) -> Option<String> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    [
-        root.join("shared/data").join(name),
-        root.join("../shared/data").join(name),
-    ]
-    .iter()
-    .find_map(|p| std::fs::read_to_string(p).ok())
+/// SD02 Table 1 as committed (`results/sd2002-rotational-coefficient/sd2002_table1.csv`).
+pub const SD02_TABLE1_CSV: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/results/sd2002-rotational-coefficient/sd2002_table1.csv"
+));
+
+/// CH10 Table 1 as committed (`results/cheng2010-damping/cheng2010_table1_kinematics.csv`).
+pub const CH10_TABLE1_CSV: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/results/cheng2010-damping/cheng2010_table1_kinematics.csv"
+));
+
+/// CH10 Table 2 as committed (`results/cheng2010-damping/cheng2010_table2_damping.csv`).
+pub const CH10_TABLE2_CSV: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/results/cheng2010-damping/cheng2010_table2_damping.csv"
+));
+
+/// The header line of a CSV table (the first line that is not a comment `#`), split at commas.
+pub fn csv_header(text: &str) -> Vec<String> {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| l.split(',').map(|f| f.trim().to_string()).collect())
+        .unwrap_or_default()
+}
+
+/// The index of column `name` in a CSV table's header (panics naming the column if absent).
+pub fn csv_column(text: &str, name: &str) -> usize {
+    let header = csv_header(text);
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column `{name}` in the header {header:?}"))
 }
 
 /// Rows of a CSV table without comment lines (`#`) and without the header line.

@@ -1,5 +1,5 @@
 //! Wing kinematics: the stroke, deviation and rotation angles of the right wing and their first
-//! and second time derivatives, for every kinematics family (MODEL.md §2).
+//! and second time derivatives, for every kinematics family (docs/MODEL.md §4).
 //!
 //! # Conventions
 //!

@@ -1,0 +1,201 @@
+//! The repository stands alone: no source, test, benchmark, shader, example or document names a
+//! path into a folder beside the checkout; every `docs/MODEL.md §N` citation names a section
+//! that exists; every file `docs/ARCHITECTURE.md` names exists. (`.ci/run` runs the suite in a
+//! fresh clone with nothing beside it, which catches a file that is only read, not named.)
+
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The folders and files whose text is checked.
+const SCANNED_DIRS: &[&str] = &[
+    ".ci", "benches", "docs", "examples", "shaders", "src", "tests",
+];
+const SCANNED_FILES: &[&str] = &["Cargo.toml", "README.md"];
+
+/// Paths into the data, papers and notes that sit beside the repository on the machine it was
+/// written on (split here so that this file does not name them itself).
+const OUTSIDE: [&str; 4] = [
+    concat!("..", "/shared"),
+    concat!("shared", "/data"),
+    concat!("shared", "/seeds"),
+    concat!("/work", "/shared"),
+];
+
+/// Every UTF-8 file under `dir`, recursively, sorted (binary files are skipped).
+fn text_files(dir: &Path, out: &mut Vec<(PathBuf, String)>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            text_files(&p, out);
+        } else if let Ok(text) = std::fs::read_to_string(&p) {
+            out.push((p, text));
+        }
+    }
+}
+
+/// The scanned files' texts with their paths relative to the repository.
+fn scanned(dirs: &[&str], files: &[&str]) -> Vec<(String, String)> {
+    let root = root();
+    let mut out = Vec::new();
+    for d in dirs {
+        text_files(&root.join(d), &mut out);
+    }
+    for f in files {
+        let p = root.join(f);
+        let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        out.push((p, text));
+    }
+    out.into_iter()
+        .map(|(p, t)| {
+            let rel = p.strip_prefix(&root).unwrap_or(&p).display().to_string();
+            (rel, t)
+        })
+        .collect()
+}
+
+#[test]
+fn no_path_leads_outside_the_repository() {
+    let files = scanned(SCANNED_DIRS, SCANNED_FILES);
+    assert!(
+        files.iter().any(|(p, _)| p.starts_with("src/")),
+        "no sources found"
+    );
+    let mut found = Vec::new();
+    for (path, text) in &files {
+        for (i, line) in text.lines().enumerate() {
+            if let Some(bad) = OUTSIDE.iter().find(|b| line.contains(*b)) {
+                found.push(format!("{path}:{}: `{bad}` in: {}", i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "paths outside the repository (a fresh clone has nothing beside it; commit what is \
+         needed, e.g. under results/ or tests/data/):\n{}",
+        found.join("\n")
+    );
+}
+
+/// The section numbers of `docs/MODEL.md` (headings `## N. Title`).
+fn model_sections() -> Vec<u32> {
+    let text = std::fs::read_to_string(root().join("docs/MODEL.md")).unwrap();
+    text.lines()
+        .filter_map(|l| l.strip_prefix("## "))
+        .filter_map(|h| h.split_once('.').and_then(|(n, _)| n.parse().ok()))
+        .collect()
+}
+
+#[test]
+fn model_md_citations_name_existing_sections() {
+    let sections = model_sections();
+    assert!(sections.len() >= 10, "docs/MODEL.md sections: {sections:?}");
+    let mut sorted = sections.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(
+        sorted, sections,
+        "docs/MODEL.md sections in order, once each"
+    );
+
+    // Split so that this line is no citation itself.
+    let cite = concat!("MODEL", ".md");
+    let mut found = Vec::new();
+    let mut cited = 0;
+    for (path, text) in scanned(SCANNED_DIRS, &[]) {
+        for (i, line) in text.lines().enumerate() {
+            for (at, _) in line.match_indices(cite) {
+                let before = &line[..at];
+                if !before.ends_with("docs/") {
+                    found.push(format!("{path}:{}: cite it as docs/{cite}", i + 1));
+                    continue;
+                }
+                let after = line[at + cite.len()..].trim_start_matches('`').trim_start();
+                let Some(num) = after.strip_prefix('§') else {
+                    continue;
+                };
+                let digits: String = num.chars().take_while(char::is_ascii_digit).collect();
+                if digits.is_empty() {
+                    continue; // `§N` as a placeholder
+                }
+                match digits.parse::<u32>() {
+                    Ok(n) if sections.contains(&n) => cited += 1,
+                    _ => found.push(format!(
+                        "{path}:{}: docs/{cite} §{digits} is not a section ({sections:?})",
+                        i + 1
+                    )),
+                }
+            }
+        }
+    }
+    assert!(found.is_empty(), "{}", found.join("\n"));
+    assert!(cited > 0, "no docs/{cite} §N citation found");
+}
+
+/// Paths `src/…`, `tests/…`, `shaders/…` named in `text`: runs of path characters starting at
+/// one of those folders (not inside a longer word), without a trailing full stop or comma.
+fn named_paths(text: &str) -> Vec<String> {
+    let is_path_char = |c: char| c.is_ascii_alphanumeric() || "_./<>-".contains(c);
+    let mut out = Vec::new();
+    for start in ["src/", "tests/", "shaders/"] {
+        for (at, _) in text.match_indices(start) {
+            let prev = text[..at].chars().next_back();
+            if prev.is_some_and(is_path_char) {
+                continue;
+            }
+            let path: String = text[at..]
+                .chars()
+                .take_while(|&c| is_path_char(c))
+                .collect();
+            out.push(path.trim_end_matches(['.', ',']).to_string());
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+#[test]
+fn architecture_names_existing_files() {
+    let text = std::fs::read_to_string(root().join("docs/ARCHITECTURE.md")).unwrap();
+    let paths = named_paths(&text);
+    assert!(
+        paths.iter().filter(|p| p.ends_with(".rs")).count() >= 10,
+        "{paths:?}"
+    );
+    let missing: Vec<&String> = paths
+        .iter()
+        .filter(|p| {
+            // A template such as `src/core/kinematics/<family>.rs`: its folder must exist.
+            let concrete = match p.find('<') {
+                Some(i) => &p[..i],
+                None => p.as_str(),
+            };
+            !root().join(concrete).exists()
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "docs/ARCHITECTURE.md names paths that do not exist: {missing:?}"
+    );
+}
+
+#[test]
+fn named_paths_reads_the_forms_the_page_uses() {
+    let text = "see `src/backend/mod.rs`, src/core/kinematics/<family>.rs. and mysrc/x.rs or \
+                shaders/model.wgsl";
+    assert_eq!(
+        named_paths(text),
+        [
+            "shaders/model.wgsl",
+            "src/backend/mod.rs",
+            "src/core/kinematics/<family>.rs"
+        ]
+    );
+}
