@@ -141,7 +141,7 @@ fn model_md_citations_name_existing_sections() {
 /// Paths `src/…`, `tests/…`, `shaders/…` named in `text`: runs of path characters starting at
 /// one of those folders (not inside a longer word), without a trailing full stop or comma.
 fn named_paths(text: &str) -> Vec<String> {
-    let is_path_char = |c: char| c.is_ascii_alphanumeric() || "_./<>-".contains(c);
+    let is_path_char = |c: char| c.is_ascii_alphanumeric() || "_./<>*-".contains(c);
     let mut out = Vec::new();
     for start in ["src/", "tests/", "shaders/"] {
         for (at, _) in text.match_indices(start) {
@@ -161,6 +161,32 @@ fn named_paths(text: &str) -> Vec<String> {
     out
 }
 
+/// Whether a named path exists. A template (`src/core/kinematics/<family>.rs`) needs its
+/// folder; a pattern with one `*` in the file name (`tests/paper_*.rs`) needs a match.
+fn path_exists(root: &Path, path: &str) -> bool {
+    if let Some(i) = path.find('<') {
+        let folder = &path[..path[..i].rfind('/').map_or(0, |j| j + 1)];
+        return root.join(folder).is_dir();
+    }
+    let Some(star) = path.find('*') else {
+        return root.join(path).exists();
+    };
+    let slash = path[..star].rfind('/').map_or(0, |j| j + 1);
+    let (folder, name) = (&path[..slash], &path[slash..]);
+    let Some((prefix, suffix)) = name.split_once('*') else {
+        return false;
+    };
+    if suffix.contains(['*', '/']) {
+        return false;
+    }
+    std::fs::read_dir(root.join(folder)).is_ok_and(|rd| {
+        rd.filter_map(Result::ok).any(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.len() >= prefix.len() + suffix.len() && n.starts_with(prefix) && n.ends_with(suffix)
+        })
+    })
+}
+
 #[test]
 fn architecture_names_existing_files() {
     let text = std::fs::read_to_string(root().join("docs/ARCHITECTURE.md")).unwrap();
@@ -169,17 +195,8 @@ fn architecture_names_existing_files() {
         paths.iter().filter(|p| p.ends_with(".rs")).count() >= 10,
         "{paths:?}"
     );
-    let missing: Vec<&String> = paths
-        .iter()
-        .filter(|p| {
-            // A template such as `src/core/kinematics/<family>.rs`: its folder must exist.
-            let concrete = match p.find('<') {
-                Some(i) => &p[..i],
-                None => p.as_str(),
-            };
-            !root().join(concrete).exists()
-        })
-        .collect();
+    let root = root();
+    let missing: Vec<&String> = paths.iter().filter(|p| !path_exists(&root, p)).collect();
     assert!(
         missing.is_empty(),
         "docs/ARCHITECTURE.md names paths that do not exist: {missing:?}"
@@ -189,13 +206,25 @@ fn architecture_names_existing_files() {
 #[test]
 fn named_paths_reads_the_forms_the_page_uses() {
     let text = "see `src/backend/mod.rs`, src/core/kinematics/<family>.rs. and mysrc/x.rs or \
-                shaders/model.wgsl";
+                shaders/*.wgsl and tests/paper_*.rs";
+    let paths = named_paths(text);
     assert_eq!(
-        named_paths(text),
+        paths,
         [
-            "shaders/model.wgsl",
+            "shaders/*.wgsl",
             "src/backend/mod.rs",
-            "src/core/kinematics/<family>.rs"
+            "src/core/kinematics/<family>.rs",
+            "tests/paper_*.rs"
         ]
     );
+    let root = root();
+    assert!(paths.iter().all(|p| path_exists(&root, p)), "{paths:?}");
+    for absent in [
+        "src/nowhere.rs",
+        "src/nowhere/<x>.rs",
+        "tests/nothing_*.rs",
+        "src/*/x.rs",
+    ] {
+        assert!(!path_exists(&root, absent), "{absent}");
+    }
 }
