@@ -1,60 +1,7 @@
-// flapsweep kernel, part 1 of 3: parameter slots, bindings, small helpers.
-// The three files of shaders/ are concatenated (common, kinematics, model) into one module.
+// flapsweep kernel, part 1: bindings and small helpers. gpu::wgsl assembles the module: the
+// constants generated from Rust (slots S_*, option and family ids, table layouts, SD02 Table 1),
+// then this file, shaders/kinematics/ (mod, then each family) and shaders/model.wgsl.
 // Every function here has a twin of the same name in src/ (named beside it).
-
-// Parameter slots: the same numbers as `enum Slot` in src/params.rs (a test checks them).
-const N_SLOTS: u32 = 42u;
-const S_DENSITY: u32 = 0u; // fluid.density_kg_m3
-const S_VISCOSITY: u32 = 1u; // fluid.kinematic_viscosity_m2_s
-const S_WING_LENGTH: u32 = 2u; // wing.length_m
-const S_MEAN_CHORD: u32 = 3u; // wing.mean_chord_m
-const S_FAMILY: u32 = 4u; // kinematics.family
-const S_FREQUENCY: u32 = 5u; // kinematics.frequency_hz
-const S_STROKE_AMPLITUDE: u32 = 6u; // kinematics.stroke_amplitude_deg
-const S_STROKE_OFFSET: u32 = 7u; // kinematics.stroke_offset_deg
-const S_ROTATION_AMPLITUDE: u32 = 8u; // kinematics.rotation_amplitude_deg
-const S_DEVIATION_AMPLITUDE: u32 = 9u; // kinematics.deviation_amplitude_deg
-const S_DEVIATION_PHASE: u32 = 10u; // kinematics.deviation_phase_deg
-const S_DEVIATION_OFFSET: u32 = 11u; // kinematics.deviation_offset_deg
-const S_DEVIATION_SLOPE: u32 = 12u; // kinematics.deviation_stroke_slope
-const S_ALPHA_MID: u32 = 13u; // kinematics.alpha_mid_deg
-const S_ROTATION_PHASE: u32 = 14u; // kinematics.rotation_phase
-const S_STROKE_SHAPE_K: u32 = 15u; // kinematics.stroke_shape_k
-const S_ROTATION_SHAPE_C_ETA: u32 = 16u; // kinematics.rotation_shape_c_eta
-const S_ROTATION_DURATION: u32 = 17u; // kinematics.rotation_duration
-const S_TIP_SPEED: u32 = 18u; // kinematics.tip_speed_m_s
-const S_ANGULAR_VELOCITY: u32 = 19u; // kinematics.angular_velocity_rad_s
-const S_VOLTAGE_P_P: u32 = 20u; // kinematics.voltage_pp_v
-const S_ACTUATOR_PHASE: u32 = 21u; // kinematics.actuator_phase_deg
-const S_STROKE_GAIN: u32 = 22u; // kinematics.stroke_gain_deg_per_v
-const S_ROTATION_GAIN: u32 = 23u; // kinematics.rotation_gain_deg_per_v
-const S_BODY_ROLL_RATE: u32 = 24u; // body.body_roll_rate_deg_s
-const S_BODY_PITCH_RATE: u32 = 25u; // body.body_pitch_rate_deg_s
-const S_BODY_YAW_RATE: u32 = 26u; // body.body_yaw_rate_deg_s
-const S_BODY_VELOCITY_X: u32 = 27u; // body.body_velocity_x_m_s
-const S_BODY_VELOCITY_Y: u32 = 28u; // body.body_velocity_y_m_s
-const S_BODY_VELOCITY_Z: u32 = 29u; // body.body_velocity_z_m_s
-const S_BODY_ANGLE: u32 = 30u; // body.body_angle_deg
-const S_HINGE_X: u32 = 31u; // body.hinge_x_m
-const S_HINGE_Y: u32 = 32u; // body.hinge_y_m
-const S_HINGE_Z: u32 = 33u; // body.hinge_z_m
-const S_TRANSLATIONAL: u32 = 34u; // model.translational
-const S_ROTATIONAL: u32 = 35u; // model.rotational
-const S_ROTATIONAL_COEFFICIENT: u32 = 36u; // model.rotational_coefficient
-const S_AXIS: u32 = 37u; // model.axis
-const S_ADDED_MASS: u32 = 38u; // model.added_mass
-const S_TORQUE: u32 = 39u; // model.torque
-const S_ROTATION_RATE: u32 = 40u; // model.rotation_rate
-const S_WINGS: u32 = 41u; // model.wings
-
-const PI: f32 = 3.14159265358979;
-const TAU: f32 = 6.28318530717959;
-const DEG: f32 = 0.0174532925199433; // π / 180
-
-const MAX_FOURIER_TERMS: u32 = 8u;
-const FOURIER_STRIDE: u32 = 17u; // a0, a[8], b[8] per angle
-const SOBOL_OFFSET: u32 = 51u;   // 3 × FOURIER_STRIDE
-const SOBOL_BITS: u32 = 32u;
 
 // Twin: gpu::SweepUniforms.
 struct Sweep {
@@ -70,7 +17,7 @@ struct Sweep {
     index_hi: u32,
     axis_line: u32,
     fourier_terms: u32,
-    start_digits: array<vec4<u32>, 11>, // gpu::MAX_AXES = 44
+    start_digits: array<vec4<u32>, MAX_AXES / 4u>,
 }
 
 // Twin: gpu::AxisGpu.

@@ -9,9 +9,9 @@ mod paper_common;
 use paper_common as common;
 
 use common::{params_for, rel, sign0};
-use flapsweep::core::kinematics::{self, Fourier, FAMILY_SINUSOID, FAMILY_TWO_ACTUATOR};
+use flapsweep::core::kinematics::{self, Fourier};
 use flapsweep::core::model::{self, Consts};
-use flapsweep::core::params::{Params, Slot};
+use flapsweep::core::params::{Choice, Family, Params, Slot};
 use flapsweep::core::wing::{AxisLine, Element, Wing};
 
 const MM: f64 = 1e-3;
@@ -46,7 +46,7 @@ fn mfi_integral(f: impl Fn(f64, f64) -> f64) -> f64 {
 /// so that every element moves at U = φ̇_f r. Rotation ψ = 30° sin 2πnt (α = 90° − |ψ|).
 fn pure_stroke() -> Params<f64> {
     let mut p = params_for(&mfi());
-    p[Slot::Family] = FAMILY_SINUSOID as f64;
+    p[Slot::Family] = Family::Sinusoid.value();
     p[Slot::Frequency] = N_HZ;
     p[Slot::Density] = RHO_AIR;
     p[Slot::StrokeAmplitude] = 115.8;
@@ -309,7 +309,7 @@ fn two_actuator_zero_phase(
     wings: usize,
 ) -> Params<f64> {
     let mut p = params_for(w);
-    p[Slot::Family] = FAMILY_TWO_ACTUATOR as f64;
+    p[Slot::Family] = Family::TwoActuator.value();
     p[Slot::Frequency] = N_HZ;
     p[Slot::Density] = RHO_AIR;
     p[Slot::VoltagePP] = 84.0;

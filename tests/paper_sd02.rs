@@ -19,9 +19,9 @@ mod paper_common;
 use paper_common as common;
 
 use common::{linear_fit, params_for, rel, sign0};
-use flapsweep::core::kinematics::{self, Fourier, FAMILY_CONSTANT_ROTATION};
+use flapsweep::core::kinematics::{self, Fourier};
 use flapsweep::core::model::{self, Consts};
-use flapsweep::core::params::{Params, Slot};
+use flapsweep::core::params::{Choice, Family, Params, Rotational, Slot};
 use flapsweep::core::wing::{Element, Wing};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -55,9 +55,9 @@ const TABLE1: [[f64; 6]; 11] = [
     [1.523, 0.374, -3.51, 0.69, 2.43, 0.97],
 ];
 
-const ROT_THEORY: f64 = 0.0;
-const ROT_CONSTANT: f64 = 1.0;
-const ROT_MEASURED: f64 = 2.0;
+const ROT_THEORY: f64 = Rotational::Theory as usize as f64;
+const ROT_CONSTANT: f64 = Rotational::Constant as usize as f64;
+const ROT_MEASURED: f64 = Rotational::Measured as usize as f64;
 
 fn robofly() -> Wing {
     Wing::preset("robofly").unwrap()
@@ -67,7 +67,7 @@ fn robofly() -> Wing {
 /// axis `x0` at `omega`, added mass off, Dickinson et al. 1999 translational coefficients.
 fn trial(x0: f64, omega: f64, rotational: f64) -> Params<f64> {
     let mut p = params_for(&robofly());
-    p[Slot::Family] = FAMILY_CONSTANT_ROTATION as f64;
+    p[Slot::Family] = Family::ConstantRotation.value();
     p[Slot::TipSpeed] = U_T;
     p[Slot::AngularVelocity] = omega;
     p[Slot::Frequency] = 1.0 / TRIAL_S;

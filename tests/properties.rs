@@ -13,15 +13,15 @@ use paper_common as common;
 use common::params_for;
 use flapsweep::core::kinematics::{self, Fourier};
 use flapsweep::core::model::{self, Consts, Scales, Summary};
-use flapsweep::core::params::{Params, Slot, FAMILIES};
+use flapsweep::core::params::{Family, Params, Slot, FAMILIES};
 use flapsweep::core::wing::{Element, Wing};
 
-const SINUSOID: usize = 0;
-const BERMAN_WANG: usize = 1;
-const SANE_DICKINSON: usize = 2;
-const CONSTANT_ROTATION: usize = 3;
-const FOURIER: usize = 4;
-const TWO_ACTUATOR: usize = 5;
+const SINUSOID: usize = Family::Sinusoid as usize;
+const BERMAN_WANG: usize = Family::BermanWang as usize;
+const SANE_DICKINSON: usize = Family::SaneDickinson as usize;
+const CONSTANT_ROTATION: usize = Family::ConstantRotation as usize;
+const FOURIER: usize = Family::Fourier as usize;
+const TWO_ACTUATOR: usize = Family::TwoActuator as usize;
 const PERIODIC: [usize; 5] = [SINUSOID, BERMAN_WANG, SANE_DICKINSON, FOURIER, TWO_ACTUATOR];
 const ALL: [usize; 6] = [
     SINUSOID,

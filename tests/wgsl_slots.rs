@@ -1,115 +1,270 @@
-//! The kernel's parameter slots and outputs are those of the CPU: every `const S_<NAME>: u32 =
-//! <n>u;` in shaders/common.wgsl is `params::Slot::<Name> as usize` (the name in
-//! SCREAMING_SNAKE_CASE, with the trailing comment `section.key` of its `SlotInfo`),
-//! `N_SLOTS` is `params::N_SLOTS`, and `N_QUANTITIES` is `model::QUANTITIES.len()`.
+//! The kernel is assembled from Rust (`backend::gpu::wgsl`): the generated constants carry the
+//! Rust values (read back from the module naga builds, not from the text), the assembled module
+//! validates, its structs have the layout of their Rust twins, nothing in `shaders/` declares a
+//! generated constant by hand, every constant is used, and every `shaders/` file and every
+//! kinematics family is part of the kernel.
 
-use flapsweep::core::model::QUANTITIES;
-use flapsweep::core::params::{Slot, N_SLOTS};
+use flapsweep::backend::gpu::wgsl::{self, FOURIER_STRIDE, SOBOL_OFFSET};
+use flapsweep::backend::gpu::{self, AxisGpu, ElementGpu, SweepUniforms, MAX_AXES, SHADER};
+use flapsweep::core::kinematics::{self, Fourier, MAX_FOURIER_TERMS};
+use flapsweep::core::model::{CH10_CENTRE_OF_PRESSURE, QUANTITIES, SD02_TABLE1};
+use flapsweep::core::params::{
+    Choice, Family, RotationRate, Rotational, Slot, Torque, Translational, N_SLOTS,
+};
+use flapsweep::sampling::sobol;
 use std::collections::BTreeMap;
+use wgpu::naga;
 
-/// `VoltagePP` → `VOLTAGE_P_P`, `AlphaMid` → `ALPHA_MID`.
-fn screaming(name: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if c.is_ascii_uppercase() && i > 0 {
-            out.push('_');
+fn module() -> naga::Module {
+    naga::front::wgsl::parse_str(&SHADER).unwrap_or_else(|e| {
+        panic!(
+            "the assembled kernel does not parse:\n{}",
+            e.emit_to_string(&SHADER)
+        )
+    })
+}
+
+/// A constant's value as naga evaluated it: scalars, or the flattened components.
+#[derive(Debug, PartialEq)]
+enum Value {
+    U32(u32),
+    F32(Vec<f32>),
+}
+
+fn flatten(m: &naga::Module, e: naga::Handle<naga::Expression>, out: &mut Vec<f32>) {
+    match &m.global_expressions[e] {
+        naga::Expression::Literal(naga::Literal::F32(v)) => out.push(*v),
+        naga::Expression::Compose { components, .. } => {
+            for &c in components {
+                flatten(m, c, out);
+            }
         }
-        out.push(c.to_ascii_uppercase());
+        other => panic!("unexpected constant expression {other:?}"),
     }
-    out
 }
 
-/// `const NAME: u32 = 12u; // comment` → (NAME, 12, comment).
-fn u32_consts(src: &str) -> Vec<(String, u64, String)> {
-    let mut out = Vec::new();
-    for line in src.lines() {
-        let Some(rest) = line.trim().strip_prefix("const ") else {
-            continue;
+fn constants(m: &naga::Module) -> BTreeMap<String, Value> {
+    let mut out = BTreeMap::new();
+    for (_, c) in m.constants.iter() {
+        let name = c.name.clone().expect("named constant");
+        let v = match &m.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => Value::U32(*v),
+            _ => {
+                let mut f = Vec::new();
+                flatten(m, c.init, &mut f);
+                Value::F32(f)
+            }
         };
-        let Some((name, rest)) = rest.split_once(':') else {
-            continue;
-        };
-        let Some(rest) = rest.trim().strip_prefix("u32") else {
-            continue;
-        };
-        let rest = rest
-            .trim()
-            .strip_prefix('=')
-            .expect("const … = value")
-            .trim();
-        let (value, comment) = match rest.split_once("//") {
-            Some((v, c)) => (v, c.trim().to_string()),
-            None => (rest, String::new()),
-        };
-        let digits = value.trim().trim_end_matches(';').trim_end_matches('u');
-        let v: u64 = digits
-            .parse()
-            .unwrap_or_else(|_| panic!("cannot read the value of {name}: {value:?}"));
-        out.push((name.trim().to_string(), v, comment));
+        out.insert(name, v);
     }
     out
 }
 
 #[test]
-fn wgsl_slot_numbers_match_params_slot() {
-    let src = include_str!("../shaders/common.wgsl");
-    let consts = u32_consts(src);
-    let slots: BTreeMap<String, (u64, String)> = consts
-        .iter()
-        .filter_map(|(n, v, c)| {
-            n.strip_prefix("S_")
-                .map(|s| (s.to_string(), (*v, c.clone())))
-        })
-        .collect();
-    assert_eq!(
-        slots.len(),
-        Slot::ALL.len(),
-        "one `const S_…` per params::Slot: WGSL has {:?}",
-        slots.keys().collect::<Vec<_>>()
-    );
+fn the_assembled_kernel_validates() {
+    let m = module();
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| {
+        panic!(
+            "the kernel does not validate:\n{}",
+            e.emit_to_string(&SHADER)
+        )
+    });
+    assert!(m.entry_points.iter().any(|e| e.name == "sweep_main"));
+}
+
+#[test]
+fn generated_constants_carry_the_rust_values() {
+    let c = constants(&module());
+    let u = |name: &str| match c.get(name) {
+        Some(Value::U32(v)) => *v as usize,
+        other => panic!("{name}: {other:?}"),
+    };
+    let f = |name: &str| match c.get(name) {
+        Some(Value::F32(v)) => v.clone(),
+        other => panic!("{name}: {other:?}"),
+    };
+    assert_eq!(u("N_SLOTS"), N_SLOTS);
     for &s in Slot::ALL {
-        let name = screaming(&format!("{s:?}"));
-        let Some((v, comment)) = slots.get(&name) else {
-            panic!("shaders/common.wgsl lacks `const S_{name}` for Slot::{s:?}");
-        };
-        assert_eq!(
-            *v, s as u64,
-            "S_{name} = {v} in WGSL but Slot::{s:?} = {}",
-            s as usize
-        );
-        let info = s.info();
-        assert_eq!(
-            comment,
-            &format!("{}.{}", info.section, info.name),
-            "S_{name}'s comment names its spec key"
+        assert_eq!(u(&wgsl::slot_const(s)), s as usize, "{s:?}");
+    }
+    assert_eq!(wgsl::slot_const(Slot::VoltagePP), "S_VOLTAGE_P_P");
+    fn ids<C: Choice>(u: &dyn Fn(&str) -> usize, used: &[C]) {
+        for &x in used {
+            assert_eq!(u(&wgsl::choice_const(x)), x.index(), "{x:?}");
+        }
+    }
+    ids(&u, Family::ALL);
+    ids(&u, Translational::ALL);
+    ids(&u, Rotational::ALL);
+    ids(&u, &[Torque::CentreOfPressure]);
+    ids(&u, &[RotationRate::Spanwise]);
+    assert_eq!(wgsl::choice_const(Family::BermanWang), "FAMILY_BERMAN_WANG");
+    assert_eq!(u("N_QUANTITIES"), QUANTITIES.len());
+    assert_eq!(u("MAX_FOURIER_TERMS"), MAX_FOURIER_TERMS);
+    assert_eq!(u("FOURIER_STRIDE"), FOURIER_STRIDE);
+    assert_eq!(u("SOBOL_OFFSET"), SOBOL_OFFSET);
+    assert_eq!(u("SOBOL_BITS"), sobol::BITS);
+    assert_eq!(u("MAX_AXES"), MAX_AXES);
+    assert_eq!(u("DYNAMIC"), gpu::Options::DYNAMIC as usize);
+    assert_eq!(u("SD02_TABLE1_ROWS"), SD02_TABLE1.len());
+    let table: Vec<f32> = SD02_TABLE1.iter().flatten().map(|&x| x as f32).collect();
+    assert_eq!(f("SD02_TABLE1"), table, "bit for bit");
+    assert_eq!(
+        f("CH10_CENTRE_OF_PRESSURE"),
+        [CH10_CENTRE_OF_PRESSURE as f32]
+    );
+    let pi = std::f64::consts::PI;
+    assert_eq!(f("PI"), [pi as f32]);
+    assert_eq!(f("TAU"), [(2.0 * pi) as f32]);
+    // real::rad multiplies by the f32 of π/180.
+    assert_eq!(f("DEG"), [(pi / 180.0) as f32]);
+    // The tables binding: the series of gpu::fourier_flat, then the Sobol' numbers.
+    assert_eq!(
+        gpu::fourier_flat(&Fourier::zero()).len(),
+        3 * FOURIER_STRIDE
+    );
+    assert_eq!(SOBOL_OFFSET, 3 * FOURIER_STRIDE);
+}
+
+/// The uniform and storage structs have the size of their `#[repr(C)]` Rust twins.
+#[test]
+fn structs_have_the_layout_of_their_rust_twins() {
+    let m = module();
+    let span = |name: &str| {
+        m.types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .map(|(_, t)| match t.inner {
+                naga::TypeInner::Struct { span, .. } => span as usize,
+                _ => panic!("{name} is not a struct"),
+            })
+            .unwrap_or_else(|| panic!("no struct {name}"))
+    };
+    assert_eq!(span("Sweep"), std::mem::size_of::<SweepUniforms>());
+    assert_eq!(span("Axis"), std::mem::size_of::<AxisGpu>());
+    assert_eq!(span("Element"), std::mem::size_of::<ElementGpu>());
+    assert!(MAX_AXES >= N_SLOTS && MAX_AXES % 4 == 0);
+}
+
+/// No `shaders/` file declares a constant the generator provides, and the dispatch switches
+/// name their cases instead of numbering them.
+#[test]
+fn shaders_declare_no_generated_constant() {
+    let generated: Vec<String> = wgsl::constants().into_iter().map(|c| c.name).collect();
+    for (path, src) in wgsl::sources() {
+        for (i, line) in src.lines().enumerate() {
+            let code = line.split("//").next().unwrap().trim();
+            for kw in ["const ", "override "] {
+                if let Some(rest) = code.strip_prefix(kw) {
+                    let name = rest.split([':', '=', ' ']).next().unwrap();
+                    assert!(
+                        !generated.iter().any(|g| g == name),
+                        "{path}:{}: `{name}` is generated from Rust, do not declare it",
+                        i + 1
+                    );
+                    for prefix in ["S_", "FAMILY_", "TRANS_", "ROT_", "TORQUE_", "N_"] {
+                        assert!(
+                            !name.starts_with(prefix),
+                            "{path}:{}: `{name}` looks like a slot, option or count: generate it",
+                            i + 1
+                        );
+                    }
+                }
+            }
+            if let Some(sel) = code.strip_prefix("case ") {
+                assert!(
+                    !sel.starts_with(|c: char| c.is_ascii_digit()),
+                    "{path}:{}: `{code}` numbers a case: name it",
+                    i + 1
+                );
+            }
+        }
+    }
+}
+
+/// Every module-scope constant of the assembled kernel is used, every slot is read, every
+/// family is dispatched.
+#[test]
+fn every_constant_is_used() {
+    let m = module();
+    let code: String = SHADER
+        .lines()
+        .map(|l| l.split("//").next().unwrap())
+        .collect::<Vec<_>>()
+        .join("\n");
+    let words: Vec<&str> = code
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .collect();
+    let names = m
+        .constants
+        .iter()
+        .filter_map(|(_, c)| c.name.clone())
+        .chain(m.overrides.iter().filter_map(|(_, o)| o.name.clone()));
+    for name in names {
+        let n = words.iter().filter(|w| **w == name).count();
+        assert!(n >= 2, "`{name}` is declared but never used");
+    }
+    let hand_written: String = wgsl::sources().iter().map(|(_, s)| *s).collect();
+    let used = wgsl::identifiers(&hand_written);
+    for &s in Slot::ALL {
+        assert!(
+            used.contains(wgsl::slot_const(s).as_str()),
+            "the kernel never reads {s:?}"
         );
     }
-    let n = consts
-        .iter()
-        .find(|(n, _, _)| n == "N_SLOTS")
-        .expect("N_SLOTS");
-    assert_eq!(n.1 as usize, N_SLOTS);
+    let (_, dispatch) = &wgsl::sources()[1];
+    for &f in Family::ALL {
+        let id = wgsl::choice_const(f);
+        assert!(
+            dispatch.contains(&format!("case {id}")),
+            "shaders/kinematics/mod.wgsl: `angles` has no `case {id}`"
+        );
+    }
+}
+
+/// The assembler takes every `.wgsl` file of `shaders/`, the families' in [`Family::ALL`]
+/// order, and each family file holds its `family_<file>`.
+#[test]
+fn every_shader_file_is_assembled() {
+    let sources = wgsl::sources();
+    let paths: Vec<&str> = sources.iter().map(|(p, _)| p.as_str()).collect();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut on_disk = Vec::new();
+    for dir in ["shaders", "shaders/kinematics"] {
+        for e in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
+            let name = e.unwrap().file_name().into_string().unwrap();
+            if name.ends_with(".wgsl") {
+                on_disk.push(format!("{dir}/{name}"));
+            }
+        }
+    }
+    on_disk.sort();
+    let mut listed: Vec<String> = paths.iter().map(|p| p.to_string()).collect();
+    listed.sort();
+    assert_eq!(listed, on_disk, "every shaders/ file is assembled, once");
+    for (i, &f) in Family::ALL.iter().enumerate() {
+        let (path, text) = kinematics::family_wgsl(f);
+        assert_eq!(sources[2 + i].0, path);
+        let stem = path
+            .strip_prefix("shaders/kinematics/")
+            .and_then(|p| p.strip_suffix(".wgsl"))
+            .unwrap();
+        assert!(
+            text.contains(&format!("fn family_{stem}(")),
+            "{path} defines family_{stem}"
+        );
+    }
+    assert_eq!(paths.first(), Some(&"shaders/common.wgsl"));
+    assert_eq!(paths.last(), Some(&"shaders/model.wgsl"));
 }
 
 #[test]
-fn wgsl_quantity_count_matches_model() {
-    let src = include_str!("../shaders/model.wgsl");
-    let consts = u32_consts(src);
-    let n = consts
-        .iter()
-        .find(|(n, _, _)| n == "N_QUANTITIES")
-        .expect("shaders/model.wgsl declares N_QUANTITIES");
-    assert_eq!(n.1 as usize, QUANTITIES.len());
+fn the_row_is_axes_quantities_valid() {
     // The row the kernel writes: the axes, the quantities, `valid`.
     assert_eq!(flapsweep::backend::row_width(3), 3 + QUANTITIES.len() + 1);
-}
-
-#[test]
-fn the_parser_reads_what_it_should() {
-    let c = u32_consts("const S_AXIS: u32 = 37u; // model.axis\nconst X: f32 = 1.0;\n");
-    assert_eq!(
-        c,
-        vec![("S_AXIS".to_string(), 37, "model.axis".to_string())]
-    );
-    assert_eq!(screaming("VoltagePP"), "VOLTAGE_P_P");
 }

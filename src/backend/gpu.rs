@@ -1,4 +1,4 @@
-//! The GPU path: `shaders/model.wgsl` run by wgpu on any backend (Vulkan, Metal, DX12, GL, and
+//! The GPU path: the kernel of `shaders/` ([`wgsl`]) run by wgpu on any backend (Vulkan, Metal, DX12, GL, and
 //! Mesa's lavapipe / llvmpipe where there is no GPU).
 //!
 //! One invocation evaluates one combination: it decodes its parameter vector from the
@@ -11,15 +11,14 @@ use super::row_width;
 use crate::core::params::{Params, Slot, N_SLOTS};
 use crate::spec::{Sampling, Spec};
 use bytemuck::{Pod, Zeroable};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, LazyLock, Mutex};
 use std::time::Duration;
 
-/// The kernel source (all of `shaders/`, concatenated in order).
-pub const SHADER: &str = concat!(
-    include_str!("../../shaders/common.wgsl"),
-    include_str!("../../shaders/kinematics.wgsl"),
-    include_str!("../../shaders/model.wgsl")
-);
+pub mod wgsl;
+
+/// The kernel source: the constants generated from Rust, then all of `shaders/`
+/// ([`wgsl::assemble`]).
+pub static SHADER: LazyLock<String> = LazyLock::new(wgsl::assemble);
 
 /// Most element evaluations (rows × time samples × blade elements × 2 wings) behind one wait on
 /// the device (the default of `Gpu::max_work_per_dispatch`): each wait has a timeout, so a
@@ -32,10 +31,9 @@ pub const WORKGROUP_SIZE: u32 = 64;
 /// Most axes a sweep may have on the GPU (the size of `Sweep.start_digits`, a whole number of
 /// `vec4<u32>`): every slot may be an axis. Sobol' sampling is further limited to
 /// `sobol::MAX_DIMS` axes (its direction numbers).
-pub const MAX_AXES: usize = 44;
-const _: () = assert!(MAX_AXES >= N_SLOTS && MAX_AXES % 4 == 0);
+pub const MAX_AXES: usize = N_SLOTS.div_ceil(4) * 4;
 
-/// Uniforms of one dispatch. WGSL twin: `struct Sweep` in `shaders/model.wgsl`.
+/// Uniforms of one dispatch. WGSL twin: `struct Sweep` in `shaders/common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct SweepUniforms {
@@ -390,7 +388,7 @@ impl Gpu {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("model.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            source: wgpu::ShaderSource::Wgsl(SHADER.as_str().into()),
         });
         let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
             binding,

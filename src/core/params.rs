@@ -1,9 +1,9 @@
 //! Every scalar the model takes, as one flat vector of named slots.
 //!
 //! A sweep is a base vector plus axes over some slots; a combination index decodes to a full
-//! vector (on the CPU in f64, on the GPU in f32 — `shaders/model.wgsl` has the same slot numbers
-//! as `const S_…`). Categorical options (coefficient sets, families, torque model) are slots
-//! holding small integers, so they can be swept like any other parameter.
+//! vector (on the CPU in f64, on the GPU in f32 — the kernel's `const S_…` are generated from
+//! [`Slot`]). Categorical options (coefficient sets, families, torque model) are [`Choice`]
+//! enums held in slots as small integers, so they can be swept like any other parameter.
 
 use crate::core::real::Real;
 use std::ops::{Index, IndexMut};
@@ -31,18 +31,109 @@ pub struct SlotInfo {
     pub doc: &'static str,
 }
 
-pub const FAMILIES: &[&str] = &[
-    "sinusoid",
-    "berman-wang",
-    "sane-dickinson",
-    "constant-rotation",
-    "fourier",
-    "two-actuator",
-];
-pub const TRANSLATIONAL: &[&str] = &["dickinson1999", "whitney-wood2010", "wang2004"];
-pub const ROTATIONAL: &[&str] = &["theory", "constant", "sd2002-measured"];
-pub const TORQUE: &[&str] = &["integrated", "centre-of-pressure"];
-pub const ROTATION_RATE: &[&str] = &["alpha-dot", "spanwise"];
+/// A categorical option: an enum whose variants, in order, are the option's spec names and
+/// slot values (0, 1, …). The WGSL kernel names variant `V` of an option with prefix `P` as
+/// `const P_V: u32` (`V` in SCREAMING_SNAKE_CASE), generated from this trait.
+pub trait Choice: Copy + Eq + std::fmt::Debug + 'static {
+    /// Every variant, in slot-value order.
+    const ALL: &'static [Self];
+    /// The spec names, in the same order.
+    const NAMES: &'static [&'static str];
+    /// The prefix of the kernel's constants.
+    const WGSL_PREFIX: &'static str;
+    /// The value the slot holds.
+    fn index(self) -> usize;
+    /// The Rust variant name (`BermanWang`).
+    fn variant(self) -> &'static str;
+    /// The variant whose slot value is `i`.
+    fn from_index(i: usize) -> Option<Self> {
+        Self::ALL.get(i).copied()
+    }
+    /// The spec name (`"berman-wang"`).
+    fn name(self) -> &'static str {
+        Self::NAMES[self.index()]
+    }
+    /// The slot value as a number.
+    fn value<T: Real>(self) -> T {
+        T::k(self.index() as f64)
+    }
+}
+
+macro_rules! choice {
+    ($(#[$m:meta])* $ty:ident, $names:ident, $prefix:literal { $( $(#[$vm:meta])* $var:ident = $name:literal, )* }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[repr(usize)]
+        pub enum $ty { $( $(#[$vm])* $var, )* }
+
+        impl Choice for $ty {
+            const ALL: &'static [Self] = &[ $( $ty::$var, )* ];
+            const NAMES: &'static [&'static str] = &[ $( $name, )* ];
+            const WGSL_PREFIX: &'static str = $prefix;
+            #[inline(always)]
+            fn index(self) -> usize {
+                self as usize
+            }
+            fn variant(self) -> &'static str {
+                match self { $( $ty::$var => stringify!($var), )* }
+            }
+        }
+
+        #[doc = concat!("The spec names of [`", stringify!($ty), "`], in slot-value order.")]
+        pub const $names: &[&str] = <$ty as Choice>::NAMES;
+    };
+}
+
+choice! {
+    /// `kinematics.family`: how the wing angles move (MODEL.md §2, [`crate::core::kinematics`]).
+    Family, FAMILIES, "FAMILY" {
+        Sinusoid = "sinusoid",
+        BermanWang = "berman-wang",
+        SaneDickinson = "sane-dickinson",
+        ConstantRotation = "constant-rotation",
+        Fourier = "fourier",
+        TwoActuator = "two-actuator",
+    }
+}
+
+choice! {
+    /// `model.translational`: the translational force coefficients C_L(α), C_D(α).
+    Translational, TRANSLATIONAL, "TRANS" {
+        /// Dickinson et al. 1999 (SD02 eq. 4).
+        Dickinson1999 = "dickinson1999",
+        WhitneyWood2010 = "whitney-wood2010",
+        Wang2004 = "wang2004",
+    }
+}
+
+choice! {
+    /// `model.rotational`: the rotational force coefficient C_rot (SD02 eq. 2).
+    Rotational, ROTATIONAL, "ROT" {
+        /// Fung's thin-airfoil value π(3/4 − x̂0).
+        Theory = "theory",
+        /// `model.rotational_coefficient`.
+        Constant = "constant",
+        /// SD02 Table 1, interpolated in ω̂.
+        Measured = "sd2002-measured",
+    }
+}
+
+choice! {
+    /// `model.torque`: how the aerodynamic torque is taken.
+    Torque, TORQUE, "TORQUE" {
+        Integrated = "integrated",
+        /// All force at 70 % span (CH10).
+        CentreOfPressure = "centre-of-pressure",
+    }
+}
+
+choice! {
+    /// `model.rotation_rate`: the rate in the rotational force.
+    RotationRate, ROTATION_RATE, "ROTATION_RATE" {
+        AlphaDot = "alpha-dot",
+        Spanwise = "spanwise",
+    }
+}
 
 const ANY: Kind = Kind::Real {
     min: f64::NEG_INFINITY,
@@ -62,7 +153,7 @@ const fn range(min: f64, max: f64) -> Kind {
 
 macro_rules! slots {
     ($( $id:ident = $idx:literal : $section:literal, $name:literal, $unit:literal, $default:expr, $kind:expr, $doc:literal; )*) => {
-        /// Slot numbers. The WGSL kernel declares the same numbers as `const S_<NAME>`.
+        /// Slot numbers. The WGSL kernel's `const S_<NAME>` are generated from them.
         #[allow(non_camel_case_types)]
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         #[repr(usize)]
@@ -82,7 +173,7 @@ slots! {
     Viscosity = 1: "fluid", "kinematic_viscosity_m2_s", "m^2/s", 1.5e-5, POSITIVE, "kinematic viscosity ν (for Re only)";
     WingLength = 2: "wing", "length_m", "m", 0.25, POSITIVE, "wing length R, hinge to tip (scales the preset's planform)";
     MeanChord = 3: "wing", "mean_chord_m", "m", 0.067, POSITIVE, "mean chord c̄ = S/R (scales the preset's planform)";
-    Family = 4: "kinematics", "family", "", 0.0, Kind::Choice(FAMILIES), "kinematics family";
+    Family = 4: "kinematics", "family", "", Family::Sinusoid as usize as f64, Kind::Choice(FAMILIES), "kinematics family";
     Frequency = 5: "kinematics", "frequency_hz", "Hz", 0.168, POSITIVE, "wingbeat frequency n (constant-rotation: 1 / trial length)";
     StrokeAmplitude = 6: "kinematics", "stroke_amplitude_deg", "deg", 140.0, range(0.0, 360.0), "stroke amplitude Φ, peak to peak";
     StrokeOffset = 7: "kinematics", "stroke_offset_deg", "deg", 0.0, range(-180.0, 180.0), "mean stroke angle φ0";
@@ -112,19 +203,27 @@ slots! {
     HingeX = 31: "body", "hinge_x_m", "m", 0.0, ANY, "right-wing hinge, x_s from the centre of mass";
     HingeY = 32: "body", "hinge_y_m", "m", 0.0, ANY, "right-wing hinge, y_s from the centre of mass (right wing at −y)";
     HingeZ = 33: "body", "hinge_z_m", "m", 0.0, ANY, "right-wing hinge, z_s from the centre of mass";
-    Translational = 34: "model", "translational", "", 0.0, Kind::Choice(TRANSLATIONAL), "translational coefficient set";
-    Rotational = 35: "model", "rotational", "", 1.0, Kind::Choice(ROTATIONAL), "rotational coefficient model";
+    Translational = 34: "model", "translational", "", Translational::Dickinson1999 as usize as f64, Kind::Choice(TRANSLATIONAL), "translational coefficient set";
+    Rotational = 35: "model", "rotational", "", Rotational::Constant as usize as f64, Kind::Choice(ROTATIONAL), "rotational coefficient model";
     RotationalCoefficient = 36: "model", "rotational_coefficient", "", 1.55, ANY, "C_rot for rotational = \"constant\" (SD02 revised model)";
     Axis = 37: "model", "axis", "chord", 0.25, range(-10.0, 10.0), "rotation axis x̂0: 0 leading edge, 1 trailing edge";
     AddedMass = 38: "model", "added_mass", "", 1.0, Kind::Bool, "include the added-mass force (SD02 eq. 3)";
-    Torque = 39: "model", "torque", "", 0.0, Kind::Choice(TORQUE), "torque from the element forces, or all force at 70 % span (CH10)";
-    RotationRate = 40: "model", "rotation_rate", "", 0.0, Kind::Choice(ROTATION_RATE), "rate in the rotational force: α̇, or the spanwise wing angular velocity";
+    Torque = 39: "model", "torque", "", Torque::Integrated as usize as f64, Kind::Choice(TORQUE), "torque from the element forces, or all force at 70 % span (CH10)";
+    RotationRate = 40: "model", "rotation_rate", "", RotationRate::AlphaDot as usize as f64, Kind::Choice(ROTATION_RATE), "rate in the rotational force: α̇, or the spanwise wing angular velocity";
     Wings = 41: "model", "wings", "", 2.0, range(1.0, 2.0), "1: right wing only, 2: both wings (mirror images)";
 }
 
 /// Number of slots (the WGSL `N_SLOTS`).
-pub const N_SLOTS: usize = 42;
-const _: () = assert!(SLOTS.len() == N_SLOTS);
+pub const N_SLOTS: usize = SLOTS.len();
+const _: () = {
+    // `Slot as usize` indexes `SLOTS`: the discriminants are 0, 1, … in order.
+    let mut i = 0;
+    while i < N_SLOTS {
+        assert!(Slot::ALL[i] as usize == i);
+        i += 1;
+    }
+    assert!(Slot::ALL.len() == N_SLOTS);
+};
 
 /// A full parameter vector.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -149,6 +248,10 @@ impl<T: Real> Params<T> {
     /// The index held by a categorical slot.
     pub fn choice(&self, s: Slot) -> usize {
         self[s].f64().round().max(0.0) as usize
+    }
+    /// The option held by a categorical slot (`None` for an index out of range).
+    pub fn option<C: Choice>(&self, s: Slot) -> Option<C> {
+        C::from_index(self.choice(s))
     }
     pub fn flag(&self, s: Slot) -> bool {
         self[s].f64() != 0.0
