@@ -295,7 +295,7 @@ mod testing {
     use super::*;
 
     /// A small fixed-seed generator (PCG-style LCG).
-    pub(super) struct Lcg(u64);
+    pub(super) struct Lcg(pub(super) u64);
     impl Lcg {
         pub(super) fn next(&mut self) -> f64 {
             self.0 = self
