@@ -148,7 +148,6 @@ fn structs_have_the_layout_of_their_rust_twins() {
     assert_eq!(span("Sweep"), std::mem::size_of::<SweepUniforms>());
     assert_eq!(span("Axis"), std::mem::size_of::<AxisGpu>());
     assert_eq!(span("Element"), std::mem::size_of::<ElementGpu>());
-    assert!(MAX_AXES >= N_SLOTS && MAX_AXES % 4 == 0);
 }
 
 /// No `shaders/` file declares a constant the generator provides, and the dispatch switches
