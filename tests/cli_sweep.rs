@@ -1,7 +1,7 @@
-//! `flapsweep sweep` and `flapsweep validate` through the real binary (issue #3, "Output" and
-//! "Cross-validation"): NPY rows and the JSON sidecar, CSV with a header, byte-identical reruns
+//! `flapsweep sweep` and `flapsweep validate` through the real binary (output and
+//! cross-validation): NPY rows and the JSON sidecar, CSV with a header, byte-identical reruns
 //! on the GPU and on the CPU backend, GPU and CPU within the validation tolerance, the built-in
-//! hover map, and the exit status of `validate`.
+//! hover map, the exit status of `validate`, and a GPU run without Mesa's runtime-folder noise.
 
 mod common;
 
@@ -343,7 +343,7 @@ fn gpu_and_cpu_backends_agree_within_the_tolerance() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// `flapsweep sweep` with no spec is the hover map of issue #3 (not run here: 1.37 M rows).
+/// `flapsweep sweep` with no spec is the built-in hover map (not run here: 1.37 M rows).
 #[test]
 fn sweep_without_a_spec_is_the_hover_map() {
     let spec = Spec::hover_map();
@@ -392,5 +392,46 @@ fn validate_exits_zero_when_it_passes() {
     let o = run(&d, &["validate", "bad.toml", "--sample", "3"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("model.axis"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Without `XDG_RUNTIME_DIR`, a GPU run gets a private runtime folder (`$TMPDIR/flapsweep-xdg-UID`,
+/// mode 0700) and its stderr carries no "XDG_RUNTIME_DIR is invalid" from the drivers.
+#[test]
+fn a_gpu_run_without_a_runtime_dir_is_quiet_about_it() {
+    let Some(backend) = common::gpu_backend() else {
+        return;
+    };
+    let d = workdir("xdg");
+    let tmp = d.join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let o = Command::new(BIN)
+        .args([
+            "sweep",
+            "small.toml",
+            "--out",
+            "x.npy",
+            "--backend",
+            &backend,
+        ])
+        .current_dir(&d)
+        .env_remove("XDG_RUNTIME_DIR")
+        .env("TMPDIR", &tmp)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("backend: "), "{err}");
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let made: Vec<_> = std::fs::read_dir(&tmp).unwrap().flatten().collect();
+    assert_eq!(made.len(), 1, "one private folder in TMPDIR");
+    let m = made[0].metadata().unwrap();
+    let uid = std::fs::metadata("/proc/self").unwrap().uid();
+    assert_eq!(
+        made[0].file_name().to_string_lossy(),
+        format!("flapsweep-xdg-{uid}")
+    );
+    assert!(m.is_dir() && m.permissions().mode() & 0o777 == 0o700);
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -1,10 +1,10 @@
-//! Issue 6, "Faulty devices", with injected faults:
-//! - `FLAPSWEEP_FAIL_CHUNK=N` makes the GPU fail its N-th chunk (0-based): the error names the
+//! Faulty devices, with injected faults (the hidden `sweep --test-faults` flag):
+//! - `fail-chunk=N` makes the GPU fail its N-th chunk (0-based): the error names the
 //!   chunk, the exit status is 1, no final file or sidecar appears, and the partial file and its
 //!   manifest stay so that `--resume` finishes the job — byte-identical to a clean GPU run.
 //! - With `--on-device-error cpu` the sweep completes, the rows after the fault are exactly the
 //!   CPU path's, the rows before it exactly the GPU's, and the sidecar records the fallback.
-//! - `FLAPSWEEP_POLL_TIMEOUT_MS=0` (a hung poll): an error naming the chunk.
+//! - `poll-timeout-ms=0` (a hung poll): an error naming the chunk.
 //! - No adapter (`VK_ICD_FILENAMES=/nonexistent.json`): `--backend vulkan` fails and says what
 //!   to install; `--backend auto` falls back to the CPU with a notice, recorded in the sidecar.
 
@@ -17,12 +17,9 @@ fn spec() -> String {
     small_spec(20, 30)
 }
 
-/// The error lines of a run, without the harmless Mesa/wgpu chatter.
+/// The error lines of a run.
 fn errors(s: &str) -> Vec<&str> {
-    s.lines()
-        .filter(|l| !l.contains("XDG_RUNTIME_DIR") && !l.trim().is_empty())
-        .filter(|l| l.starts_with("error"))
-        .collect()
+    s.lines().filter(|l| l.starts_with("error")).collect()
 }
 
 fn sweep<'a>(out: &'a str, backend: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
@@ -74,8 +71,8 @@ fn an_injected_chunk_failure_stops_cleanly_and_resumes() {
     let d = fresh();
     let o = run_in(
         d.path(),
-        &sweep("o.npy", &b, &[]),
-        &[("FLAPSWEEP_FAIL_CHUNK", "2")],
+        &sweep("o.npy", &b, &["--test-faults", "fail-chunk=2"]),
+        &[],
     );
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
@@ -89,7 +86,7 @@ fn an_injected_chunk_failure_stops_cleanly_and_resumes() {
         e[0].contains("128 of 600 rows are saved") && e[0].contains("--resume"),
         "{err}"
     );
-    println!("FLAPSWEEP_FAIL_CHUNK=2 → {}", e[0]);
+    println!("--test-faults fail-chunk=2 → {}", e[0]);
     assert!(
         !d.join("o.npy").exists() && !d.join("o.json").exists(),
         "a failed sweep left a final file"
@@ -113,8 +110,12 @@ fn on_device_error_cpu_finishes_on_the_cpu_and_says_so() {
     let d = fresh();
     let o = run_in(
         d.path(),
-        &sweep("o.npy", &b, &["--on-device-error", "cpu"]),
-        &[("FLAPSWEEP_FAIL_CHUNK", "2")],
+        &sweep(
+            "o.npy",
+            &b,
+            &["--on-device-error", "cpu", "--test-faults", "fail-chunk=2"],
+        ),
+        &[],
     );
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
@@ -152,8 +153,8 @@ fn a_poll_past_its_timeout_is_an_error_naming_the_chunk() {
     let d = fresh();
     let o = run_in(
         d.path(),
-        &sweep("o.npy", &b, &[]),
-        &[("FLAPSWEEP_POLL_TIMEOUT_MS", "0")],
+        &sweep("o.npy", &b, &["--test-faults", "poll-timeout-ms=0"]),
+        &[],
     );
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
@@ -163,7 +164,7 @@ fn a_poll_past_its_timeout_is_an_error_naming_the_chunk() {
         e[0].contains("chunk starting at combination 0") && e[0].contains("did not finish within"),
         "{err}"
     );
-    println!("FLAPSWEEP_POLL_TIMEOUT_MS=0 → {}", e[0]);
+    println!("--test-faults poll-timeout-ms=0 → {}", e[0]);
     assert!(e[0].contains("no rows were saved"), "{err}");
     assert_eq!(
         d.listing(),
@@ -173,8 +174,18 @@ fn a_poll_past_its_timeout_is_an_error_naming_the_chunk() {
     // The same with --on-device-error cpu: finished on the CPU, recorded.
     let o = run_in(
         d.path(),
-        &sweep("o.npy", &b, &["--on-device-error", "cpu", "--force"]),
-        &[("FLAPSWEEP_POLL_TIMEOUT_MS", "0")],
+        &sweep(
+            "o.npy",
+            &b,
+            &[
+                "--on-device-error",
+                "cpu",
+                "--force",
+                "--test-faults",
+                "poll-timeout-ms=0",
+            ],
+        ),
+        &[],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
@@ -237,7 +248,9 @@ fn a_fallback_survives_a_kill_and_resume() {
     // Uninterrupted: chunk 2 fails, chunks 2..9 on the CPU.
     let d = fresh();
     let args = sweep("o.npy", &b, &["--on-device-error", "cpu"]);
-    let o = run_in(d.path(), &args, &[("FLAPSWEEP_FAIL_CHUNK", "2")]);
+    let mut faulty = args.clone();
+    faulty.extend(["--test-faults", "fail-chunk=2"]);
+    let o = run_in(d.path(), &faulty, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let want = (
         std::fs::read(d.join("o.npy")).unwrap(),
@@ -245,13 +258,7 @@ fn a_fallback_survives_a_kill_and_resume() {
     );
     // Killed after the fallback, resumed without the fault: it stays on the CPU and says so.
     let k = fresh();
-    let at = kill_at_env(
-        k.path(),
-        &args,
-        "o.npy",
-        320,
-        &[("FLAPSWEEP_FAIL_CHUNK", "2")],
-    );
+    let at = kill_at_with_faults(k.path(), &args, "o.npy", 320, "fail-chunk=2");
     assert!(at.unwrap() >= 320);
     let mut resume = args.clone();
     resume.push("--resume");

@@ -28,14 +28,12 @@ fn gpu_rows(g: &Gpu, spec: &Spec, start: u64, n: u64, chunk: u64) -> Vec<f32> {
     let prep = g.prepare(spec).expect("prepare");
     let mut out = Vec::new();
     let mut s = start;
-    let mut ordinal = 0;
     while s < start + n {
         let k = chunk.min(start + n - s);
-        let rows = g.run_chunk(spec, &prep, s, k, ordinal).expect("chunk runs");
+        let rows = g.run_chunk(spec, &prep, s, k).expect("chunk runs");
         assert_eq!(rows.len(), k as usize * row_width(spec.axes.len()));
         out.extend(rows);
         s += k;
-        ordinal += 1;
     }
     out
 }
@@ -233,7 +231,7 @@ fn empty_chunks_and_too_many_sobol_axes() {
     };
     let spec = hover_small();
     let prep = g.prepare(&spec).unwrap();
-    assert!(g.run_chunk(&spec, &prep, 5, 0, 0).unwrap().is_empty());
+    assert!(g.run_chunk(&spec, &prep, 5, 0).unwrap().is_empty());
     assert!(g.run_params(&spec, &prep, &[]).unwrap().is_empty());
     let keys = [
         "stroke_amplitude_deg",
@@ -287,14 +285,14 @@ fn split_dispatches_give_the_same_rows() {
     };
     let spec = hover_small();
     let prep = g.prepare(&spec).unwrap();
-    let whole = g.run_chunk(&spec, &prep, 12_345, 1000, 0).unwrap();
+    let whole = g.run_chunk(&spec, &prep, 12_345, 1000).unwrap();
     let params: Vec<_> = (0..300u64)
         .map(|i| spec.params(i * 4567).cast::<f32>())
         .collect();
     let whole_p = g.run_params(&spec, &prep, &params).unwrap();
     // 64 rows per dispatch: 4 samples × 2 elements × 2 wings = 16 evaluations a row.
     g.max_work_per_dispatch = 64 * 16;
-    let split = g.run_chunk(&spec, &prep, 12_345, 1000, 0).unwrap();
+    let split = g.run_chunk(&spec, &prep, 12_345, 1000).unwrap();
     let split_p = g.run_params(&spec, &prep, &params).unwrap();
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(whole.len(), 1000 * row_width(spec.axes.len()));

@@ -1,9 +1,10 @@
-//! Issue 6, "Nothing lost, nothing half-written": a real `flapsweep sweep` is killed with SIGKILL
+//! Nothing lost, nothing half-written: a real `flapsweep sweep` is killed with SIGKILL
 //! at several points (before its first chunk is durable, after the first chunk, mid-run, near the
 //! end), resumed with `--resume` after each kill, and the finished NPY/CSV and sidecar must be
 //! byte-identical to an uninterrupted run — on the CPU backend and on the GPU backend. A crash
 //! must leave the previous complete output intact, and `--resume` with a changed spec must be
-//! refused without touching the partial output.
+//! refused without touching the partial output. `--resume` on a complete output of the same spec
+//! and backend says so and exits 0 (schedulers re-run finished tasks).
 
 mod common;
 use common::*;
@@ -215,5 +216,86 @@ fn an_output_through_a_symlink_replaces_the_target_and_keeps_the_link() {
     assert_eq!(
         dir.listing(),
         vec!["o.json", "o.npy", "real/", "real/o.npy", "s.toml"]
+    );
+}
+
+/// `--resume` on a complete output: the same spec and backend is "complete", exit 0, nothing
+/// touched; another spec or backend, or a data file that is not whole, is refused.
+#[test]
+fn resume_of_a_complete_output_says_so_and_succeeds() {
+    for out in ["o.npy", "o.csv"] {
+        let dir = TempDir::new("resume-complete");
+        std::fs::write(dir.join("s.toml"), small_spec(3, 4)).unwrap();
+        let o = run_in(dir.path(), &sweep_args(out, "cpu", &["-q"]), &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let done = finished(dir.path(), out);
+        let listing = dir.listing();
+        let o = run_in(dir.path(), &sweep_args(out, "cpu", &["--resume"]), &[]);
+        let err = stderr(&o);
+        assert!(o.status.success(), "{err}");
+        assert!(
+            err.contains(&format!("{out} is complete (12 rows")) && err.contains("nothing to do"),
+            "{err}"
+        );
+        println!(
+            "--resume on a complete {out} → {}",
+            err.lines().last().unwrap_or("")
+        );
+        let o = run_in(
+            dir.path(),
+            &sweep_args(out, "cpu", &["--resume", "-q"]),
+            &[],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).is_empty(), "-q: {}", stderr(&o));
+        assert!(
+            finished(dir.path(), out) == done,
+            "a finished output was touched"
+        );
+        assert_eq!(dir.listing(), listing, "something was left beside it");
+
+        // Another backend, another spec: refused, nothing touched.
+        let o = run_in(
+            dir.path(),
+            &sweep_args(out, "reference", &["--resume", "-q"]),
+            &[],
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("is complete") && err.contains("different spec or backend"),
+            "{err}"
+        );
+        std::fs::write(
+            dir.join("s.toml"),
+            small_spec(3, 4).replace("frequency_hz = 0.168", "frequency_hz = 0.2"),
+        )
+        .unwrap();
+        let o = run_in(
+            dir.path(),
+            &sweep_args(out, "cpu", &["--resume", "-q"]),
+            &[],
+        );
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("different spec or backend"));
+        assert!(finished(dir.path(), out) == done && dir.listing() == listing);
+    }
+    // An NPY cut short behind its sidecar's back is not complete.
+    let dir = TempDir::new("resume-short");
+    std::fs::write(dir.join("s.toml"), small_spec(3, 4)).unwrap();
+    let o = run_in(dir.path(), &sweep_args("o.npy", "cpu", &["-q"]), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let npy = std::fs::read(dir.join("o.npy")).unwrap();
+    std::fs::write(dir.join("o.npy"), &npy[..npy.len() - 4]).unwrap();
+    let o = run_in(
+        dir.path(),
+        &sweep_args("o.npy", "cpu", &["--resume", "-q"]),
+        &[],
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("shorter or longer") && err.contains("--force"),
+        "{err}"
     );
 }

@@ -1,6 +1,7 @@
-//! Lookup tables (issue 4): multilinear interpolation is exact at the nodes and linear between
+//! Lookup tables: multilinear interpolation is exact at the nodes and linear between
 //! them along each axis; inversion recovers the parameters of points taken from a map; a map
-//! written by `sweep` loads and answers queries; bad queries are errors naming the axis.
+//! written by `sweep` loads and answers queries; bad queries are errors naming the axis; every
+//! sweep sidecar in `results/` reads into the typed sidecar and writes back byte for byte.
 
 use flapsweep::table::{ForceMap, InvertOptions, MapAxis};
 use proptest::prelude::*;
@@ -297,4 +298,77 @@ blade_elements = 6
         "{:?}",
         r.solutions
     );
+}
+
+/// Every sidecar a sweep wrote into `results/` (`"format": "flapsweep sweep"`) reads into
+/// `sweep::Sidecar`, serialises back to the same bytes, and its grid map loads; every `.npy`
+/// there has such a sidecar.
+#[test]
+fn every_sweep_sidecar_in_results_reads_back_byte_for_byte() {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = vec![];
+    walk(
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/results")),
+        &mut files,
+    );
+    files.sort();
+    let mut sweeps = 0;
+    for json in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+    {
+        let text = std::fs::read_to_string(json).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        if v["format"] != flapsweep::sweep::sidecar::FORMAT {
+            continue;
+        }
+        sweeps += 1;
+        let side = flapsweep::sweep::Sidecar::parse(&text, json)
+            .unwrap_or_else(|e| panic!("{}: {e}", json.display()));
+        assert!(
+            side.to_json() == v,
+            "{}: a field is lost or changed on reading",
+            json.display()
+        );
+        assert!(
+            serde_json::to_string_pretty(&side.to_json()).unwrap() == text,
+            "{}: written back, the bytes differ",
+            json.display()
+        );
+        let npy = json.with_extension("npy");
+        if npy.exists() && side.sampling == flapsweep::sampling::Sampling::Grid {
+            let m = ForceMap::load(&npy).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(m.axes.len(), side.axes.len());
+            assert_eq!(m.rows() as u64, side.rows);
+        }
+    }
+    let npys = files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "npy"))
+        .count();
+    assert!(
+        npys > 0 && sweeps >= npys,
+        "{npys} .npy files but {sweeps} sweep sidecars in results/"
+    );
+    for npy in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "npy"))
+    {
+        let side = npy.with_extension("json");
+        assert!(
+            flapsweep::sweep::Sidecar::read(&side).is_ok(),
+            "{}: no sweep sidecar beside it",
+            npy.display()
+        );
+    }
+    println!("{sweeps} sweep sidecars in results/ read back byte for byte");
 }

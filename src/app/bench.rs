@@ -248,7 +248,7 @@ fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>)
         while start < n {
             let m = chunk.min(n - start);
             std::hint::black_box(
-                g.run_chunk(spec, &prep, start, m, 0)
+                g.run_chunk(spec, &prep, start, m)
                     .map_err(|e| e.to_string())?,
             );
             ks = match (ks, g.last_kernel_seconds()) {
@@ -333,9 +333,7 @@ fn end_to_end(
             let m = chunk.min(rows - start);
             match (&*engine, &prep) {
                 (Engine::Gpu(g), Some(p)) => {
-                    std::hint::black_box(
-                        g.run_chunk(&s, p, start, m, 0).map_err(|e| e.to_string())?,
-                    );
+                    std::hint::black_box(g.run_chunk(&s, p, start, m).map_err(|e| e.to_string())?);
                 }
                 _ => {
                     std::hint::black_box(fastpath::rows(&s, &el, start, m));

@@ -186,6 +186,9 @@ pub struct SweepArgs {
     /// What to do when the GPU fails mid-sweep.
     #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
     pub on_device_error: OnDeviceError,
+    /// Injected faults for the tests (`sweep::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
+    #[arg(long, hide = true, value_name = "FAULTS")]
+    pub test_faults: Option<sweep::FaultPlan>,
 }
 
 pub fn sweep(a: SweepArgs) -> Result<(), String> {
@@ -238,7 +241,18 @@ pub fn sweep(a: SweepArgs) -> Result<(), String> {
         on_device_error: a.on_device_error,
     };
     let tol = validate::Tolerance::default().describe();
-    let r = sweep::run(&spec, &mut engine, &opts, tol)?;
+    let faults = a.test_faults.unwrap_or_default();
+    let r = sweep::run_with_faults(&spec, &mut engine, &opts, tol, &faults)?;
+    if r.already_complete {
+        if !a.quiet {
+            eprintln!(
+                "{} is complete ({} rows of this spec and backend): nothing to do",
+                out.display(),
+                r.rows
+            );
+        }
+        return Ok(());
+    }
     if !a.quiet {
         let secs = r.elapsed.as_secs_f64();
         eprintln!(

@@ -132,7 +132,7 @@ pub fn install_hint(api: Api) -> &'static str {
 }
 
 /// An adapter as reported to the user and stored in the sidecar.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AdapterSummary {
     pub name: String,
     pub backend: String,
@@ -158,6 +158,7 @@ impl AdapterSummary {
 }
 
 fn instance(api: Api) -> wgpu::Instance {
+    super::ensure_runtime_dir();
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     if api != Api::Any {
         desc.backends = api.backends();
@@ -314,8 +315,6 @@ pub struct Gpu {
     lost: Arc<Mutex<Option<String>>>,
     /// How long one chunk may take before it is declared hung.
     pub timeout: Duration,
-    /// Test hook: fail the chunk with this ordinal (0-based), as if the device were lost.
-    pub fail_chunk: Option<u64>,
     /// Element evaluations per dispatch (see [`WORK_PER_DISPATCH`]).
     pub max_work_per_dispatch: u64,
     /// True when the adapter has timestamp queries (wgpu `Features::TIMESTAMP_QUERY`): every
@@ -451,7 +450,6 @@ impl Gpu {
             max_binding,
             lost,
             timeout: Duration::from_secs(600),
-            fail_chunk: None,
             max_work_per_dispatch: WORK_PER_DISPATCH,
             timestamps,
             last_kernel_s: Mutex::new(None),
@@ -594,21 +592,14 @@ impl Gpu {
     }
 
     /// Evaluates combinations `start .. start + rows` and returns their rows (f32,
-    /// `row_width` each). `ordinal` numbers the chunk for the fault-injection hook.
+    /// `row_width` each).
     pub fn run_chunk(
         &self,
         spec: &Spec,
         prep: &Prepared,
         start: u64,
         rows: u64,
-        ordinal: u64,
     ) -> Result<Vec<f32>, GpuError> {
-        if self.fail_chunk == Some(ordinal) {
-            return Err(GpuError {
-                chunk_start: Some(start),
-                message: "injected fault (FLAPSWEEP_FAIL_CHUNK)".into(),
-            });
-        }
         let step = self.rows_per_dispatch(spec);
         let mut out = Vec::with_capacity(rows as usize * row_width(prep.n_axes));
         *self.last_kernel_s.lock().unwrap() = None;

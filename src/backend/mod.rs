@@ -9,8 +9,8 @@ pub mod validate;
 
 use crate::core::model::QUANTITIES;
 use crate::io::{Dtype, TableWriter};
-use gpu::{Api, Gpu};
-use std::time::Duration;
+use gpu::{AdapterSummary, Api, Gpu};
+use std::path::PathBuf;
 
 pub use reference::{cpu_rows, row};
 
@@ -54,13 +54,7 @@ impl Engine {
             BackendKind::Gl => Api::Gl,
         };
         match Gpu::open(api, adapter) {
-            Ok(mut g) => {
-                if let Some(n) = fail_chunk_from_env() {
-                    g.fail_chunk = Some(n);
-                }
-                if let Some(ms) = poll_timeout_from_env() {
-                    g.timeout = Duration::from_millis(ms);
-                }
+            Ok(g) => {
                 let kind_word = if g.adapter.is_software() {
                     "software GPU"
                 } else {
@@ -94,35 +88,78 @@ impl Engine {
     }
 
     /// The backend as stored in the sidecar.
-    pub fn describe(&self) -> serde_json::Value {
+    pub fn describe(&self) -> BackendInfo {
         match self {
-            Engine::Gpu(g) => serde_json::json!({ "kind": "gpu", "adapter": g.adapter }),
-            Engine::Cpu => serde_json::json!({ "kind": "cpu", "precision": "f32" }),
-            Engine::Reference => serde_json::json!({ "kind": "reference", "precision": "f64" }),
+            Engine::Gpu(g) => BackendInfo::Gpu {
+                adapter: g.adapter.clone(),
+            },
+            Engine::Cpu => BackendInfo::Cpu {
+                precision: "f32".into(),
+            },
+            Engine::Reference => BackendInfo::Reference {
+                precision: "f64".into(),
+            },
         }
     }
 
     pub fn short_name(&self) -> String {
+        self.describe().short_name()
+    }
+}
+
+/// A backend as the sidecar records it: `{"kind": "gpu", "adapter": {…}}`, `{"kind": "cpu",
+/// "precision": "f32"}` or `{"kind": "reference", "precision": "f64"}`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum BackendInfo {
+    Gpu { adapter: AdapterSummary },
+    Cpu { precision: String },
+    Reference { precision: String },
+}
+
+impl BackendInfo {
+    /// What a partial or complete output must have been made by to be resumed: the kind, and
+    /// for a GPU the adapter's name.
+    pub fn short_name(&self) -> String {
         match self {
-            Engine::Gpu(g) => format!("gpu:{}", g.adapter.name),
-            Engine::Cpu => "cpu".into(),
-            Engine::Reference => "reference".into(),
+            BackendInfo::Gpu { adapter } => format!("gpu:{}", adapter.name),
+            BackendInfo::Cpu { .. } => "cpu".into(),
+            BackendInfo::Reference { .. } => "reference".into(),
         }
     }
 }
 
-/// `FLAPSWEEP_FAIL_CHUNK=N`: the test hook that makes the GPU fail its N-th chunk (0-based).
-pub fn fail_chunk_from_env() -> Option<u64> {
-    std::env::var("FLAPSWEEP_FAIL_CHUNK").ok()?.parse().ok()
+/// Gives wgpu's drivers a private runtime folder when `XDG_RUNTIME_DIR` is not set (Mesa's
+/// Vulkan drivers complain about a missing one on every instance): `$TMPDIR/flapsweep-xdg-<uid>`,
+/// mode 0700. Runs once, before the first wgpu instance; an existing setting is left alone.
+pub fn ensure_runtime_dir() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|v| !v.is_empty()) {
+            return;
+        }
+        if let Some(dir) = private_runtime_dir() {
+            // Before any wgpu or driver thread exists: nothing else reads the environment yet.
+            std::env::set_var("XDG_RUNTIME_DIR", dir);
+        }
+    });
 }
 
-/// `FLAPSWEEP_POLL_TIMEOUT_MS=T`: the test hook that sets the GPU's poll timeout (normally 600 s),
-/// so that the timeout path can be exercised.
-pub fn poll_timeout_from_env() -> Option<u64> {
-    std::env::var("FLAPSWEEP_POLL_TIMEOUT_MS")
-        .ok()?
-        .parse()
-        .ok()
+/// `$TMPDIR/flapsweep-xdg-<uid>`, created with mode 0700 if missing; `None` when it cannot be
+/// made or is not a folder of this user's with that mode (then the variable stays unset).
+#[cfg(unix)]
+fn private_runtime_dir() -> Option<PathBuf> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+    let uid = std::fs::metadata("/proc/self").map(|m| m.uid()).ok()?;
+    let dir = std::env::temp_dir().join(format!("flapsweep-xdg-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    let m = std::fs::symlink_metadata(&dir).ok()?;
+    (m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700).then_some(dir)
+}
+
+#[cfg(not(unix))]
+fn private_runtime_dir() -> Option<PathBuf> {
+    None
 }
 
 /// A chunk of output rows.
@@ -132,21 +169,6 @@ pub enum Rows {
 }
 
 impl Rows {
-    pub fn len(&self) -> usize {
-        match self {
-            Rows::F32(v) => v.len(),
-            Rows::F64(v) => v.len(),
-        }
-    }
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    pub fn get(&self, i: usize) -> f64 {
-        match self {
-            Rows::F32(v) => v[i] as f64,
-            Rows::F64(v) => v[i],
-        }
-    }
     pub fn write(&self, w: &mut TableWriter) -> std::io::Result<()> {
         match self {
             Rows::F32(v) => w.write_f32(v),

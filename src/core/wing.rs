@@ -77,7 +77,7 @@ pub struct Element {
 }
 
 /// Morphological parameters of a wing (Ellington 1984; SD02; MFI eq. 5–9).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Morphology {
     /// R, hinge to tip.
     pub length_m: f64,

@@ -1,12 +1,16 @@
-//! Output files: NPY arrays (one row per combination) and CSV tables, each with a JSON sidecar.
+//! Output files: NPY arrays ([`npy`]) and CSV tables ([`csv`]), one row per combination, each
+//! with a JSON sidecar.
 //!
 //! Files are written to a temporary name in the target folder and renamed into place only when
-//! complete, the sidecar last, so a crash never leaves a half-written file under the real name
-//! and the previous file (if any) stays intact until the new one is whole.
-//!
-//! The NPY header is written by hand (format version 1.0, a dozen lines): it lets the rows
-//! stream to disk as raw little-endian slices at disk speed, which an element-by-element
-//! writer cannot; `npyz` reads the result back in the tests.
+//! complete, the sidecar last ([`atomic`]), so a crash never leaves a half-written file under the
+//! real name and the previous file (if any) stays intact until the new one is whole.
+
+pub mod atomic;
+pub mod csv;
+pub mod npy;
+
+pub use atomic::{check_target, is_special, resolve, temp_path, write_atomic};
+pub use npy::{npy_header, read_npy};
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
@@ -69,109 +73,6 @@ pub fn sidecar_path(path: &Path) -> PathBuf {
     path.with_extension("json")
 }
 
-/// True when `path` exists and is neither a regular file nor a folder: a device (`/dev/full`,
-/// `/dev/null`), a pipe, a socket. Such a target is written straight to — no temporary file, no
-/// rename, no sidecar, no manifest — so nothing is ever created beside it (e.g. in `/dev`).
-pub fn is_special(path: &Path) -> bool {
-    fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
-}
-
-/// Checks an output path before any work starts: its folder exists and is writable, it is not a
-/// folder, and it does not exist unless `force`. A special file (see [`is_special`]) is only
-/// opened for writing, to check that it can be.
-pub fn check_target(path: &Path, force: bool) -> Result<(), String> {
-    if path.is_dir() {
-        return Err(format!(
-            "--out {}: is a directory; give a file name",
-            path.display()
-        ));
-    }
-    if path.exists() && !force {
-        return Err(format!(
-            "--out {}: exists; pass --force to replace it (it is left as it is)",
-            path.display()
-        ));
-    }
-    let side = sidecar_path(path);
-    if !force && side != path && side.exists() {
-        return Err(format!(
-            "--out {}: its sidecar {} exists; pass --force to replace both (they are left as they are)",
-            path.display(),
-            side.display()
-        ));
-    }
-    if is_special(path) {
-        return match OpenOptions::new().write(true).open(path) {
-            Ok(_) => Ok(()),
-            Err(e) => Err(format!("--out {}: cannot write to it: {e}", path.display())),
-        };
-    }
-    let dir = parent_dir(&resolve(path));
-    if !dir.is_dir() {
-        return Err(format!(
-            "--out {}: the folder {} does not exist",
-            path.display(),
-            dir.display()
-        ));
-    }
-    // Probe that the folder takes a new file (the temporary one is made the same way).
-    let probe = dir.join(format!(".flapsweep-probe-{}", std::process::id()));
-    match File::create(&probe) {
-        Ok(_) => {
-            let _ = fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(format!(
-            "--out {}: cannot write in {}: {e}",
-            path.display(),
-            dir.display()
-        )),
-    }
-}
-
-fn parent_dir(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// The file a path names: a symbolic link is followed (so that the temporary file goes beside the
-/// real file and the rename replaces that file, not the link); anything else is returned as is.
-pub fn resolve(path: &Path) -> PathBuf {
-    match fs::symlink_metadata(path) {
-        Ok(m) if m.file_type().is_symlink() => fs::canonicalize(path).unwrap_or(path.to_path_buf()),
-        _ => path.to_path_buf(),
-    }
-}
-
-/// The temporary file an output is written to before the rename.
-pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    parent_dir(path).join(format!(".{name}.partial"))
-}
-
-/// The NPY v1.0 header for a 2-D C-order array of `rows` × `cols`.
-pub fn npy_header(dtype: Dtype, rows: u64, cols: usize) -> Vec<u8> {
-    let dict = format!(
-        "{{'descr': '{}', 'fortran_order': False, 'shape': ({rows}, {cols}), }}",
-        dtype.descr()
-    );
-    // magic (6) + version (2) + header length (2) + dict + padding + '\n' ≡ 0 mod 64.
-    let unpadded = 10 + dict.len() + 1;
-    let pad = (64 - unpadded % 64) % 64;
-    let mut h = Vec::with_capacity(unpadded + pad);
-    h.extend_from_slice(b"\x93NUMPY\x01\x00");
-    h.extend_from_slice(&((dict.len() + pad + 1) as u16).to_le_bytes());
-    h.extend_from_slice(dict.as_bytes());
-    h.extend(std::iter::repeat_n(b' ', pad));
-    h.push(b'\n');
-    h
-}
-
 /// A table being written: rows of `cols` numbers, streamed to a temporary file.
 pub struct TableWriter {
     path: PathBuf,
@@ -230,23 +131,7 @@ impl TableWriter {
         let mut out = BufWriter::with_capacity(1 << 20, file);
         let header = match format {
             Format::Npy => npy_header(dtype, rows, names.len()),
-            Format::Csv => {
-                let cols: Vec<String> = names
-                    .iter()
-                    .zip(units)
-                    .map(|(n, u)| {
-                        if u.is_empty() {
-                            n.clone()
-                        } else {
-                            format!("{n} [{u}]")
-                        }
-                    })
-                    .collect();
-                let mut w = csv::Writer::from_writer(Vec::new());
-                w.write_record(&cols).map_err(io::Error::other)?;
-                w.into_inner()
-                    .map_err(|e| io::Error::other(e.to_string()))?
-            }
+            Format::Csv => csv::header(names, units)?,
         };
         out.write_all(&header)?;
         Ok(TableWriter {
@@ -369,22 +254,9 @@ impl TableWriter {
         Ok(())
     }
 
-    /// One CSV line. Numbers are written in Rust's shortest round-trip form (of the f32 value
-    /// when the data are f32), so the text is exact and deterministic.
+    /// One CSV line ([`csv::row_line`]).
     fn csv_row(&mut self, row: impl Iterator<Item = f64>, single: bool) -> io::Result<()> {
-        use std::fmt::Write as _;
-        self.line.clear();
-        for (i, v) in row.enumerate() {
-            if i > 0 {
-                self.line.push(',');
-            }
-            if single {
-                let _ = write!(self.line, "{}", v as f32);
-            } else {
-                let _ = write!(self.line, "{v}");
-            }
-        }
-        self.line.push('\n');
+        csv::row_line(&mut self.line, row, single);
         self.out.write_all(self.line.as_bytes())
     }
 
@@ -433,40 +305,6 @@ impl TableWriter {
         drop(file);
         if !direct {
             let _ = fs::remove_file(temp);
-        }
-    }
-}
-
-/// Writes a whole file through a temporary file and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let temp = temp_path(path);
-    let result = (|| {
-        let mut f = File::create(&temp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&temp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&temp);
-    }
-    result
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn npy_header_is_64_byte_aligned_and_parses() {
-        for rows in [0u64, 1, 1_370_250, u32::MAX as u64 * 7] {
-            for cols in [1usize, 19, 300] {
-                let h = npy_header(Dtype::F32, rows, cols);
-                assert_eq!(h.len() % 64, 0);
-                assert_eq!(&h[..8], b"\x93NUMPY\x01\x00");
-                let len = u16::from_le_bytes([h[8], h[9]]) as usize;
-                assert_eq!(len + 10, h.len());
-                assert_eq!(*h.last().unwrap(), b'\n');
-            }
         }
     }
 }

@@ -1,34 +1,30 @@
-//! The sweep engine: backends, chunked evaluation, streaming output, resume.
+//! A whole sweep: chunked evaluation on a backend, streaming output, resume.
 //!
 //! A sweep's rows are produced chunk by chunk by one of three backends — the GPU kernel, the
 //! CPU path (the same model in f32 on all cores, the kernel's mirror) or the f64 reference — and
-//! streamed to a temporary file. After every chunk the file is synced and a manifest records
-//! how many rows are durable, so `--resume` continues a killed run where it stopped. The file
-//! is renamed into place (sidecar last) only when every row is written. A special target (a device
-//! such as `/dev/full`, a pipe) is written straight to, with no partial file, manifest or sidecar.
-//!
-//! Test hooks (environment variables): `FLAPSWEEP_FAIL_CHUNK=N` fails the GPU's N-th chunk,
-//! `FLAPSWEEP_POLL_TIMEOUT_MS=T` sets the GPU poll timeout, `FLAPSWEEP_TEST_CHUNK_DELAY_MS=T`
-//! pauses after each durable chunk (so that tests can kill a sweep mid-run).
+//! streamed to a temporary file. After every chunk the file is synced and a manifest
+//! ([`manifest`]) records how many rows are durable, so `--resume` continues a killed run where
+//! it stopped (and finds a complete output of the same spec and backend complete). The file is
+//! renamed into place, the sidecar ([`sidecar`]) last, only when every row is written. A special
+//! target (a device such as `/dev/full`, a pipe) is written straight to, with no partial file,
+//! manifest or sidecar. Tests inject device faults through [`run_with_faults`] ([`faults`]).
 
-use crate::backend::gpu::Prepared;
+pub mod faults;
+pub mod manifest;
+pub mod sidecar;
+
+pub use faults::FaultPlan;
+pub use manifest::manifest_path;
+pub use sidecar::{columns, span_integration, Sidecar};
+
+use crate::backend::gpu::{GpuError, Prepared};
 use crate::backend::{cpu_rows, Engine, Rows};
-use crate::core::model::{self, QUANTITIES};
-use crate::core::params::Slot;
 use crate::io::{self, TableWriter};
 use crate::spec::Spec;
+use manifest::{Found, Manifest};
+use sidecar::{Fallback, ToleranceRecord};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// `FLAPSWEEP_TEST_CHUNK_DELAY_MS=T`: the test hook that pauses T ms after each durable chunk, so
-/// that the kill-and-resume test can stop a sweep mid-run on however fast a machine.
-fn chunk_delay_from_env() -> Option<Duration> {
-    let ms: u64 = std::env::var("FLAPSWEEP_TEST_CHUNK_DELAY_MS")
-        .ok()?
-        .parse()
-        .ok()?;
-    Some(Duration::from_millis(ms))
-}
 
 /// An I/O error while writing `out`, with what to do about a full disk.
 fn write_error(out: &Path, e: &std::io::Error, resumable: bool) -> String {
@@ -62,6 +58,8 @@ pub struct Report {
     /// Chunks finished on the CPU after a device error (`--on-device-error cpu`).
     pub fallback_chunks: u64,
     pub fallback_reason: Option<String>,
+    /// `--resume` found the output complete (same spec and backend): nothing was run.
+    pub already_complete: bool,
 }
 
 /// What to do when the device fails mid-sweep.
@@ -85,207 +83,61 @@ pub struct Options {
     pub on_device_error: OnDeviceError,
 }
 
-/// The manifest of a partial output: which spec made it and how far it got.
-#[derive(serde::Serialize, serde::Deserialize, Debug, PartialEq)]
-struct Manifest {
-    fingerprint: String,
-    rows_done: u64,
-    bytes_done: u64,
-    /// A device error after which the chunks went to the CPU (`--on-device-error cpu`): a
-    /// resumed run stays on the CPU and the sidecar still records it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    fallback_reason: Option<String>,
-    #[serde(default)]
-    fallback_chunks: u64,
-}
-
-pub fn manifest_path(out: &Path) -> PathBuf {
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    out.with_file_name(format!(".{name}.manifest.json"))
-}
-
-/// FNV-1a, for the manifest's fingerprint.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
-
-/// Column names and units of a sweep's rows.
-pub fn columns(spec: &Spec) -> (Vec<String>, Vec<String>) {
-    let mut names: Vec<String> = spec.axes.iter().map(|a| a.name().to_string()).collect();
-    let mut units: Vec<String> = spec
-        .axes
-        .iter()
-        .map(|a| a.slot.info().unit.to_string())
-        .collect();
-    for (n, u, _) in QUANTITIES {
-        names.push(n.to_string());
-        units.push(u.to_string());
-    }
-    names.push("valid".into());
-    units.push(String::new());
-    (names, units)
-}
-
-/// The JSON sidecar of a sweep's output.
-pub fn sidecar(
-    spec: &Spec,
-    engine: &Engine,
-    report: &Report,
-    tolerance: serde_json::Value,
-) -> serde_json::Value {
-    let (names, units) = columns(spec);
-    let axes: Vec<serde_json::Value> = spec
-        .axes
-        .iter()
-        .map(|a| {
-            serde_json::json!({
-                "name": a.name(),
-                "section": a.slot.info().section,
-                "unit": a.slot.info().unit,
-                "values": a.values,
-                "log": a.log,
-                "continuous": a.continuous,
-                "choices": match a.slot.info().kind { crate::core::params::Kind::Choice(c) => serde_json::json!(c), _ => serde_json::Value::Null },
-            })
-        })
-        .collect();
-    let base: serde_json::Map<String, serde_json::Value> = Slot::ALL
-        .iter()
-        .filter(|s| !spec.axes.iter().any(|a| a.slot == **s))
-        .map(|s| {
-            (
-                format!("{}.{}", s.info().section, s.info().name),
-                serde_json::json!(spec.base[*s]),
-            )
-        })
-        .collect();
-    let columns: Vec<serde_json::Value> = names
-        .iter()
-        .zip(&units)
-        .map(|(n, u)| serde_json::json!({ "name": n, "unit": u }))
-        .collect();
-    serde_json::json!({
-        "format": "flapsweep sweep",
-        "crate_version": env!("CARGO_PKG_VERSION"),
-        "spec_source": spec.source,
-        "spec": spec.text,
-        "rows": spec.combinations(),
-        "dtype": engine.dtype().descr(),
-        "row_order": "C order; grid sampling: mixed radix over the axes, last axis fastest",
-        "sampling": format!("{:?}", spec.sampling),
-        "time_samples": spec.time_samples,
-        "blade_elements": spec.blade_elements,
-        "axes": axes,
-        "columns": columns,
-        "quantities": QUANTITIES.iter().map(|(n, u, d)| serde_json::json!({"name": n, "unit": u, "meaning": d})).collect::<Vec<_>>(),
-        "fixed_parameters": base,
-        "wing": { "name": spec.wing.name, "morphology": spec.wing.morphology() },
-        "backend": engine.describe(),
-        "tolerance": tolerance,
-        "span_integration": span_integration(spec),
-        "device_error_fallback": report.fallback_reason.as_ref().map(|r| serde_json::json!({ "reason": r, "chunks_on_cpu": report.fallback_chunks })),
-    })
-}
-
-/// Which span integration the sweep's combinations take (recorded in the sidecar): the exact
-/// span-moment collapse (`model::collapses`: no body translation, and no body rotation or no
-/// hinge offset, with a constant axis) or the blade-element loop.
-pub fn span_integration(spec: &Spec) -> serde_json::Value {
-    use crate::core::params::Slot as S;
-    let deciding = [
-        S::BodyVelocityX,
-        S::BodyVelocityY,
-        S::BodyVelocityZ,
-        S::BodyRollRate,
-        S::BodyPitchRate,
-        S::BodyYawRate,
-        S::HingeX,
-        S::HingeY,
-        S::HingeZ,
-    ];
-    let elements = spec.elements();
-    let constant_axis = model::span_moments(&elements).is_some();
-    let swept = spec.axes.iter().any(|a| deciding.contains(&a.slot));
-    let taken = if !constant_axis {
-        "none: the rotation axis varies along the span (blade-element loop)"
-    } else if swept {
-        "per combination: body motion or hinge position is swept"
-    } else if model::collapses(&model::Consts::new(&spec.base)) {
-        "all: exact span-moment collapse"
-    } else {
-        "none: body motion with a hinge offset (blade-element loop)"
-    };
-    serde_json::json!({
-        "collapse": taken,
-        "rule": "collapse when u0 = v_b + Ω_b × h = 0 for both wings and the axis is constant; it equals the element loop to round-off",
-    })
-}
-
-/// Runs a whole sweep into `opts.out`.
+/// Runs a whole sweep into `opts.out`; `tolerance` is `validate::Tolerance::describe`'s record
+/// (or null).
 pub fn run(
     spec: &Spec,
     engine: &mut Engine,
     opts: &Options,
     tolerance: serde_json::Value,
 ) -> Result<Report, String> {
+    run_with_faults(spec, engine, opts, tolerance, &FaultPlan::default())
+}
+
+/// [`run`] with injected faults (tests only).
+pub fn run_with_faults(
+    spec: &Spec,
+    engine: &mut Engine,
+    opts: &Options,
+    tolerance: serde_json::Value,
+    faults: &FaultPlan,
+) -> Result<Report, String> {
+    let tolerance: Option<ToleranceRecord> = serde_json::from_value(tolerance)
+        .map_err(|e| format!("internal error: the tolerance record: {e}"))?;
+    if let (Engine::Gpu(g), Some(t)) = (&mut *engine, faults.poll_timeout) {
+        g.timeout = t;
+    }
     let total = spec.combinations();
     let (names, units) = columns(spec);
     let width = names.len();
     let dtype = engine.dtype();
-    let fingerprint = format!(
-        "{:016x}",
-        fnv1a(
-            format!(
-                "{}\u{0}{}\u{0}{}\u{0}{}",
-                spec.text,
-                engine.short_name(),
-                names.join(","),
-                opts.out.display()
-            )
-            .as_bytes()
-        )
-    );
+    let fingerprint = manifest::fingerprint(spec, engine, &opts.out);
     let manifest_file = manifest_path(&opts.out);
     let elements = spec.elements();
 
-    // Start, or pick up a partial run.
+    // Start, or pick up a partial run (or find the output complete).
     let mut resumed_at = 0;
     let mut resumed_fallback: (Option<String>, u64) = (None, 0);
     let mut writer = None;
-    if opts.resume && io::is_special(&opts.out) {
-        return Err(format!(
-            "--resume: --out {} is a device or pipe, which keeps no partial output to resume",
-            opts.out.display()
-        ));
-    }
     if opts.resume {
-        if let Ok(text) = std::fs::read_to_string(&manifest_file) {
-            let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-                format!(
-                    "--resume: {} is damaged ({e}); delete it to start over",
-                    manifest_file.display()
-                )
-            })?;
-            if m.fingerprint != fingerprint {
-                return Err(format!(
-                    "--resume: the partial output beside {} was made by a different spec, backend or output; run without --resume (with --force) to start over",
-                    opts.out.display()
-                ));
+        match manifest::find(spec, engine, &opts.out)? {
+            Found::Nothing => {}
+            Found::Complete => {
+                return Ok(Report {
+                    rows: total,
+                    resumed_at: total,
+                    already_complete: true,
+                    ..Default::default()
+                })
             }
-            writer = Some(
-                TableWriter::resume(&opts.out, width, total, dtype, m.rows_done, m.bytes_done)
-                    .map_err(|e| format!("--resume: cannot reopen the partial output: {e}"))?,
-            );
-            resumed_at = m.rows_done;
-            resumed_fallback = (m.fallback_reason, m.fallback_chunks);
+            Found::Partial(m) => {
+                writer = Some(
+                    TableWriter::resume(&opts.out, width, total, dtype, m.rows_done, m.bytes_done)
+                        .map_err(|e| format!("--resume: cannot reopen the partial output: {e}"))?,
+                );
+                resumed_at = m.rows_done;
+                resumed_fallback = (m.fallback_reason, m.fallback_chunks);
+            }
         }
     }
     // Prepare the device before any file is made, so that a failed pipeline leaves nothing.
@@ -331,7 +183,15 @@ pub fn run(
         let tc = Instant::now();
         let rows = match (&*engine, on_cpu) {
             (Engine::Gpu(g), false) => {
-                match g.run_chunk(spec, prepared.as_ref().unwrap(), start, n, ordinal) {
+                let result = if faults.fail_chunk == Some(ordinal) {
+                    Err(GpuError {
+                        chunk_start: Some(start),
+                        message: "injected fault (--test-faults fail-chunk)".into(),
+                    })
+                } else {
+                    g.run_chunk(spec, prepared.as_ref().unwrap(), start, n)
+                };
+                match result {
                     Ok(r) => Rows::F32(r),
                     Err(e) if opts.on_device_error == OnDeviceError::Cpu => {
                         bar.println(format!("{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)"));
@@ -352,7 +212,7 @@ pub fn run(
                 }
             }
             (Engine::Reference, _) => Rows::F64(cpu_rows::<f64>(spec, &elements, start, n)),
-            // The CPU path: the vectorised f32 fast path (src/fastpath.rs).
+            // The CPU path: the vectorised f32 fast path (backend::fastpath).
             _ => Rows::F32(crate::backend::fastpath::rows(spec, &elements, start, n)),
         };
         if on_cpu {
@@ -385,7 +245,7 @@ pub fn run(
             .map_err(io_err)?;
         }
         report.write += tw.elapsed();
-        if let Some(d) = chunk_delay_from_env() {
+        if let Some(d) = faults.chunk_delay {
             std::thread::sleep(d);
         }
         start += n;
@@ -396,7 +256,11 @@ pub fn run(
     report.rows = total;
     report.elapsed = t0.elapsed();
     bar.finish_and_clear();
-    let side = sidecar(spec, engine, &report, tolerance);
+    let fallback = report.fallback_reason.clone().map(|reason| Fallback {
+        chunks_on_cpu: report.fallback_chunks,
+        reason,
+    });
+    let side = Sidecar::new(spec, engine, fallback, tolerance).to_json();
     let direct = writer.is_direct();
     writer
         .finish(&side)
@@ -422,37 +286,4 @@ fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {
         .unwrap(),
     );
     bar
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn spec(extra: &str) -> Spec {
-        let text = format!("[kinematics]\nfamily = \"berman-wang\"\nstroke_amplitude_deg = [90, 120]\n{extra}\n[resolution]\ntime_samples = 8\nblade_elements = 4\n");
-        Spec::parse(&text, "t.toml", Path::new(".")).unwrap()
-    }
-
-    /// The sidecar records which span integration the combinations take (issue #5).
-    #[test]
-    fn span_integration_is_recorded() {
-        let all = span_integration(&spec(""));
-        assert!(
-            all["collapse"].as_str().unwrap().starts_with("all"),
-            "{all}"
-        );
-        let some = span_integration(&spec("[body]\nbody_velocity_x_m_s = [0.0, 0.1]"));
-        assert!(
-            some["collapse"]
-                .as_str()
-                .unwrap()
-                .starts_with("per combination"),
-            "{some}"
-        );
-        let none = span_integration(&spec("[body]\nbody_velocity_x_m_s = 0.1"));
-        assert!(
-            none["collapse"].as_str().unwrap().starts_with("none"),
-            "{none}"
-        );
-    }
 }

@@ -156,25 +156,29 @@ pub fn rows_done(dir: &Path, out: &str) -> Option<u64> {
 /// 0: as soon as its partial file exists, before any manifest). Returns the rows the manifest
 /// showed at the kill (None: no manifest yet).
 pub fn kill_at(dir: &Path, args: &[&str], out: &str, at: u64) -> Option<u64> {
-    kill_at_env(dir, args, out, at, &[])
+    kill_at_with_faults(dir, args, out, at, "")
 }
 
-/// [`kill_at`] with extra environment variables.
-pub fn kill_at_env(
+/// [`kill_at`] with more injected faults (`--test-faults`, e.g. `fail-chunk=2`).
+pub fn kill_at_with_faults(
     dir: &Path,
     args: &[&str],
     out: &str,
     at: u64,
-    env: &[(&str, &str)],
+    faults: &str,
 ) -> Option<u64> {
     let had_final = dir.join(out).exists();
+    // A short pause after each durable chunk, so that the kill points are reached on a fast
+    // machine too; kills still land mid-chunk as well as between chunks.
+    let plan = if faults.is_empty() {
+        "chunk-delay-ms=2".to_string()
+    } else {
+        format!("chunk-delay-ms=2,{faults}")
+    };
     let mut child = Command::new(BIN)
         .current_dir(dir)
         .args(args)
-        // A short pause after each durable chunk, so that the kill points are reached on a
-        // fast machine too; kills still land mid-chunk as well as between chunks.
-        .env("FLAPSWEEP_TEST_CHUNK_DELAY_MS", "2")
-        .envs(env.iter().copied())
+        .args(["--test-faults", &plan])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()

@@ -1,0 +1,146 @@
+//! Resume: the manifest beside a partial output (which spec, backend and output made it, and how
+//! many rows are durable), and what `--resume` finds at an output — a partial run to continue,
+//! a complete output of the same spec and backend, or nothing.
+
+use super::sidecar::{columns, Sidecar};
+use crate::backend::Engine;
+use crate::io::{self, Format};
+use crate::spec::Spec;
+use std::path::{Path, PathBuf};
+
+/// The manifest of a partial output: which spec made it and how far it got.
+#[derive(serde::Serialize, serde::Deserialize, Debug, PartialEq)]
+pub struct Manifest {
+    pub fingerprint: String,
+    pub rows_done: u64,
+    pub bytes_done: u64,
+    /// A device error after which the chunks went to the CPU (`--on-device-error cpu`): a
+    /// resumed run stays on the CPU and the sidecar still records it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fallback_reason: Option<String>,
+    #[serde(default)]
+    pub fallback_chunks: u64,
+}
+
+/// The manifest beside `out`: `map.npy` → `.map.npy.manifest.json`.
+pub fn manifest_path(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    out.with_file_name(format!(".{name}.manifest.json"))
+}
+
+/// FNV-1a, for the manifest's fingerprint.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+/// What a partial output must match to be continued: the spec's text, the backend, the columns
+/// and the output path.
+pub fn fingerprint(spec: &Spec, engine: &Engine, out: &Path) -> String {
+    let (names, _) = columns(spec);
+    format!(
+        "{:016x}",
+        fnv1a(
+            format!(
+                "{}\u{0}{}\u{0}{}\u{0}{}",
+                spec.text,
+                engine.short_name(),
+                names.join(","),
+                out.display()
+            )
+            .as_bytes()
+        )
+    )
+}
+
+/// What `--resume` found at an output.
+#[derive(Debug)]
+pub enum Found {
+    /// No partial run and no complete output of this spec: start from row 0.
+    Nothing,
+    /// A partial run of this spec, backend and output.
+    Partial(Manifest),
+    /// A complete output whose sidecar records this spec and backend.
+    Complete,
+}
+
+/// Looks at `out` for `--resume`. A manifest of another spec, backend or output, and a complete
+/// output of another spec or backend, are errors (nothing is touched).
+pub fn find(spec: &Spec, engine: &Engine, out: &Path) -> Result<Found, String> {
+    if io::is_special(out) {
+        return Err(format!(
+            "--resume: --out {} is a device or pipe, which keeps no partial output to resume",
+            out.display()
+        ));
+    }
+    let manifest_file = manifest_path(out);
+    if let Ok(text) = std::fs::read_to_string(&manifest_file) {
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| {
+            format!(
+                "--resume: {} is damaged ({e}); delete it to start over",
+                manifest_file.display()
+            )
+        })?;
+        if m.fingerprint != fingerprint(spec, engine, out) {
+            return Err(format!(
+                "--resume: the partial output beside {} was made by a different spec, backend or output; run without --resume (with --force) to start over",
+                out.display()
+            ));
+        }
+        return Ok(Found::Partial(m));
+    }
+    if !out.is_file() {
+        return Ok(Found::Nothing);
+    }
+    // An output without a readable sweep sidecar is left to the usual "exists" refusal.
+    let Ok(side) = Sidecar::read(&io::sidecar_path(out)) else {
+        return Ok(Found::Nothing);
+    };
+    if !made_by(&side, spec, engine) {
+        return Err(format!(
+            "--resume: {} is complete, but its sidecar records a different spec or backend; run without --resume (with --force) to replace it",
+            out.display()
+        ));
+    }
+    if !whole(out, &side) {
+        return Err(format!(
+            "--resume: {} is shorter or longer than its sidecar's {} rows; run without --resume (with --force) to replace it",
+            out.display(),
+            side.rows
+        ));
+    }
+    Ok(Found::Complete)
+}
+
+/// True when `side` records a sweep of `spec` on `engine`'s backend, with `spec`'s columns.
+fn made_by(side: &Sidecar, spec: &Spec, engine: &Engine) -> bool {
+    let (names, _) = columns(spec);
+    side.spec == spec.text
+        && side.backend.short_name() == engine.short_name()
+        && side.rows == spec.combinations()
+        && side.dtype == engine.dtype().descr()
+        && side.columns.iter().map(|c| &c.name).eq(names.iter())
+}
+
+/// True when an NPY output holds exactly the sidecar's rows (a CSV is taken as it is).
+fn whole(out: &Path, side: &Sidecar) -> bool {
+    if Format::from_path(out) != Ok(Format::Npy) {
+        return true;
+    }
+    let size = if side.dtype == io::Dtype::F64.descr() {
+        io::Dtype::F64
+    } else {
+        io::Dtype::F32
+    };
+    let cols = side.columns.len();
+    let expect = io::npy_header(size, side.rows, cols).len() as u64
+        + side.rows * (cols * size.size()) as u64;
+    std::fs::metadata(out).is_ok_and(|m| m.len() == expect)
+}
