@@ -339,9 +339,15 @@ fn every_sweep_sidecar_in_results_reads_back_byte_for_byte() {
             "{}: a field is lost or changed on reading",
             json.display()
         );
+        let back = serde_json::to_string_pretty(&side.to_json()).unwrap();
+        let first = back
+            .lines()
+            .zip(text.lines())
+            .position(|(a, b)| a != b)
+            .map(|i| (back.lines().nth(i), text.lines().nth(i)));
         assert!(
-            serde_json::to_string_pretty(&side.to_json()).unwrap() == text,
-            "{}: written back, the bytes differ",
+            back == text,
+            "{}: written back, the bytes differ: {first:?}",
             json.display()
         );
         let npy = json.with_extension("npy");
