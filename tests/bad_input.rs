@@ -1,4 +1,4 @@
-//! Issue 6, "Bad input": a table of bad inputs, each run through the real binary in a fresh
+//! Bad input: a table of bad inputs, each run through the real binary in a fresh
 //! folder. Every case must exit with status 1 (not a panic's 101, not a signal), print exactly
 //! one line — `error: …` naming the file, the key (with line:column for TOML), the value and
 //! what is allowed — print nothing on stdout, and leave no file behind (no output, no sidecar,
@@ -8,6 +8,7 @@
 
 mod common;
 use common::*;
+use flapsweep::app::reproduce;
 use std::path::Path;
 
 /// One bad input.
@@ -219,6 +220,23 @@ fn cases() -> Vec<Case> {
             args: args(&["trace", "s.toml", "--out", "t.csv", "--index", "2"]),
             setup: nothing,
             expect: vec!["--index 2", "out of range", "0 … 1"],
+        },
+        Case {
+            name: "wing without --preset or --csv",
+            spec: None,
+            args: args(&["wing"]),
+            setup: nothing,
+            expect: vec!["--preset", "robofly, mfi, drosophila", "--csv"],
+        },
+        Case {
+            name: "unknown reproduce result",
+            spec: None,
+            args: args(&["reproduce", "sd2002", "--out-dir", "o"]),
+            setup: nothing,
+            // Every registered result is offered, and `all`.
+            expect: reproduce::names()
+                .chain(["`sd2002`", "or all"])
+                .collect(),
         },
     ];
     // Permission bits do not stop root (CI runs as root): test a read-only folder only as a

@@ -1,4 +1,4 @@
-//! The first commands through the real binary: `wing` and `trace` (issue #2).
+//! The first commands through the real binary: `wing` and `trace`.
 
 use std::process::Command;
 
@@ -6,8 +6,7 @@ fn flapsweep() -> Command {
     Command::new(env!("CARGO_BIN_EXE_flapsweep"))
 }
 
-/// `flapsweep wing --preset mfi --json`: one JSON object in SI units with the keys the issue
-/// names, and MFI eq. 9's numbers (area 21 mm², centre of area (6.70, −1.49) mm, I = 1020 mm⁴).
+/// `flapsweep wing --preset mfi --json`: one JSON object in SI units with the morphology's keys, and MFI eq. 9's numbers (area 21 mm², centre of area (6.70, −1.49) mm, I = 1020 mm⁴).
 #[test]
 fn wing_json_has_the_morphology_in_si_units() {
     let out = flapsweep()
@@ -73,7 +72,9 @@ fn trace_writes_every_term_over_one_wingbeat() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("lift_mean"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("lift_mean"));
+    assert!(stdout.contains("stroke averages (both wings):"), "{stdout}");
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -117,5 +118,58 @@ fn trace_writes_every_term_over_one_wingbeat() {
         .unwrap()
         .iter()
         .any(|q| q["name"] == "lift_mean"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `wings = 1` evaluates the right wing only (`[model] wings`: "1: right wing only"), and the
+/// printed stroke averages say so; its lift is half that of both wings (the left wing is the
+/// right one's mirror image, so it adds the same lift).
+#[test]
+fn trace_of_one_wing_says_right_wing() {
+    let dir = std::env::temp_dir().join(format!("flapsweep-trace1-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let example = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/trace-robofly.toml"
+    ))
+    .unwrap();
+    let lift = |wings: u32| -> (String, f64) {
+        let spec = dir.join(format!("w{wings}.toml"));
+        let text = example.replace("[model]\n", &format!("[model]\nwings = {wings}\n"));
+        assert_ne!(text, example, "the example has a [model] section");
+        std::fs::write(&spec, text).unwrap();
+        let csv = dir.join(format!("w{wings}.csv"));
+        let out = flapsweep()
+            .arg("trace")
+            .arg(&spec)
+            .arg("--out")
+            .arg(&csv)
+            .arg("--force")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let side: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(csv.with_extension("json")).unwrap())
+                .unwrap();
+        let l = side["stroke_averages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|q| q["name"] == "lift_mean")
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap();
+        (String::from_utf8_lossy(&out.stdout).into_owned(), l)
+    };
+    let (one, l1) = lift(1);
+    let (two, l2) = lift(2);
+    assert!(one.contains("stroke averages (right wing):"), "{one}");
+    assert!(!one.contains("both wings"), "{one}");
+    assert!(two.contains("stroke averages (both wings):"), "{two}");
+    assert!(l1 > 0.0 && (l2 - 2.0 * l1).abs() <= 1e-12 * l2, "{l1} {l2}");
     std::fs::remove_dir_all(&dir).ok();
 }

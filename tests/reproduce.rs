@@ -1,4 +1,4 @@
-//! Each `results/NAME/` folder regenerates from `flapsweep reproduce NAME` (issue 4): the
+//! Each `results/NAME/` folder regenerates from `flapsweep reproduce NAME`: the
 //! regenerated CSV tables match the committed ones to 1e-9 (relative), every committed figure is
 //! drawn again, and the checks the papers imply hold on the regenerated data.
 
@@ -93,6 +93,32 @@ fn regenerate(name: &str) -> tempfile::TempDir {
     );
     assert!(tmp.path().join("README.md").is_file());
     tmp
+}
+
+/// The registry and `results/` agree: every registered result has its committed folder, and
+/// every folder under `results/` is a registered result.
+#[test]
+fn every_result_folder_is_registered() {
+    let registered: BTreeSet<String> = reproduce::names().map(String::from).collect();
+    assert_eq!(
+        registered.len(),
+        reproduce::PAPERS.len(),
+        "names are unique"
+    );
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let folders: BTreeSet<String> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_type().unwrap().is_dir())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .collect();
+    assert_eq!(registered, folders);
+    for p in reproduce::PAPERS {
+        assert!(!p.what.is_empty(), "{}: no description", p.name);
+    }
+    let err = reproduce::run("no-such-result", &root.join("no-such-result")).unwrap_err();
+    assert!(err.contains("no-such-result") && err.contains(reproduce::PAPERS[0].name));
+    assert!(!root.join("no-such-result").exists());
 }
 
 fn column(path: &Path, name: &str) -> Vec<f64> {

@@ -108,7 +108,7 @@ pub struct EndToEnd {
     pub write_mb_per_s: f64,
 }
 
-/// A target of issue 5 and whether this run met it.
+/// A benchmark target of the project brief and whether this run met it.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Target {
     pub target: String,
@@ -130,13 +130,13 @@ fn load(text: &str, name: &str) -> Result<Spec, String> {
     Spec::parse(text, name, Path::new(".")).map_err(|e| e.to_string())
 }
 
+/// The wings the model evaluates for the spec's base combination.
+fn wings(spec: &Spec) -> usize {
+    crate::core::model::Consts::new(&spec.base).wings
+}
+
 fn evals_per_combination(spec: &Spec) -> f64 {
-    let wings = if spec.base[crate::core::params::Slot::Wings] >= 1.5 {
-        2.0
-    } else {
-        1.0
-    };
-    spec.time_samples as f64 * spec.blade_elements as f64 * wings
+    spec.time_samples as f64 * spec.blade_elements as f64 * wings(spec) as f64
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -531,7 +531,7 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
         "collapsed": "hover: examples/hover-map.toml — the same without body velocity: span-moment collapse on every path",
         "time_samples": fwd.time_samples,
         "blade_elements": fwd.blade_elements,
-        "wings": 2,
+        "wings": wings(&fwd),
         "element_evals_per_combination": evals_per_combination(&fwd),
         "reps": a.reps,
         "seconds_per_rep": a.seconds,
@@ -666,8 +666,11 @@ pub fn render_text(b: &Bench) -> String {
     );
     let _ = writeln!(
         o,
-        "          {} time samples × {} blade elements × 2 wings; median of {} reps\n",
-        b.workload["time_samples"], b.workload["blade_elements"], b.workload["reps"]
+        "          {} time samples × {} blade elements × {} wings; median of {} reps\n",
+        b.workload["time_samples"],
+        b.workload["blade_elements"],
+        b.workload["wings"],
+        b.workload["reps"]
     );
     let _ = writeln!(
         o,
@@ -754,7 +757,7 @@ pub fn render_markdown(b: &Bench) -> String {
         "- collapsed — {}",
         b.workload["collapsed"].as_str().unwrap_or("")
     );
-    let _ = writeln!(o, "- {} time samples × {} blade elements × 2 wings = {} element evaluations per combination; median of {} repetitions of ≈ {} s each (min–max in the table)\n", b.workload["time_samples"], b.workload["blade_elements"], b.workload["element_evals_per_combination"], b.workload["reps"], b.workload["seconds_per_rep"]);
+    let _ = writeln!(o, "- {} time samples × {} blade elements × {} wings = {} element evaluations per combination; median of {} repetitions of ≈ {} s each (min–max in the table)\n", b.workload["time_samples"], b.workload["blade_elements"], b.workload["wings"], b.workload["element_evals_per_combination"], b.workload["reps"], b.workload["seconds_per_rep"]);
     let _ = writeln!(o, "## Rates\n");
     let _ = writeln!(
         o,

@@ -1,0 +1,132 @@
+//! `flapsweep sweep`: a spec's whole grid or sample, written as a force map.
+
+use crate::backend::validate;
+use crate::backend::{BackendKind, Engine};
+use crate::core::model;
+use crate::core::params::Slot;
+use crate::io;
+use crate::spec::Spec;
+use crate::sweep::{self, OnDeviceError};
+use clap::Args;
+use std::path::PathBuf;
+
+/// Default guard against accidental huge sweeps.
+pub const DEFAULT_MAX_COMBINATIONS: u64 = 10_000_000_000;
+
+#[derive(Args)]
+#[command(after_help = "Examples:\n  \
+flapsweep sweep                      # the built-in hover map → hover-map.npy\n  \
+flapsweep sweep my.toml --out my.csv --backend cpu\n  \
+flapsweep sweep big.toml --resume    # continue a killed run\n\n\
+Each row is one combination: the swept parameters, the stroke-averaged forces, torques and power, \
+the peak force, ω̂ and Re, and a `valid` flag (the sidecar .json names every column with its \
+unit; `flapsweep params` lists the keys a spec can sweep). Check the GPU's numbers with \
+`flapsweep validate SPEC`; look a map up or invert it with `flapsweep table`.")]
+pub struct SweepArgs {
+    /// The spec (TOML). Without one, the built-in hover map of examples/hover-map.toml.
+    pub spec: Option<PathBuf>,
+    /// Output: .npy (with a .json sidecar) or .csv. Default: hover-map.npy for the built-in
+    /// spec, else the spec's name with .npy.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Where the model runs: a GPU through wgpu (auto, or one API), the CPU in f32, or the f64
+    /// reference.
+    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+    pub backend: BackendKind,
+    /// Use the adapter whose name contains this text (see `flapsweep adapters`).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Replace an existing output.
+    #[arg(long)]
+    pub force: bool,
+    /// Continue a killed run from its last completed chunk.
+    #[arg(long)]
+    pub resume: bool,
+    /// Refuse sweeps of more combinations than this (a guard against a range that is larger than
+    /// meant).
+    #[arg(long, default_value_t = DEFAULT_MAX_COMBINATIONS)]
+    pub max_combinations: u64,
+    /// Rows per chunk (default: what the device allows, at most 2^20 on a GPU, 2^16 on the CPU).
+    #[arg(long)]
+    pub chunk_rows: Option<u64>,
+    /// What to do when the GPU fails mid-sweep.
+    #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
+    pub on_device_error: OnDeviceError,
+}
+
+pub fn run(a: SweepArgs) -> Result<(), String> {
+    let source = a
+        .spec
+        .as_ref()
+        .map_or("<built-in hover-map>".to_string(), |p| {
+            p.display().to_string()
+        });
+    let (spec, default_out) = match &a.spec {
+        Some(p) => (
+            Spec::load(p).map_err(|e| e.to_string())?,
+            p.with_extension("npy")
+                .file_name()
+                .map(PathBuf::from)
+                .unwrap_or_else(|| "map.npy".into()),
+        ),
+        None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
+    };
+    let out = a.out.clone().unwrap_or(default_out);
+    io::Format::from_path(&out)?;
+    let n = spec.combinations();
+    if n > a.max_combinations {
+        return Err(format!(
+            "{source}: the sweep has {n} combinations, more than --max-combinations {} allows; \
+             raise --max-combinations if you mean it, or sweep fewer values",
+            a.max_combinations
+        ));
+    }
+    if !a.resume {
+        io::check_target(&out, a.force)?;
+    }
+    if a.chunk_rows == Some(0) {
+        return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
+    }
+    let (mut engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
+    if !a.quiet {
+        eprintln!("{line}");
+        let wings = if spec.axes.iter().any(|a| a.slot == Slot::Wings) {
+            "1 or 2 wings".to_string()
+        } else {
+            match model::Consts::new(&spec.base).wings {
+                1 => "1 wing".to_string(),
+                w => format!("{w} wings"),
+            }
+        };
+        eprintln!(
+            "{n} combinations × {} time samples × {} blade elements × {wings}",
+            spec.time_samples, spec.blade_elements
+        );
+    }
+    let opts = sweep::Options {
+        out: out.clone(),
+        force: a.force,
+        resume: a.resume,
+        quiet: a.quiet,
+        chunk_rows: a.chunk_rows,
+        on_device_error: a.on_device_error,
+    };
+    let tol = validate::Tolerance::default().describe();
+    let r = sweep::run(&spec, &mut engine, &opts, tol)?;
+    if !a.quiet {
+        let secs = r.elapsed.as_secs_f64();
+        eprintln!(
+            "wrote {} rows to {} in {secs:.2} s ({:.0} combinations/s; compute {:.2} s, writing {:.2} s){}",
+            r.rows,
+            out.display(),
+            (r.rows - r.resumed_at) as f64 / secs.max(1e-9),
+            r.compute.as_secs_f64(),
+            r.write.as_secs_f64(),
+            if r.resumed_at > 0 { format!(", resumed at row {}", r.resumed_at) } else { String::new() }
+        );
+    }
+    Ok(())
+}
