@@ -4,7 +4,6 @@
 use super::common::{linear_fit, num, paper_table, pct, BLUE, GREEN, RED};
 use super::Out;
 use crate::app::plot::{self, Lines};
-use crate::io;
 use std::fmt::Write as _;
 
 const CH10_TABLE1: &str =
@@ -191,10 +190,9 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         )?;
         let tc = m.column_index(TORQUE_KEYS[j])?;
         let y: Vec<f64> = m.data.chunks_exact(m.width()).map(|r| r[tc]).collect();
-        let (sl, ic, r2) = linear_fit(&rates, &y);
+        let (sl, _, r2) = linear_fit(&rates, &y);
         r2_min = r2_min.min(r2);
         let _ = writeln!(fig7, "| {} rotation, −3000 … 3000 deg/s at 212 Hz | slope {:.4e} N m/(deg/s) = −C of {:.2}×10⁻¹² N m s | r² = {:.6} |", names[j], sl, -sl.to_degrees() * 1e12, r2);
-        let _ = ic;
         for (x, v) in rates.iter().zip(&y) {
             lin_rows.push(vec![
                 "rate".into(),
@@ -351,12 +349,7 @@ convention is CH10's: positive C is a counter-torque.
             .fold(f64::NEG_INFINITY, f64::max),
     );
     out.text("README.md", &readme)?;
-    for (name, text) in [
-        ("cheng2010_table1_kinematics.csv", CH10_TABLE1),
-        ("cheng2010_table2_damping.csv", CH10_TABLE2),
-    ] {
-        let p = out.dir.join(name);
-        io::write_atomic(&p, text.as_bytes()).map_err(|e| e.to_string())?;
-    }
+    out.text("cheng2010_table1_kinematics.csv", CH10_TABLE1)?;
+    out.text("cheng2010_table2_damping.csv", CH10_TABLE2)?;
     Ok(())
 }

@@ -4,7 +4,6 @@
 use super::common::{linear_fit, num, paper_table, pct, ramp, BLUE, GREEN, RED};
 use super::Out;
 use crate::app::plot::{self, Lines};
-use crate::io;
 use crate::spec::Spec;
 use std::fmt::Write as _;
 
@@ -50,7 +49,7 @@ blade_elements = 32
     );
     // The sweep gives the trial-mean forces (`trials.npy`); C_rot,exp needs the instantaneous
     // forces, which `trace` computes for each combination of the same spec.
-    let _map = out.sweep("trials", &spec)?;
+    out.sweep("trials", &spec)?;
     let parsed = Spec::parse(&spec, "trials.toml", &out.dir).map_err(|e| e.to_string())?;
     let wing = crate::core::wing::Wing::preset("robofly")?;
     let m = wing.morphology();
@@ -312,8 +311,6 @@ the theory, SD02 Fig. 2C).
         rc2 = m.rc2_hat,
     );
     out.text("README.md", &readme)?;
-    let _ = out.path("sd2002_table1.csv");
-    let p = out.dir.join("sd2002_table1.csv");
-    io::write_atomic(&p, SD02_TABLE1.as_bytes()).map_err(|e| e.to_string())?;
+    out.text("sd2002_table1.csv", SD02_TABLE1)?;
     Ok(())
 }
