@@ -1,11 +1,42 @@
 // flapsweep kernel, part 3 of 3: the quasi-steady blade-element model and the sweep entry point.
-// Twin: src/model.rs, function for function, term for term, in the same order.
+// Twin: src/core/model.rs, function for function, term for term, in the same order.
 
 const TRANS_WHITNEY_WOOD2010: u32 = 1u;
 const TRANS_WANG2004: u32 = 2u;
 const ROT_CONSTANT: u32 = 1u;
 const ROT_MEASURED: u32 = 2u;
-const CH10_CENTRE_OF_PRESSURE: f32 = 0.7;
+
+// The model's numbers (twin: model::wgsl_constants, generated from model::COEFFICIENTS,
+// model::SD02_TABLE1 and model::QUANTITIES; these lines are that function's output verbatim).
+const DICKINSON1999_LIFT_MEAN = 0.225;
+const DICKINSON1999_LIFT_AMPLITUDE = 1.58;
+const DICKINSON1999_LIFT_RATE = 2.13;
+const DICKINSON1999_LIFT_PHASE_DEG = 7.2;
+const DICKINSON1999_DRAG_MEAN = 1.92;
+const DICKINSON1999_DRAG_AMPLITUDE = 1.55;
+const DICKINSON1999_DRAG_RATE = 2.04;
+const DICKINSON1999_DRAG_PHASE_DEG = 9.82;
+const WHITNEY_WOOD2010_LIFT = 1.8;
+const WHITNEY_WOOD2010_DRAG_EDGE_ON = 0.4;
+const WHITNEY_WOOD2010_DRAG_BROADSIDE = 3.4;
+const WANG2004_LIFT = 1.2;
+const WANG2004_DRAG_MEAN = 1.4;
+const ROT_THEORY_NEUTRAL_AXIS = 0.75;
+const CH10_CENTRE_OF_PRESSURE = 0.7;
+const SD02_ROWS: u32 = 11u;
+const SD02_TABLE1 = array<vec3<f32>, SD02_ROWS>(
+    vec3(0.166, -1.21, 0.69),
+    vec3(0.187, -1.35, 0.75),
+    vec3(0.208, -1.38, 0.9),
+    vec3(0.229, -1.84, 1.14),
+    vec3(0.249, -2.24, 1.39),
+    vec3(0.27, -2.49, 1.59),
+    vec3(0.291, -2.75, 1.75),
+    vec3(0.312, -2.85, 1.93),
+    vec3(0.333, -3.13, 2.13),
+    vec3(0.353, -3.26, 2.27),
+    vec3(0.374, -3.51, 2.43),
+);
 const N_QUANTITIES: u32 = 12u;
 
 // The options of the element loop, compiled in when a sweep fixes them (pipeline-overridable
@@ -24,38 +55,24 @@ fn option(fixed: u32, s: u32) -> u32 {
     return choice(s);
 }
 
-// SD02 Table 1 (twin: model::SD02_TABLE1): ω̂, slope, C_rot-intercept.
-const SD02_TABLE1 = array<vec3<f32>, 11>(
-    vec3(0.166, -1.21, 0.69),
-    vec3(0.187, -1.35, 0.75),
-    vec3(0.208, -1.38, 0.90),
-    vec3(0.229, -1.84, 1.14),
-    vec3(0.249, -2.24, 1.39),
-    vec3(0.270, -2.49, 1.59),
-    vec3(0.291, -2.75, 1.75),
-    vec3(0.312, -2.85, 1.93),
-    vec3(0.333, -3.13, 2.13),
-    vec3(0.353, -3.26, 2.27),
-    vec3(0.374, -3.51, 2.43),
-);
 
 // Twin: model::force_coefficients — (C_L, C_D) at the folded angle of attack.
 fn force_coefficients(coeff_set: u32, alpha: f32, sin_a: f32, cos_a: f32) -> vec2<f32> {
     switch coeff_set {
-        case 1u: {
-            let cl = 1.8 * (2.0 * sin_a * cos_a);
-            let cd = 0.4 * cos_a * cos_a + 3.4 * sin_a * sin_a;
+        case TRANS_WHITNEY_WOOD2010: {
+            let cl = WHITNEY_WOOD2010_LIFT * (2.0 * sin_a * cos_a);
+            let cd = WHITNEY_WOOD2010_DRAG_EDGE_ON * cos_a * cos_a + WHITNEY_WOOD2010_DRAG_BROADSIDE * sin_a * sin_a;
             return vec2(cl, cd);
         }
-        case 2u: {
-            let cl = 1.2 * (2.0 * sin_a * cos_a);
-            let cd = 1.4 - (cos_a * cos_a - sin_a * sin_a);
+        case TRANS_WANG2004: {
+            let cl = WANG2004_LIFT * (2.0 * sin_a * cos_a);
+            let cd = WANG2004_DRAG_MEAN - (cos_a * cos_a - sin_a * sin_a);
             return vec2(cl, cd);
         }
         default: {
             let alpha_cyc = alpha * (1.0 / TAU);
-            let cl = 0.225 + 1.58 * sin_cyc(2.13 * alpha_cyc - 7.2 / 360.0);
-            let cd = 1.92 - 1.55 * cos_cyc(2.04 * alpha_cyc - 9.82 / 360.0);
+            let cl = DICKINSON1999_LIFT_MEAN + DICKINSON1999_LIFT_AMPLITUDE * sin_cyc(DICKINSON1999_LIFT_RATE * alpha_cyc - DICKINSON1999_LIFT_PHASE_DEG / 360.0);
+            let cd = DICKINSON1999_DRAG_MEAN - DICKINSON1999_DRAG_AMPLITUDE * cos_cyc(DICKINSON1999_DRAG_RATE * alpha_cyc - DICKINSON1999_DRAG_PHASE_DEG / 360.0);
             return vec2(cl, cd);
         }
     }
@@ -65,7 +82,7 @@ fn force_coefficients(coeff_set: u32, alpha: f32, sin_a: f32, cos_a: f32) -> vec
 fn sd02_line(rate_cbar: f32, u_tip: f32) -> vec2<f32> {
     var slope = SD02_TABLE1[0].y;
     var intercept = SD02_TABLE1[0].z;
-    for (var i = 1u; i < 11u; i = i + 1u) {
+    for (var i = 1u; i < SD02_ROWS; i = i + 1u) {
         let lo = SD02_TABLE1[i - 1u];
         let hi = SD02_TABLE1[i];
         if rate_cbar >= lo.x * u_tip {
@@ -84,12 +101,12 @@ fn sd02_line(rate_cbar: f32, u_tip: f32) -> vec2<f32> {
 // Twin: model::rotational_coefficient.
 fn rotational_coefficient(model: u32, c_const: f32, x0: f32, rate_cbar: f32, u_tip: f32) -> f32 {
     switch model {
-        case 1u: { return c_const; }
-        case 2u: {
+        case ROT_CONSTANT: { return c_const; }
+        case ROT_MEASURED: {
             let line = sd02_line(rate_cbar, u_tip);
             return line.x * x0 + line.y;
         }
-        default: { return PI * (0.75 - x0); }
+        default: { return PI * (ROT_THEORY_NEUTRAL_AXIS - x0); }
     }
 }
 

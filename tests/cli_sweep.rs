@@ -171,7 +171,7 @@ fn sweep_writes_npy_rows_and_a_sidecar() {
         assert_eq!(c["name"].as_str().unwrap(), n);
         assert_eq!(c["unit"].as_str().unwrap(), u);
     }
-    for (q, unit, _) in QUANTITIES {
+    for &model::Quantity { name: q, unit, .. } in QUANTITIES {
         assert!(names.iter().any(|n| n == q), "column {q}");
         assert!(!unit.is_empty() || q == "omega_hat_peak" || q == "reynolds");
     }
@@ -330,7 +330,7 @@ fn gpu_and_cpu_backends_agree_within_the_tolerance() {
             assert!(
                 diff <= bound,
                 "row {i} {}: GPU {} vs CPU {} (bound {bound:e})",
-                QUANTITIES[q].0,
+                QUANTITIES[q].name,
                 g[i * w + na + q],
                 c[i * w + na + q]
             );

@@ -7,6 +7,7 @@ use flapsweep::backend::fastpath;
 use flapsweep::backend::row_width;
 use flapsweep::backend::validate;
 use flapsweep::backend::Engine;
+use flapsweep::core::model::N_QUANTITIES;
 use flapsweep::core::params::Params;
 use flapsweep::spec::Spec;
 use std::path::Path;
@@ -45,7 +46,7 @@ blade_elements = 13
 fn check(s: &Spec, sample: u64) -> validate::Report {
     let r = validate::run(s, &Engine::Cpu, Some(sample), 3).expect("validation runs");
     print!("{}", r.render(3));
-    assert!(r.checked >= sample * 12);
+    assert!(r.checked >= sample * N_QUANTITIES as u64);
     assert!(
         r.passed(),
         "the fast path exceeds the bound: worst {:e}",
@@ -120,7 +121,7 @@ fn fast_path_rows_are_the_sweep_rows() {
             assert_eq!(row[j], p[a.slot], "row {i} axis {j}");
         }
         let n = s.axes.len();
-        assert_eq!(&row[n..n + 12], &q.to_array()[..], "row {i}");
-        assert_eq!(row[n + 12], 1.0, "row {i} valid");
+        assert_eq!(&row[n..n + N_QUANTITIES], &q.to_array()[..], "row {i}");
+        assert_eq!(row[n + N_QUANTITIES], 1.0, "row {i} valid");
     }
 }

@@ -343,7 +343,7 @@ proptest! {
         let elements = Wing::preset("robofly").unwrap().elements(4, None);
         let (s, _) = model::evaluate(&p, &f, &elements, 8);
         let q = s.to_array();
-        let names: Vec<&str> = model::QUANTITIES.iter().map(|q| q.0).collect();
+        let names: Vec<&str> = model::QUANTITIES.iter().map(|q| q.name).collect();
         let bad: Vec<(&str, f64)> = names.iter().copied().zip(q).filter(|(_, v)| !v.is_finite()).collect();
         prop_assert!(bad.is_empty(), "non-finite stroke averages {bad:?} for family {} and {p:?}", p.choice(Slot::Family));
     }

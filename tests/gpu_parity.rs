@@ -1,4 +1,4 @@
-//! The GPU parity check (issue #3, "Cross-validation"): on the software GPU (lavapipe where there
+//! The GPU parity check (cross-validation): on the software GPU (lavapipe where there
 //! is no hardware), every kinematics family and every model option, with random combinations
 //! from fixed seeds (`[sampling] mode = "random"`), is checked by `validate::run` against the
 //! f64 reference (the forward error bound of `validate`'s module doc) and against the f32 CPU
@@ -170,7 +170,7 @@ fn check(name: &str, spec: &Spec, seed: u64) -> Option<Report> {
         assert!(
             *ulps <= limit,
             "{name}: {} differs from the f32 CPU mirror by {ulps:.1} ULP of its scale (bound {limit:.0})\n{}",
-            QUANTITIES[q].0,
+            QUANTITIES[q].name,
             report.render(10)
         );
     }
@@ -199,7 +199,7 @@ fn check(name: &str, spec: &Spec, seed: u64) -> Option<Report> {
 
 /// The GPU − mirror bound of quantity `q`, in ULPs of S (see the module doc).
 fn mirror_limit(q: usize, report: &Report) -> f64 {
-    if QUANTITIES[q].0 == "omega_hat_peak" {
+    if QUANTITIES[q].name == "omega_hat_peak" {
         2.0 * report.factor * 8_388_608.0
     } else {
         MIRROR_ULPS
@@ -310,7 +310,7 @@ fn parity_hover_map_sample() {
         assert!(
             *ulps <= mirror_limit(q, &report),
             "{}: {ulps}",
-            QUANTITIES[q].0
+            QUANTITIES[q].name
         );
     }
 }

@@ -8,7 +8,7 @@
 
 use flapsweep::backend::validate::{scale, Tolerance};
 use flapsweep::core::kinematics::Fourier;
-use flapsweep::core::model::{self, Consts, Integration};
+use flapsweep::core::model::{self, Consts, Integration, N_QUANTITIES};
 use flapsweep::core::params::{Params, Slot};
 use flapsweep::core::wing::{AxisLine, Wing};
 use flapsweep::spec::Spec;
@@ -17,7 +17,7 @@ fn hover() -> Spec {
     Spec::hover_map()
 }
 
-/// Largest |collapsed − element loop| / S over the 12 outputs.
+/// Largest |collapsed − element loop| / S over the outputs.
 fn worst(
     p: &Params<f64>,
     f: &Fourier<f64>,
@@ -28,7 +28,7 @@ fn worst(
     let (b, sb) = model::evaluate_with(p, f, el, nt, Integration::Elements);
     let (a, b) = (a.to_array(), b.to_array());
     let mut w = 0.0f64;
-    for q in 0..12 {
+    for q in 0..N_QUANTITIES {
         let s = scale(q, &sb, b[q]).max(1e-300);
         w = w.max((a[q] - b[q]).abs() / s);
     }
@@ -132,7 +132,7 @@ fn collapsed_f32_mirror_is_within_the_validation_bound() {
         );
         let (m, _) = model::evaluate(&p.cast::<f32>(), &f32f, &el, spec.time_samples);
         let (r, m) = (r.to_array(), m.to_array());
-        for q in 0..12 {
+        for q in 0..N_QUANTITIES {
             let bound = factor * scale(q, &sc, r[q]);
             let err = (m[q] as f64 - r[q]).abs();
             assert!(

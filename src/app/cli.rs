@@ -139,7 +139,7 @@ pub fn trace(a: TraceArgs) -> Result<(), String> {
         "spec": spec.text,
         "index": index,
         "columns": TRACE_COLUMNS.iter().map(|(n, u)| serde_json::json!({"name": n, "unit": u})).collect::<Vec<_>>(),
-        "stroke_averages": model::QUANTITIES.iter().zip(s.to_array()).map(|((n, u, _), v)| serde_json::json!({"name": n, "unit": u, "value": v})).collect::<Vec<_>>(),
+        "stroke_averages": model::QUANTITIES.iter().zip(s.to_array()).map(|(q, v)| serde_json::json!({"name": q.name, "unit": q.unit, "value": v})).collect::<Vec<_>>(),
     });
     w.finish(&summary).map_err(io_err)?;
     println!(
@@ -149,7 +149,7 @@ pub fn trace(a: TraceArgs) -> Result<(), String> {
         io::sidecar_path(&a.out).display()
     );
     println!("stroke averages (both wings):");
-    for ((name, unit, _), v) in model::QUANTITIES.iter().zip(s.to_array()) {
+    for (model::Quantity { name, unit, .. }, v) in model::QUANTITIES.iter().zip(s.to_array()) {
         println!("  {name:<20} {v:>14.6e} {unit}");
     }
     Ok(())

@@ -27,11 +27,11 @@
 use crate::backend::row_width;
 use crate::core::kinematics::{self, Angles, Fourier};
 use crate::core::model::{
-    self, Consts, Pose, Section, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
-    ROT_MEASURED, SD02_TABLE1, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
+    self, Consts, Options, Pose, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
+    ROT_MEASURED, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
 };
 use crate::core::params::{Params, Slot};
-use crate::core::real::{cos_cyc, poly_atan_unit, sin_cyc, Vec3};
+use crate::core::real::Vec3;
 use crate::core::wing::Element;
 use crate::spec::Spec;
 use rayon::prelude::*;
@@ -70,7 +70,7 @@ impl Layout {
 }
 
 /// One wing's per-instant data, structure of arrays over the time samples: its section
-/// velocities (`model::Section`), tip speed and tip α̇ ([`Tip`]).
+/// velocities (`model::Section`), tip speed and tip α̇ (`model::Tip`).
 #[derive(Clone, Debug, Default)]
 struct SectionTrack {
     a0: Vec<f32>,
@@ -159,7 +159,8 @@ impl SumsTrack {
 /// A [`Pose`] as 15 numbers: ê_s, ĉ, n̂, ω_w, ω̇_w (x, y, z of each).
 const POSE: usize = 15;
 
-/// [`Tip`] as 12 numbers, in [`SectionTrack`]'s field order.
+/// The section velocities and `model::Tip`'s speed and α̇ as 12 numbers, in [`SectionTrack`]'s
+/// field order.
 const TIP: usize = 12;
 
 /// `model::pose` of [`LANES`] instants: angles (φ, θ, ψ, their rates, their accelerations;
@@ -190,7 +191,8 @@ fn pose_lanes(ang: &[[f32; LANES]; 9]) -> [[f32; LANES]; POSE] {
     out
 }
 
-/// [`tip`] of [`LANES`] instants from their [`POSE`] components, as [`TIP`] components.
+/// `model::wing_section` and `model::tip` of [`LANES`] instants from their [`POSE`]
+/// components, as [`TIP`] components.
 #[inline(always)]
 fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f32; LANES]; TIP] {
     let mut out = [[0f32; LANES]; TIP];
@@ -203,8 +205,8 @@ fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f3
             omega: v(3),
             omega_dot: v(4),
         };
-        let t = tip(k, &w, mirror);
-        let s = &t.s;
+        let s = model::wing_section(k, &w, mirror);
+        let t = model::tip(k, &s);
         let c = [
             s.a0,
             s.a1,
@@ -216,8 +218,8 @@ fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f3
             s.db1,
             s.omega_span,
             s.omega_span_dot,
-            t.u_tip,
-            t.rate_tip,
+            t.u,
+            t.rate,
         ];
         for (q, x) in c.iter().enumerate() {
             out[q][l] = *x;
@@ -275,8 +277,6 @@ struct Ctx {
     sums: [SumsTrack; 2],
     /// Both wings' force, torque, power and |force| at every time sample (scratch).
     totals: [Vec<f32>; 8],
-    cbar: f32,
-    c_rot_const: f32,
     quarter_pi_rho: f32,
     sixteenth_pi_rho_cbar: f32,
 }
@@ -297,8 +297,6 @@ impl Ctx {
             section_key: [f32::NAN; 10],
             sums: Default::default(),
             totals: Default::default(),
-            cbar: 0.0,
-            c_rot_const: 0.0,
             quarter_pi_rho: 0.0,
             sixteenth_pi_rho_cbar: 0.0,
         }
@@ -398,159 +396,21 @@ impl Ctx {
                 None => k.axis,
             };
         }
-        self.cbar = cbar;
-        self.c_rot_const = k.c_rot_const;
         self.quarter_pi_rho = (std::f64::consts::FRAC_PI_4 as f32) * rho * k.added_mass;
         self.sixteenth_pi_rho_cbar =
             ((std::f64::consts::PI / 16.0) as f32) * rho * cbar * k.added_mass;
     }
 }
 
-/// A wing's section velocities at one instant (`model::section`), its tip speed U_tip and
-/// the tip's α̇ (`model::wing_instant`'s first lines).
-#[derive(Clone, Copy, Debug, Default)]
-struct Tip {
-    s: Section<f32>,
-    u_tip: f32,
-    rate_tip: f32,
-}
-
-/// [`Tip`] of the right wing, or of the left one (`mirror`: the body's motion mirrored).
+/// The option set of a specialised loop, as the model's functions take it (constant: their
+/// `match`es fold away).
 #[inline(always)]
-fn tip(k: &Consts<f32>, w: &Pose<f32>, mirror: bool) -> Tip {
-    let m = |v: Vec3<f32>| Vec3::new(v.x, -v.y, v.z);
-    let (v, big_omega) = if mirror {
-        (m(k.body_velocity), -m(k.body_rate))
-    } else {
-        (k.body_velocity, k.body_rate)
-    };
-    let s = model::section(w, k.hinge, v, big_omega);
-    let a_tip = s.a0 + k.length * s.a1;
-    let b_tip = s.b0 + k.length * s.b1;
-    let u_tip = (a_tip * a_tip + b_tip * b_tip).sqrt();
-    let rate_tip = if u_tip > 0.0 {
-        ((s.da0 + k.length * s.da1) * b_tip - a_tip * (s.db0 + k.length * s.db1)) / (u_tip * u_tip)
-    } else {
-        s.omega_span
-    };
-    Tip { s, u_tip, rate_tip }
-}
-
-/// atan2(y, x) for y, x ≥ 0 with one polynomial: atan(min/max), reflected when y > x; 0 at
-/// the origin (where the reference does not call it).
-#[inline(always)]
-fn atan2_pos_bf(y: f32, x: f32) -> f32 {
-    let lo = y.min(x);
-    let hi = y.max(x);
-    let z = if hi > 0.0 { lo / hi } else { 0.0 };
-    let a = poly_atan_unit(z);
-    if y <= x {
-        a
-    } else {
-        std::f32::consts::FRAC_PI_2 - a
+fn options<const TR: usize, const RO: usize, const SP: bool>() -> Options {
+    Options {
+        translational: TR,
+        rotational: RO,
+        spanwise_rate: SP,
     }
-}
-
-/// `model::force_coefficients` for a fixed set.
-#[inline(always)]
-fn coefficients<const TR: usize>(alpha: f32, sin_a: f32, cos_a: f32) -> (f32, f32) {
-    match TR {
-        TRANS_WHITNEY_WOOD2010 => (
-            1.8 * (2.0 * sin_a * cos_a),
-            0.4 * cos_a * cos_a + 3.4 * sin_a * sin_a,
-        ),
-        TRANS_WANG2004 => (
-            1.2 * (2.0 * sin_a * cos_a),
-            1.4 - (cos_a * cos_a - sin_a * sin_a),
-        ),
-        _ => {
-            let alpha_cyc = alpha * (1.0 / std::f64::consts::TAU) as f32;
-            (
-                0.225 + 1.58 * sin_cyc(2.13 * alpha_cyc - (7.2 / 360.0) as f32),
-                1.92 - 1.55 * cos_cyc(2.04 * alpha_cyc - (9.82 / 360.0) as f32),
-            )
-        }
-    }
-}
-
-/// `model::sd02_line` as a select chain (same clamping: first row below, last row above).
-#[inline(always)]
-fn sd02_line_bf(rate_cbar: f32, u_tip: f32) -> (f32, f32) {
-    let mut slope = SD02_TABLE1[0][1] as f32;
-    let mut intercept = SD02_TABLE1[0][2] as f32;
-    for i in 1..SD02_TABLE1.len() {
-        let lo = SD02_TABLE1[i - 1];
-        let hi = SD02_TABLE1[i];
-        let lo_x = lo[0] as f32 * u_tip;
-        let span = (hi[0] - lo[0]) as f32 * u_tip;
-        let f = if span > 0.0 {
-            ((rate_cbar - lo_x) / span).min(1.0)
-        } else {
-            1.0
-        };
-        let s = lo[1] as f32 + (hi[1] - lo[1]) as f32 * f;
-        let c = lo[2] as f32 + (hi[2] - lo[2]) as f32 * f;
-        let take = rate_cbar >= lo_x;
-        slope = if take { s } else { slope };
-        intercept = if take { c } else { intercept };
-    }
-    (slope, intercept)
-}
-
-/// `model::sgn`: +1, −1, or 0 at 0 (two selects).
-#[inline(always)]
-fn sgn(x: f32) -> f32 {
-    let s = if x > 0.0 { 1.0 } else { 0.0 };
-    if x < 0.0 {
-        -1.0
-    } else {
-        s
-    }
-}
-
-/// `model::Local` without branches: section speed U, the translational brackets and
-/// C_rot α̇ U sgn B at section velocities (A, B), rates (Ȧ, Ḃ) and axis x̂0 (`model::local_forces`).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn local_bf<const TR: usize, const RO: usize, const SP: bool>(
-    (a, b): (f32, f32),
-    (da, db): (f32, f32),
-    x0: f32,
-    omega_span: f32,
-    u_tip: f32,
-    cbar: f32,
-    c_rot_const: f32,
-) -> (f32, f32, f32, f32) {
-    let u2 = a * a + b * b;
-    let pos = u2 > 0.0;
-    let u = u2.sqrt();
-    let inv_u = if pos { 1.0 / u } else { 0.0 };
-    let (aa, ab) = (a.abs(), b.abs());
-    let sin_a = aa * inv_u;
-    let cos_a = if pos { ab * inv_u } else { 1.0 };
-    let alpha = atan2_pos_bf(aa, ab);
-    let (cl, cd) = coefficients::<TR>(alpha, sin_a, cos_a);
-    let sb = sgn(b);
-    let rate_u = if SP {
-        omega_span * u
-    } else {
-        (da * b - a * db) * inv_u
-    };
-    let rate = if pos { rate_u * inv_u } else { omega_span };
-    let c_rot = match RO {
-        ROT_CONSTANT => c_rot_const,
-        ROT_MEASURED => {
-            let (slope, icpt) = sd02_line_bf(rate.abs() * cbar, u_tip);
-            slope * x0 + icpt
-        }
-        _ => std::f32::consts::PI * (0.75 - x0),
-    };
-    (
-        u,
-        cl * aa * sb - cd * b,
-        cl * ab * sgn(a) + cd * a,
-        c_rot * rate_u * sb,
-    )
 }
 
 /// `model::blade_elements` (without the |contribution| sums) at every time sample of one
@@ -560,12 +420,13 @@ fn local_bf<const TR: usize, const RO: usize, const SP: bool>(
 #[inline(always)]
 fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
     c: &Ctx,
+    k: &Consts<f32>,
     s: &SectionTrack,
     out: &mut SumsTrack,
 ) {
     let nt = s.a0.len();
     out.zero(nt);
-    let (cbar, c_rot_const) = (c.cbar, c.c_rot_const);
+    let o = options::<TR, RO, SP>();
     let am_scale = c.quarter_pi_rho;
     let am_rate = c.sixteenth_pi_rho_cbar;
     let (a0, a1, b0, b1) = (&s.a0[..nt], &s.a1[..nt], &s.b0[..nt], &s.b1[..nt]);
@@ -589,12 +450,11 @@ fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
             let b = b0[t] + ri * b1[t];
             let da = da0[t] + ri * da1[t];
             let db = db0[t] + ri * db1[t];
-            let (u, l_c, l_n, l_rot) =
-                local_bf::<TR, RO, SP>((a, b), (da, db), x0, os[t], ut[t], cbar, c_rot_const);
-            let q = qf * u;
-            let trans_c = q * l_c;
-            let trans_n = q * l_n;
-            let rot_n = rf * l_rot;
+            let l = model::local_forces(o, k, (a, b), (da, db), x0, os[t], ut[t]);
+            let q = qf * l.u;
+            let trans_c = q * l.trans_c;
+            let trans_n = q * l.trans_n;
+            let rot_n = rf * l.rot;
             let added_n = (am_scale * da - am_rate * osd[t]) * af;
             let f_n = trans_n + rot_n + added_n;
             tc[t] += trans_c;
@@ -619,6 +479,7 @@ fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
 ) {
     let nt = s.a0.len();
     out.zero(nt);
+    let o = options::<TR, RO, SP>();
     let (len, cbar) = (k.length, k.mean_chord);
     let half_rho = 0.5 * k.rho;
     let tq_scale = half_rho * cbar * len * len * len;
@@ -642,19 +503,11 @@ fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
         &mut out.power[..nt],
     );
     for t in 0..nt {
-        let (u1, l_c, l_n, l_rot) = local_bf::<TR, RO, SP>(
-            (a1[t], b1[t]),
-            (da1[t], db1[t]),
-            k.axis,
-            os[t],
-            ut[t],
-            cbar,
-            k.c_rot_const,
-        );
-        let tq = tq_scale * u1;
-        let tc = tq * l_c;
-        let tn = tq * l_n;
-        let rn = rn_scale * l_rot;
+        let l = model::local_forces(o, k, (a1[t], b1[t]), (da1[t], db1[t]), k.axis, os[t], ut[t]);
+        let tq = tq_scale * l.u;
+        let tc = tq * l.trans_c;
+        let tn = tq * l.trans_n;
+        let rn = rn_scale * l.rot;
         let am1 = am1_scale * da1[t];
         let am0 = am0_scale * osd[t];
         tc_o[t] = tc * m.c_r2;
@@ -881,7 +734,7 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
         } else if let Some(m) = &k.collapse {
             collapsed_sums::<TR, RO, SP>(&k, m, s, out);
         } else {
-            element_sums::<TR, RO, SP>(ctx, s, out);
+            element_sums::<TR, RO, SP>(ctx, &k, s, out);
         }
     }
     ctx.sums = sums;

@@ -29,7 +29,7 @@
 use crate::backend::gpu;
 use crate::backend::row_width;
 use crate::backend::Engine;
-use crate::core::model::{self, Scales, QUANTITIES};
+use crate::core::model::{self, ErrorScale, Quantity, Scales, N_QUANTITIES, QUANTITIES};
 use crate::core::params::{check, Params, Slot};
 use crate::core::wing::Element;
 use crate::sampling::pcg::unit_hash;
@@ -77,15 +77,16 @@ impl Tolerance {
     }
 }
 
-/// The scale S of quantity `q` (index into [`QUANTITIES`]) for one combination.
+/// The scale S of quantity `q` (index into [`QUANTITIES`]) for one combination: the sum of
+/// |contributions| its [`ErrorScale`] names, or `value` itself.
 pub fn scale(q: usize, s: &Scales, value: f64) -> f64 {
-    match QUANTITIES[q].0 {
-        "force_peak" => s.force_peak,
-        "roll_torque_mean" | "pitch_torque_mean" | "yaw_torque_mean" => s.torque,
-        "power_mean" => s.power,
-        "omega_hat_peak" => s.omega_hat,
-        "reynolds" => value.abs(),
-        _ => s.force,
+    match QUANTITIES[q].scale {
+        ErrorScale::Force => s.force,
+        ErrorScale::ForcePeak => s.force_peak,
+        ErrorScale::Torque => s.torque,
+        ErrorScale::Power => s.power,
+        ErrorScale::OmegaHat => s.omega_hat,
+        ErrorScale::Value => value.abs(),
     }
 }
 
@@ -94,10 +95,10 @@ pub fn scale(q: usize, s: &Scales, value: f64) -> f64 {
 pub struct Case {
     pub label: String,
     pub params: Params<f64>,
-    pub reference: [f64; 12],
+    pub reference: [f64; N_QUANTITIES],
     pub scales: Scales,
-    pub tested: [f64; 12],
-    pub mirror: [f64; 12],
+    pub tested: [f64; N_QUANTITIES],
+    pub mirror: [f64; N_QUANTITIES],
     pub valid: bool,
 }
 
@@ -109,9 +110,9 @@ pub struct Report {
     pub checked: u64,
     pub failures: u64,
     /// Worst |tested − reference| / bound per quantity, and the case it came from.
-    pub worst_fraction: [(f64, usize); 12],
+    pub worst_fraction: [(f64, usize); N_QUANTITIES],
     /// Worst |tested − mirror| in ULPs of the scale per quantity.
-    pub worst_ulps: [f64; 12],
+    pub worst_ulps: [f64; N_QUANTITIES],
     pub factor: f64,
 }
 
@@ -126,7 +127,7 @@ impl Report {
     /// comparing false).
     pub fn record(&mut self, case: Case) {
         let ci = self.cases.len();
-        for q in 0..12 {
+        for q in 0..N_QUANTITIES {
             self.checked += 1;
             let sc_q = scale(q, &case.scales, case.reference[q]);
             let bound = self.factor * sc_q;
@@ -188,7 +189,7 @@ impl Report {
             "{:<20} {:>14} {:>12} {:>14}",
             "quantity", "worst err/bound", "at case", "GPU−mirror ULP"
         );
-        for (q, (name, _, _)) in QUANTITIES.iter().enumerate() {
+        for (q, Quantity { name, .. }) in QUANTITIES.iter().enumerate() {
             let (f, c) = self.worst_fraction[q];
             let _ = writeln!(
                 o,
@@ -198,7 +199,7 @@ impl Report {
         }
         let mut order: Vec<(f64, usize, usize)> = Vec::new();
         for (ci, c) in self.cases.iter().enumerate() {
-            for q in 0..12 {
+            for q in 0..N_QUANTITIES {
                 let bound = self.factor * scale(q, &c.scales, c.reference[q]);
                 let err = (c.tested[q] - c.reference[q]).abs();
                 order.push((
@@ -221,7 +222,7 @@ impl Report {
             let _ = writeln!(
                 o,
                 "  case {ci:>6} [{}] {}: tested {:.7e}, reference {:.7e}, err/bound {f:.3e}",
-                c.label, QUANTITIES[q].0, c.tested[q], c.reference[q]
+                c.label, QUANTITIES[q].name, c.tested[q], c.reference[q]
             );
         }
         let _ = writeln!(
@@ -319,7 +320,7 @@ fn rounded(p: &Params<f64>) -> Params<f64> {
     p.cast::<f32>().cast::<f64>()
 }
 
-fn arr12<T: crate::core::real::Real>(s: &model::Summary<T>) -> [f64; 12] {
+fn quantities<T: crate::core::real::Real>(s: &model::Summary<T>) -> [f64; N_QUANTITIES] {
     s.to_array().map(|v| v.f64())
 }
 
@@ -331,7 +332,7 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
     let f32_params: Vec<Params<f32>> = params.iter().map(|p| p.cast()).collect();
     let fourier32 = spec.fourier.cast::<f32>();
     // The path under test.
-    let tested: Vec<([f64; 12], bool)> = match engine {
+    let tested: Vec<([f64; N_QUANTITIES], bool)> = match engine {
         Engine::Gpu(g) => {
             let prep = g.prepare(spec)?;
             let width = row_width(spec.axes.len());
@@ -342,11 +343,11 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
                     .map_err(|e| e.to_string())?;
                 for r in rows.chunks_exact(width) {
                     let n = spec.axes.len();
-                    let mut q = [0.0; 12];
+                    let mut q = [0.0; N_QUANTITIES];
                     for (i, v) in q.iter_mut().enumerate() {
                         *v = r[n + i] as f64;
                     }
-                    out.push((q, r[n + 12] == 1.0));
+                    out.push((q, r[n + N_QUANTITIES] == 1.0));
                 }
             }
             out
@@ -355,7 +356,7 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
         Engine::Cpu => crate::backend::fastpath::evaluate_params(spec, &elements, &f32_params)
             .iter()
             .map(|s| {
-                let q = arr12(s);
+                let q = quantities(s);
                 (q, q.iter().all(|v| v.is_finite()))
             })
             .collect(),
@@ -365,7 +366,7 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
                 .par_iter()
                 .map(|p| {
                     let (s, _) = model::evaluate(p, &fourier32, &elements, spec.time_samples);
-                    let q = arr12(&s);
+                    let q = quantities(&s);
                     (q, q.iter().all(|v| v.is_finite()))
                 })
                 .collect()
@@ -384,13 +385,13 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
         ..Default::default()
     };
     use rayon::prelude::*;
-    let refs: Vec<(model::Summary<f64>, Scales, [f64; 12])> = params
+    let refs: Vec<(model::Summary<f64>, Scales, [f64; N_QUANTITIES])> = params
         .par_iter()
         .zip(f32_params.par_iter())
         .map(|(p, p32)| {
             let (s, sc) = model::evaluate(p, &spec.fourier, &elements, spec.time_samples);
             let (m, _) = model::evaluate(p32, &fourier32, &elements, spec.time_samples);
-            (s, sc, arr12(&m))
+            (s, sc, quantities(&m))
         })
         .collect();
     for (((label, _), p), ((s, sc, mirror), (t, valid))) in
@@ -399,7 +400,7 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
         report.record(Case {
             label: label.clone(),
             params: *p,
-            reference: arr12(&s),
+            reference: quantities(&s),
             scales: sc,
             tested: t,
             mirror,
@@ -433,10 +434,10 @@ mod tests {
         Case {
             label: "synthetic".into(),
             params: Params::defaults(),
-            reference: [1.0; 12],
+            reference: [1.0; N_QUANTITIES],
             scales,
-            tested: [1.0 + err; 12],
-            mirror: [1.0; 12],
+            tested: [1.0 + err; N_QUANTITIES],
+            mirror: [1.0; N_QUANTITIES],
             valid,
         }
     }
@@ -454,7 +455,7 @@ mod tests {
         r.record(case(0.5e-4, true));
         r.record(case(-1e-4, true)); // exactly at the bound: still within
         assert!(r.passed(), "{}", r.render(3));
-        assert_eq!(r.checked, 24);
+        assert_eq!(r.checked, 2 * N_QUANTITIES as u64);
         assert!((r.worst() - 1.0).abs() < 1e-9, "worst = {}", r.worst());
         // 0.5e-4 off the mirror, in ULPs (2⁻²³) of S = 1.
         assert!((r.worst_ulps[0] - 1e-4 * 8_388_608.0).abs() < 1.0);
@@ -466,7 +467,10 @@ mod tests {
         r.record(case(0.0, true));
         r.record(case(2e-4, true));
         assert!(!r.passed());
-        assert_eq!(r.failures, 12, "every value of the second case");
+        assert_eq!(
+            r.failures, N_QUANTITIES as u64,
+            "every value of the second case"
+        );
         assert_eq!(r.worst_fraction[3].1, 1, "the worst is the second case");
         assert!(r.render(3).contains("FAIL"));
     }
@@ -476,7 +480,7 @@ mod tests {
         let mut r = report();
         r.record(case(0.0, false));
         assert_eq!(
-            r.failures, 12,
+            r.failures, N_QUANTITIES as u64,
             "an invalid combination fails even when the values agree"
         );
         let mut r = report();

@@ -5,7 +5,7 @@
 //! reference) and in f32 (the mirror of `shaders/model.wgsl`, which has the same functions, in
 //! the same order, with the same names).
 //!
-//! # Conventions (see also `docs` in README.md)
+//! # Conventions
 //! * Stroke-plane frame: x_s forward (roll axis), y_s left (pitch axis), z_s up (yaw axis),
 //!   origin at the centre of mass. The right wing spans toward −y_s; the left wing is its mirror
 //!   image through the x_s–z_s plane and is evaluated as a right wing in the mirrored world
@@ -45,8 +45,41 @@ pub const ROT_THEORY: usize = 0;
 pub const ROT_CONSTANT: usize = 1;
 pub const ROT_MEASURED: usize = 2;
 
+/// Declares the model's scalar coefficients once, as `pub const NAME: f64`, and lists them in
+/// [`COEFFICIENTS`] for the kernel's copy ([`wgsl_constants`]).
+macro_rules! coefficients {
+    ($($(#[$doc:meta])* $name:ident = $value:expr;)*) => {
+        $($(#[$doc])* pub const $name: f64 = $value;)*
+        /// Every scalar coefficient of the force model: (name, value).
+        pub const COEFFICIENTS: &[(&str, f64)] = &[$((stringify!($name), $name)),*];
+    };
+}
+
+coefficients! {
+    /// Dickinson et al. 1999 (SD02 eq. 5): C_L = 0.225 + 1.58 sin(2.13 α − 7.2°), α in degrees.
+    DICKINSON1999_LIFT_MEAN = 0.225;
+    DICKINSON1999_LIFT_AMPLITUDE = 1.58;
+    DICKINSON1999_LIFT_RATE = 2.13;
+    DICKINSON1999_LIFT_PHASE_DEG = 7.2;
+    /// Dickinson et al. 1999 (SD02 eq. 6): C_D = 1.92 − 1.55 cos(2.04 α − 9.82°).
+    DICKINSON1999_DRAG_MEAN = 1.92;
+    DICKINSON1999_DRAG_AMPLITUDE = 1.55;
+    DICKINSON1999_DRAG_RATE = 2.04;
+    DICKINSON1999_DRAG_PHASE_DEG = 9.82;
+    /// Whitney & Wood 2010: C_L = 1.8 sin 2α, C_D = 0.4 cos²α + 3.4 sin²α.
+    WHITNEY_WOOD2010_LIFT = 1.8;
+    WHITNEY_WOOD2010_DRAG_EDGE_ON = 0.4;
+    WHITNEY_WOOD2010_DRAG_BROADSIDE = 3.4;
+    /// Wang 2004: C_L = 1.2 sin 2α, C_D = 1.4 − cos 2α.
+    WANG2004_LIFT = 1.2;
+    WANG2004_DRAG_MEAN = 1.4;
+    /// SD02 eq. 9: the theoretical C_rot = π(0.75 − x̂0), zero for an axis at ¾ chord.
+    ROT_THEORY_NEUTRAL_AXIS = 0.75;
+    /// The centre of pressure CH10 used for its torques, as a fraction of the span.
+    CH10_CENTRE_OF_PRESSURE = 0.7;
+}
+
 /// SD02 Table 1: ω̂, slope and C_rot-intercept of the C_rot,exp-against-x̂0 regressions.
-/// (`shared/data/sd2002_table1.csv`; the kernel holds the same numbers.)
 pub const SD02_TABLE1: [[f64; 3]; 11] = [
     [0.166, -1.21, 0.69],
     [0.187, -1.35, 0.75],
@@ -61,8 +94,38 @@ pub const SD02_TABLE1: [[f64; 3]; 11] = [
     [0.374, -3.51, 2.43],
 ];
 
-/// The centre of pressure CH10 used for its torques, as a fraction of the span.
-pub const CH10_CENTRE_OF_PRESSURE: f64 = 0.7;
+/// The kernel's copy of the model's numbers, as WGSL declarations: [`COEFFICIENTS`] (abstract
+/// constants, so that the kernel's constant expressions stay exact), [`SD02_TABLE1`] and
+/// [`N_QUANTITIES`]. `shaders/model.wgsl` holds these lines verbatim (tested).
+pub fn wgsl_constants() -> String {
+    let mut out = String::new();
+    for (name, value) in COEFFICIENTS {
+        out.push_str(&format!("const {name} = {value:?};\n"));
+    }
+    out.push_str(&format!(
+        "const SD02_ROWS: u32 = {}u;\nconst SD02_TABLE1 = array<vec3<f32>, SD02_ROWS>(\n",
+        SD02_TABLE1.len()
+    ));
+    for [w, s, c] in SD02_TABLE1 {
+        out.push_str(&format!("    vec3({w:?}, {s:?}, {c:?}),\n"));
+    }
+    out.push_str(");\n");
+    out.push_str(&format!("const N_QUANTITIES: u32 = {N_QUANTITIES}u;\n"));
+    out
+}
+
+/// The options the force formulas branch on. Passed by value to the `#[inline(always)]`
+/// functions below: the reference passes a combination's choices, the fast path its const
+/// generic parameters, and then every `match` on them folds away.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// `TRANS_*` (unknown values: `dickinson1999`).
+    pub translational: usize,
+    /// `ROT_*` (unknown values: `theory`).
+    pub rotational: usize,
+    /// α̇ is the spanwise angular velocity instead of the rate of the angle of attack.
+    pub spanwise_rate: bool,
+}
 
 /// Lift and drag coefficients at the folded angle of attack |α| ∈ [0, π/2], given also as its
 /// sine and cosine (SD02 eq. 5–6 for `dickinson1999`).
@@ -70,23 +133,32 @@ pub const CH10_CENTRE_OF_PRESSURE: f64 = 0.7;
 pub fn force_coefficients<T: Real>(set: usize, alpha: T, sin_a: T, cos_a: T) -> (T, T) {
     match set {
         TRANS_WHITNEY_WOOD2010 => {
-            // Whitney & Wood 2010: C_L = 1.8 sin 2α, C_D = 0.4 cos²α + 3.4 sin²α.
-            let cl = T::k(1.8) * (T::k(2.0) * sin_a * cos_a);
-            let cd = T::k(0.4) * cos_a * cos_a + T::k(3.4) * sin_a * sin_a;
+            let cl = T::k(WHITNEY_WOOD2010_LIFT) * (T::k(2.0) * sin_a * cos_a);
+            let cd = T::k(WHITNEY_WOOD2010_DRAG_EDGE_ON) * cos_a * cos_a
+                + T::k(WHITNEY_WOOD2010_DRAG_BROADSIDE) * sin_a * sin_a;
             (cl, cd)
         }
         TRANS_WANG2004 => {
-            // Wang 2004: C_L = 1.2 sin 2α, C_D = 1.4 − cos 2α.
-            let cl = T::k(1.2) * (T::k(2.0) * sin_a * cos_a);
-            let cd = T::k(1.4) - (cos_a * cos_a - sin_a * sin_a);
+            let cl = T::k(WANG2004_LIFT) * (T::k(2.0) * sin_a * cos_a);
+            let cd = T::k(WANG2004_DRAG_MEAN) - (cos_a * cos_a - sin_a * sin_a);
             (cl, cd)
         }
         _ => {
-            // Dickinson et al. 1999 (SD02 eq. 5–6), α in degrees inside: the arguments are
-            // written in cycles so that `sin_cyc` reduces them to [−π, π].
+            // α in degrees inside: the arguments are written in cycles so that `sin_cyc`
+            // reduces them to [−π, π].
             let alpha_cyc = alpha * T::k(1.0 / std::f64::consts::TAU);
-            let cl = T::k(0.225) + T::k(1.58) * sin_cyc(T::k(2.13) * alpha_cyc - T::k(7.2 / 360.0));
-            let cd = T::k(1.92) - T::k(1.55) * cos_cyc(T::k(2.04) * alpha_cyc - T::k(9.82 / 360.0));
+            let cl = T::k(DICKINSON1999_LIFT_MEAN)
+                + T::k(DICKINSON1999_LIFT_AMPLITUDE)
+                    * sin_cyc(
+                        T::k(DICKINSON1999_LIFT_RATE) * alpha_cyc
+                            - T::k(DICKINSON1999_LIFT_PHASE_DEG / 360.0),
+                    );
+            let cd = T::k(DICKINSON1999_DRAG_MEAN)
+                - T::k(DICKINSON1999_DRAG_AMPLITUDE)
+                    * cos_cyc(
+                        T::k(DICKINSON1999_DRAG_RATE) * alpha_cyc
+                            - T::k(DICKINSON1999_DRAG_PHASE_DEG / 360.0),
+                    );
             (cl, cd)
         }
     }
@@ -112,11 +184,12 @@ pub fn rotational_coefficient<T: Real>(
             let (slope, intercept) = sd02_line(rate_cbar, u_tip);
             slope * x0 + intercept
         }
-        _ => T::PI() * (T::k(0.75) - x0),
+        _ => T::PI() * (T::k(ROT_THEORY_NEUTRAL_AXIS) - x0),
     }
 }
 
-/// Slope and intercept of SD02 Table 1 at ω̂ = rate_cbar / u_tip (piecewise linear, clamped).
+/// Slope and intercept of SD02 Table 1 at ω̂ = rate_cbar / u_tip (piecewise linear, clamped),
+/// as a chain of selects (no branch: the fast path runs it in SIMD lanes).
 #[inline(always)]
 pub fn sd02_line<T: Real>(rate_cbar: T, u_tip: T) -> (T, T) {
     let first = SD02_TABLE1[0];
@@ -127,29 +200,30 @@ pub fn sd02_line<T: Real>(rate_cbar: T, u_tip: T) -> (T, T) {
         let hi = SD02_TABLE1[i];
         // ω̂ ≥ lo: move along the segment (fraction clamped to [0, 1]); written without dividing
         // by u_tip.
-        if rate_cbar >= T::k(lo[0]) * u_tip {
-            let span = T::k(hi[0] - lo[0]) * u_tip;
-            let f = ((rate_cbar - T::k(lo[0]) * u_tip) / span).min(T::one());
-            let f = if span > T::zero() { f } else { T::one() };
-            slope = T::k(lo[1]) + (T::k(hi[1]) - T::k(lo[1])) * f;
-            intercept = T::k(lo[2]) + (T::k(hi[2]) - T::k(lo[2])) * f;
-        }
+        let lo_x = T::k(lo[0]) * u_tip;
+        let span = T::k(hi[0] - lo[0]) * u_tip;
+        let f = ((rate_cbar - lo_x) / span).min(T::one());
+        let f = if span > T::zero() { f } else { T::one() };
+        let s = T::k(lo[1]) + (T::k(hi[1]) - T::k(lo[1])) * f;
+        let c = T::k(lo[2]) + (T::k(hi[2]) - T::k(lo[2])) * f;
+        let take = rate_cbar >= lo_x;
+        slope = if take { s } else { slope };
+        intercept = if take { c } else { intercept };
     }
     (slope, intercept)
 }
 
-/// The sign of x: +1, −1, or 0 at x = 0 (WGSL's `sign`). At α exactly 0° or 90° the lift
-/// direction is undetermined and the fitted C_L (0.027 and 0.10 for `dickinson1999`) is not 0,
-/// so the lift term takes sign 0 there: a wing edge-on or broadside makes no lift, and pure
-/// flapping of a vertical wing gives exactly zero mean lift (MFI §III-C).
+/// The sign of x: +1, −1, or 0 at x = 0 (WGSL's `sign`; two selects). At α exactly 0° or 90°
+/// the lift direction is undetermined and the fitted C_L (0.027 and 0.10 for `dickinson1999`)
+/// is not 0, so the lift term takes sign 0 there: a wing edge-on or broadside makes no lift,
+/// and pure flapping of a vertical wing gives exactly zero mean lift (MFI §III-C).
 #[inline(always)]
 pub fn sgn<T: Real>(x: T) -> T {
-    if x > T::zero() {
-        T::one()
-    } else if x < T::zero() {
+    let s = if x > T::zero() { T::one() } else { T::zero() };
+    if x < T::zero() {
         -T::one()
     } else {
-        T::zero()
+        s
     }
 }
 
@@ -208,6 +282,16 @@ impl<T: Real> Consts<T> {
             hinge: Vec3::new(p[Slot::HingeX], p[Slot::HingeY], p[Slot::HingeZ]),
             wings: if p[Slot::Wings] >= T::k(1.5) { 2 } else { 1 },
             collapse: None,
+        }
+    }
+
+    /// The options the force formulas branch on.
+    #[inline(always)]
+    pub fn options(&self) -> Options {
+        Options {
+            translational: self.translational,
+            rotational: self.rotational,
+            spanwise_rate: self.spanwise_rate,
         }
     }
 }
@@ -398,49 +482,51 @@ pub struct Local<T> {
     pub rot: T,
 }
 
-/// [`Local`] at section velocities (A, B), their rates (Ȧ, Ḃ), and axis x̂0.
+/// [`Local`] at section velocities (A, B), their rates (Ȧ, Ḃ), axis x̂0, spanwise angular
+/// velocity and tip speed, with options `o` (SD02 eq. 4–12). Branch-free: the U = 0 cases are
+/// selects, so that the fast path runs it in SIMD lanes, one instant per lane.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn local_forces<T: Real>(
+    o: Options,
     k: &Consts<T>,
-    s: &Section<T>,
     (a, b): (T, T),
     (da, db): (T, T),
     x0: T,
+    omega_span: T,
     u_tip: T,
 ) -> Local<T> {
     let u2 = a * a + b * b;
+    let moving = u2 > T::zero();
     let u = u2.sqrt();
-    let (sin_a, cos_a, alpha) = if u2 > T::zero() {
-        (a.abs() / u, b.abs() / u, atan2_pos(a.abs(), b.abs()))
-    } else {
-        (T::zero(), T::one(), T::zero())
-    };
-    let (cl, cd) = force_coefficients(k.translational, alpha, sin_a, cos_a);
+    let (aa, ab) = (a.abs(), b.abs());
+    let sin_a = if moving { aa / u } else { T::zero() };
+    let cos_a = if moving { ab / u } else { T::one() };
+    // 0 at U = 0.
+    let alpha = atan2_pos(aa, ab);
+    let (cl, cd) = force_coefficients(o.translational, alpha, sin_a, cos_a);
     // α̇ U: the rate of the angle of attack (or the spanwise angular velocity) times U.
-    let rate_u = if k.spanwise_rate {
-        s.omega_span * u
-    } else if u2 > T::zero() {
+    let rate_u = if o.spanwise_rate {
+        omega_span * u
+    } else if moving {
         (da * b - a * db) / u
     } else {
         T::zero()
     };
-    let rate = if u2 > T::zero() {
-        rate_u / u
-    } else {
-        s.omega_span
-    };
+    let rate = if moving { rate_u / u } else { omega_span };
     let c_rot = rotational_coefficient(
-        k.rotational,
+        o.rotational,
         k.c_rot_const,
         x0,
         rate.abs() * k.mean_chord,
         u_tip,
     );
+    let sb = sgn(b);
     Local {
         u,
-        trans_c: cl * a.abs() * sgn(b) - cd * b,
-        trans_n: cl * b.abs() * sgn(a) + cd * a,
-        rot: c_rot * rate_u * sgn(b),
+        trans_c: cl * aa * sb - cd * b,
+        trans_n: cl * ab * sgn(a) + cd * a,
+        rot: c_rot * rate_u * sb,
     }
 }
 /// Integrates one wing over its blade elements at one instant (SD02 eq. 2–12 per element).
@@ -470,7 +556,7 @@ pub fn blade_elements<T: Real>(
         let b = s.b0 + r * s.b1;
         let da = s.da0 + r * s.da1;
         let db = s.db0 + r * s.db1;
-        let l = local_forces(k, s, (a, b), (da, db), x0, u_tip);
+        let l = local_forces(k.options(), k, (a, b), (da, db), x0, s.omega_span, u_tip);
         let u = l.u;
         let q = half_rho * c * u * dr;
         let trans_c = q * l.trans_c;
@@ -519,7 +605,15 @@ pub fn span_moment_sums<T: Real>(
     let sixteenth_pi_rho_cbar =
         T::k(std::f64::consts::PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
     let (a1, b1) = (s.a1, s.b1);
-    let l = local_forces(k, s, (a1, b1), (s.da1, s.db1), k.axis, u_tip);
+    let l = local_forces(
+        k.options(),
+        k,
+        (a1, b1),
+        (s.da1, s.db1),
+        k.axis,
+        s.omega_span,
+        u_tip,
+    );
     let u1 = l.u;
     // Translational: ½ρ c̄ R³ U1 (…) × Σŵĉr̂².
     let tq = half_rho * cbar * len * len * len * u1;
@@ -578,6 +672,59 @@ pub struct WingInstant<T> {
     pub sums: Sums<T>,
 }
 
+/// A vector mirrored through the x–z plane, (x, −y, z); a pseudovector mirrors to −(x, −y, z).
+#[inline(always)]
+pub fn mirrored<T: Real>(v: Vec3<T>) -> Vec3<T> {
+    Vec3::new(v.x, -v.y, v.z)
+}
+
+/// The [`section`] of the right wing with pose `w`, or (`mirror`) of the left wing: the right
+/// wing in the mirrored world, where the body velocity is mirrored as a vector and the body
+/// angular velocity as a pseudovector.
+#[inline(always)]
+pub fn wing_section<T: Real>(k: &Consts<T>, w: &Pose<T>, mirror: bool) -> Section<T> {
+    let (v, big_omega) = if mirror {
+        (mirrored(k.body_velocity), -mirrored(k.body_rate))
+    } else {
+        (k.body_velocity, k.body_rate)
+    };
+    section(w, k.hinge, v, big_omega)
+}
+
+/// A wing's section at its tip r = R: A, B, Ȧ, Ḃ, the tip speed U_tip and α̇_tip
+/// = (Ȧ B − A Ḃ)/U² (the spanwise angular velocity where U_tip = 0), for ω̂ (SD02 eq. 1).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tip<T> {
+    pub a: T,
+    pub b: T,
+    pub da: T,
+    pub db: T,
+    pub u: T,
+    pub rate: T,
+}
+
+/// The [`Tip`] of section `s`.
+#[inline(always)]
+pub fn tip<T: Real>(k: &Consts<T>, s: &Section<T>) -> Tip<T> {
+    let a = s.a0 + k.length * s.a1;
+    let b = s.b0 + k.length * s.b1;
+    let u = (a * a + b * b).sqrt();
+    let (da, db) = (s.da0 + k.length * s.da1, s.db0 + k.length * s.db1);
+    let rate = if u > T::zero() {
+        (da * b - a * db) / (u * u)
+    } else {
+        s.omega_span
+    };
+    Tip {
+        a,
+        b,
+        da,
+        db,
+        u,
+        rate,
+    }
+}
+
 /// Evaluates one wing. `mirror` = true evaluates the left wing (the right wing in the mirrored
 /// world, mapped back).
 #[inline(always)]
@@ -587,22 +734,20 @@ pub fn wing_instant<T: Real>(
     mirror: bool,
     elements: &[Element],
 ) -> WingInstant<T> {
-    // Mirror through the x–z plane: vectors (x, −y, z), pseudovectors (−x, y, −z).
-    let m = |v: Vec3<T>| Vec3::new(v.x, -v.y, v.z);
-    let (v, big_omega) = if mirror {
-        (m(k.body_velocity), -m(k.body_rate))
-    } else {
-        (k.body_velocity, k.body_rate)
-    };
+    let m = mirrored;
     let h = k.hinge;
-    let s = section(w, h, v, big_omega);
-    let a_tip = s.a0 + k.length * s.a1;
-    let b_tip = s.b0 + k.length * s.b1;
-    let u_tip = (a_tip * a_tip + b_tip * b_tip).sqrt();
-    let (da_tip, db_tip) = (s.da0 + k.length * s.da1, s.db0 + k.length * s.db1);
-    let (alpha_rate_tip, alpha_rate_tip_scale) = if u_tip > T::zero() {
+    let s = wing_section(k, w, mirror);
+    let Tip {
+        a: a_tip,
+        b: b_tip,
+        da: da_tip,
+        db: db_tip,
+        u: u_tip,
+        rate: alpha_rate_tip,
+    } = tip(k, &s);
+    let alpha_rate_tip_scale = if u_tip > T::zero() {
         let u2 = u_tip * u_tip;
-        let rate = (da_tip * b_tip - a_tip * db_tip) / u2;
+        let rate = alpha_rate_tip;
         // First-order error of α̇ = N/U² when A, B, Ȧ, Ḃ carry errors ∝ their sums of absolute
         // contributions (S_A = |a0| + R|a1|, …): δN/U² + |α̇| δ(U²)/U², per unit roundoff. It is
         // large where the tip speed nearly cancels (body motion against the stroke).
@@ -616,9 +761,9 @@ pub fn wing_instant<T: Real>(
         );
         let dn = sda * b_tip.abs() + da_tip.abs() * sb + sa * db_tip.abs() + a_tip.abs() * sdb;
         let dd = T::k(2.0) * (a_tip.abs() * sa + b_tip.abs() * sb);
-        (rate, (dn + rate.abs() * dd) / u2)
+        (dn + rate.abs() * dd) / u2
     } else {
-        (s.omega_span, s.omega_span.abs())
+        s.omega_span.abs()
     };
     let sums = match &k.collapse {
         Some(m) => span_moment_sums(k, &s, u_tip, m),
@@ -708,49 +853,111 @@ pub struct Summary<T> {
     pub reynolds: T,
 }
 
-/// The output quantities of a sweep row, in [`Summary`]'s field order: (name, unit, meaning).
-pub const QUANTITIES: [(&str, &str, &str); 12] = [
-    ("lift_mean", "N", "mean force along z_s, both wings"),
-    (
-        "thrust_mean",
-        "N",
-        "mean force along x_s (forward), both wings",
-    ),
-    (
-        "lateral_mean",
-        "N",
-        "mean force along y_s (left), both wings",
-    ),
-    ("force_xb_mean", "N", "mean force along the body axis x_b"),
-    ("force_zb_mean", "N", "mean force along the body axis z_b"),
-    (
-        "force_peak",
-        "N",
-        "largest |F| of both wings over the stroke",
-    ),
-    (
-        "roll_torque_mean",
-        "N m",
-        "mean torque about x_s through the centre of mass",
-    ),
-    (
-        "pitch_torque_mean",
-        "N m",
-        "mean torque about y_s through the centre of mass",
-    ),
-    (
-        "yaw_torque_mean",
-        "N m",
-        "mean torque about z_s through the centre of mass",
-    ),
-    ("power_mean", "W", "mean aerodynamic power −Σ dF·u"),
-    (
-        "omega_hat_peak",
-        "",
-        "c̄ max|α̇_tip| / mean tip speed (SD02 eq. 1)",
-    ),
-    ("reynolds", "", "mean tip speed × c̄ / ν (CH10 eq. 8)"),
-];
+/// Which sum of |contributions| bounds an output's f32 rounding error (`validate::scale`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorScale {
+    /// [`Scales::force`]: a stroke-mean force.
+    Force,
+    /// [`Scales::force_peak`]: the peak |F|.
+    ForcePeak,
+    /// [`Scales::torque`]: a stroke-mean torque about the centre of mass.
+    Torque,
+    /// [`Scales::power`]: the mean aerodynamic power.
+    Power,
+    /// [`Scales::omega_hat`]: ω̂, a ratio sensitive to the cancellation in α̇_tip.
+    OmegaHat,
+    /// The value itself (a ratio of single values, e.g. the Reynolds number).
+    Value,
+}
+
+/// One output column of a sweep row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Quantity {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub scale: ErrorScale,
+}
+
+/// The number of output quantities.
+pub const N_QUANTITIES: usize = QUANTITIES.len();
+
+/// The output quantities of a sweep row, in [`Summary`]'s field order.
+pub const QUANTITIES: &[Quantity] = &{
+    use ErrorScale::*;
+    const fn q(
+        name: &'static str,
+        unit: &'static str,
+        doc: &'static str,
+        scale: ErrorScale,
+    ) -> Quantity {
+        Quantity {
+            name,
+            unit,
+            doc,
+            scale,
+        }
+    }
+    [
+        q("lift_mean", "N", "mean force along z_s, both wings", Force),
+        q(
+            "thrust_mean",
+            "N",
+            "mean force along x_s (forward), both wings",
+            Force,
+        ),
+        q(
+            "lateral_mean",
+            "N",
+            "mean force along y_s (left), both wings",
+            Force,
+        ),
+        q(
+            "force_xb_mean",
+            "N",
+            "mean force along the body axis x_b",
+            Force,
+        ),
+        q(
+            "force_zb_mean",
+            "N",
+            "mean force along the body axis z_b",
+            Force,
+        ),
+        q(
+            "force_peak",
+            "N",
+            "largest |F| of both wings over the stroke",
+            ForcePeak,
+        ),
+        q(
+            "roll_torque_mean",
+            "N m",
+            "mean torque about x_s through the centre of mass",
+            Torque,
+        ),
+        q(
+            "pitch_torque_mean",
+            "N m",
+            "mean torque about y_s through the centre of mass",
+            Torque,
+        ),
+        q(
+            "yaw_torque_mean",
+            "N m",
+            "mean torque about z_s through the centre of mass",
+            Torque,
+        ),
+        q("power_mean", "W", "mean aerodynamic power −Σ dF·u", Power),
+        q(
+            "omega_hat_peak",
+            "",
+            "c̄ max|α̇_tip| / mean tip speed (SD02 eq. 1)",
+            OmegaHat,
+        ),
+        q("reynolds", "", "mean tip speed × c̄ / ν (CH10 eq. 8)", Value),
+    ]
+};
 
 impl<T: Real> Summary<T> {
     /// The summary from the stroke means of force, torque and power (both wings), the peak
@@ -787,7 +994,7 @@ impl<T: Real> Summary<T> {
     }
 
     /// The quantities in [`QUANTITIES`] order.
-    pub fn to_array(&self) -> [T; 12] {
+    pub fn to_array(&self) -> [T; N_QUANTITIES] {
         [
             self.lift_mean,
             self.thrust_mean,
@@ -894,4 +1101,70 @@ pub fn evaluate_with<T: Real>(
         u_tip_mean,
     );
     (summary, scales)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel's numbers are the model's: `shaders/model.wgsl` holds [`wgsl_constants`]'s
+    /// lines verbatim, and uses each constant it declares.
+    #[test]
+    fn the_kernel_holds_the_model_constants() {
+        let wgsl = include_str!("../../shaders/model.wgsl");
+        let generated = wgsl_constants();
+        assert!(
+            wgsl.contains(&generated),
+            "shaders/model.wgsl must contain model::wgsl_constants() verbatim:\n{generated}"
+        );
+        for line in generated.lines().filter(|l| l.starts_with("const ")) {
+            let name = line["const ".len()..]
+                .split([' ', ':'])
+                .next()
+                .expect("a name");
+            assert!(
+                wgsl.matches(name).count() >= 2,
+                "shaders/model.wgsl declares {name} but does not use it"
+            );
+        }
+        assert_eq!(
+            generated.matches("const ").count(),
+            COEFFICIENTS.len() + 3,
+            "every coefficient, the table's size and rows, and the quantity count"
+        );
+    }
+
+    /// The branch-free formulas are the piecewise ones they replace: SD02 Table 1 read by a
+    /// search for the segment (SD02 Table 1, linear between rows, held outside), and the sign.
+    #[test]
+    fn sd02_line_and_sgn_are_the_piecewise_functions() {
+        let rows = &SD02_TABLE1;
+        for i in 0..=2000 {
+            let w = 0.1 + 0.35 * i as f64 / 2000.0;
+            let (slope, intercept) = sd02_line(w, 1.0);
+            let j = rows.iter().rposition(|r| w >= r[0]);
+            let (s, c) = match j {
+                None => (rows[0][1], rows[0][2]),
+                Some(j) if j + 1 == rows.len() => (rows[j][1], rows[j][2]),
+                Some(j) => {
+                    let f = (w - rows[j][0]) / (rows[j + 1][0] - rows[j][0]);
+                    (
+                        rows[j][1] + (rows[j + 1][1] - rows[j][1]) * f,
+                        rows[j][2] + (rows[j + 1][2] - rows[j][2]) * f,
+                    )
+                }
+            };
+            assert!(
+                (slope - s).abs() < 1e-12 && (intercept - c).abs() < 1e-12,
+                "ω̂ = {w}"
+            );
+        }
+        // U_tip = 0 (ω̂ = ∞): the last row.
+        let last = rows[rows.len() - 1];
+        assert_eq!(sd02_line(1.0, 0.0), (last[1], last[2]));
+        assert_eq!(
+            (sgn(2.0), sgn(-0.5), sgn(0.0), sgn(-0.0)),
+            (1.0, -1.0, 0.0, 0.0)
+        );
+    }
 }

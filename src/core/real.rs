@@ -172,13 +172,19 @@ pub fn cos_rad<T: Real>(x: T) -> T {
     cos_cyc(x * T::k(1.0 / std::f64::consts::TAU))
 }
 
-/// atan2(y, x) for y, x ≥ 0 (not both 0), in [0, π/2].
+/// atan2(y, x) for y, x ≥ 0, in [0, π/2] (0 at the origin): atan(min/max), reflected when
+/// y > x. One arctangent and selects, no branch (the fast path runs it in SIMD lanes); the
+/// kernel's `atan2_pos` gives the same values.
 #[inline(always)]
 pub fn atan2_pos<T: Real>(y: T, x: T) -> T {
+    let lo = y.min(x);
+    let hi = y.max(x);
+    let z = if hi > T::zero() { lo / hi } else { T::zero() };
+    let a = T::atan_unit(z);
     if y <= x {
-        T::atan_unit(y / x)
+        a
     } else {
-        T::k(std::f64::consts::FRAC_PI_2) - T::atan_unit(x / y)
+        T::k(std::f64::consts::FRAC_PI_2) - a
     }
 }
 

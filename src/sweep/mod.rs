@@ -125,9 +125,9 @@ pub fn columns(spec: &Spec) -> (Vec<String>, Vec<String>) {
         .iter()
         .map(|a| a.slot.info().unit.to_string())
         .collect();
-    for (n, u, _) in QUANTITIES {
-        names.push(n.to_string());
-        units.push(u.to_string());
+    for q in QUANTITIES {
+        names.push(q.name.to_string());
+        units.push(q.unit.to_string());
     }
     names.push("valid".into());
     units.push(String::new());
@@ -185,7 +185,7 @@ pub fn sidecar(
         "blade_elements": spec.blade_elements,
         "axes": axes,
         "columns": columns,
-        "quantities": QUANTITIES.iter().map(|(n, u, d)| serde_json::json!({"name": n, "unit": u, "meaning": d})).collect::<Vec<_>>(),
+        "quantities": QUANTITIES.iter().map(|q| serde_json::json!({"name": q.name, "unit": q.unit, "meaning": q.doc})).collect::<Vec<_>>(),
         "fixed_parameters": base,
         "wing": { "name": spec.wing.name, "morphology": spec.wing.morphology() },
         "backend": engine.describe(),
