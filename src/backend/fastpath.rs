@@ -15,9 +15,11 @@
 //!   sums the compiler may vectorise without reassociating).
 //! * **No branching on options in the hot loop.** The translational set, the rotational model
 //!   and the rotation rate are const generic parameters: one specialised loop per combination
-//!   of options, picked once per combination. Inside, every `if` of the reference is a select
-//!   (the U = 0 cases included), the kernel's polynomial sine and arctangent are written
-//!   branch-free, and SD02 Table 1 is a clamped piecewise-linear select chain.
+//!   of options, picked once per combination, and handed to the model's own force formulas
+//!   (`model::local_forces` and its helpers, written branch-free for this: the U = 0 cases,
+//!   the arctangent and SD02 Table 1 are selects) as constants, so their `match`es fold away.
+//!   The fast path changes the loop order, not the formulas (but for `RECIPROCAL_U`: it
+//!   multiplies by 1/U where the reference divides by U, one division instead of four).
 //! * **Wide instructions where the CPU has them.** On x86-64 with AVX2 + FMA (checked at run
 //!   time) the loops are compiled for those; elsewhere for the baseline.
 //! * **The span-moment collapse** (`model::span_moment_sums`) where it is exact, as in the
@@ -417,6 +419,9 @@ fn options<const TR: usize, const RO: usize, const SP: bool>() -> Options {
 /// wing: elements outside, time samples inside, so the inner loop has no loop-carried
 /// dependence and the vectoriser runs it [`LANES`] instants at a time; each instant's sums
 /// accumulate in `out` in the reference's element order.
+// Twin: model::blade_elements — the same terms, the forces through `model::local_forces`; the
+// element factors ½ρc dr, ρc² dr and c² dr are hoisted out of the time loop, so those products
+// round in another order. Held to the f64 reference by tests/fastpath.rs (`validate::run`).
 #[inline(always)]
 fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
     c: &Ctx,
@@ -450,7 +455,7 @@ fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
             let b = b0[t] + ri * b1[t];
             let da = da0[t] + ri * da1[t];
             let db = db0[t] + ri * db1[t];
-            let l = model::local_forces(o, k, (a, b), (da, db), x0, os[t], ut[t]);
+            let l = model::local_forces::<f32, true>(o, k, (a, b), (da, db), x0, os[t], ut[t]);
             let q = qf * l.u;
             let trans_c = q * l.trans_c;
             let trans_n = q * l.trans_n;
@@ -470,6 +475,8 @@ fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
 
 /// `model::span_moment_sums` (without the |contribution| sums) at every time sample of one
 /// wing, [`LANES`] instants at a time.
+// Twin: model::span_moment_sums — the same terms, the forces through `model::local_forces`;
+// the per-combination factors are hoisted out of the time loop. Held by tests/fastpath.rs.
 #[inline(always)]
 fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
     k: &Consts<f32>,
@@ -503,7 +510,15 @@ fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
         &mut out.power[..nt],
     );
     for t in 0..nt {
-        let l = model::local_forces(o, k, (a1[t], b1[t]), (da1[t], db1[t]), k.axis, os[t], ut[t]);
+        let l = model::local_forces::<f32, true>(
+            o,
+            k,
+            (a1[t], b1[t]),
+            (da1[t], db1[t]),
+            k.axis,
+            os[t],
+            ut[t],
+        );
         let tq = tq_scale * l.u;
         let tc = tq * l.trans_c;
         let tn = tq * l.trans_n;
@@ -537,6 +552,8 @@ fn lane_sum(v: &[f32]) -> f32 {
 /// One wing's force and torque at one instant from its sums (force components F_c, F_n and
 /// their span moments M_c, M_n) and axes (ê_s, ĉ, n̂): the torque about the centre of mass,
 /// at CH10's centre of pressure (`cop`) or integrated (`model::wing_instant`).
+// Twin: model::wing_instant's force and torque — the normal force summed before it is
+// multiplied by n̂. Held by tests/fastpath.rs.
 #[inline(always)]
 fn wing_force(
     (f_c, f_n, m_c, m_n): (f32, f32, f32, f32),

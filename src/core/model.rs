@@ -485,9 +485,14 @@ pub struct Local<T> {
 /// [`Local`] at section velocities (A, B), their rates (Ȧ, Ḃ), axis x̂0, spanwise angular
 /// velocity and tip speed, with options `o` (SD02 eq. 4–12). Branch-free: the U = 0 cases are
 /// selects, so that the fast path runs it in SIMD lanes, one instant per lane.
+///
+/// `RECIPROCAL_U`: the four quotients by U are products with 1/U (one division instead of
+/// four; each quotient then carries one more rounding, which the validation bound's 30
+/// roundings per contribution cover). The fast path sets it; the reference and the kernel
+/// divide.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn local_forces<T: Real>(
+pub fn local_forces<T: Real, const RECIPROCAL_U: bool>(
     o: Options,
     k: &Consts<T>,
     (a, b): (T, T),
@@ -499,9 +504,11 @@ pub fn local_forces<T: Real>(
     let u2 = a * a + b * b;
     let moving = u2 > T::zero();
     let u = u2.sqrt();
+    let inv_u = if moving { T::one() / u } else { T::zero() };
+    let over_u = |x: T| if RECIPROCAL_U { x * inv_u } else { x / u };
     let (aa, ab) = (a.abs(), b.abs());
-    let sin_a = if moving { aa / u } else { T::zero() };
-    let cos_a = if moving { ab / u } else { T::one() };
+    let sin_a = if moving { over_u(aa) } else { T::zero() };
+    let cos_a = if moving { over_u(ab) } else { T::one() };
     // 0 at U = 0.
     let alpha = atan2_pos(aa, ab);
     let (cl, cd) = force_coefficients(o.translational, alpha, sin_a, cos_a);
@@ -509,11 +516,11 @@ pub fn local_forces<T: Real>(
     let rate_u = if o.spanwise_rate {
         omega_span * u
     } else if moving {
-        (da * b - a * db) / u
+        over_u(da * b - a * db)
     } else {
         T::zero()
     };
-    let rate = if moving { rate_u / u } else { omega_span };
+    let rate = if moving { over_u(rate_u) } else { omega_span };
     let c_rot = rotational_coefficient(
         o.rotational,
         k.c_rot_const,
@@ -556,7 +563,7 @@ pub fn blade_elements<T: Real>(
         let b = s.b0 + r * s.b1;
         let da = s.da0 + r * s.da1;
         let db = s.db0 + r * s.db1;
-        let l = local_forces(k.options(), k, (a, b), (da, db), x0, s.omega_span, u_tip);
+        let l = local_forces::<T, false>(k.options(), k, (a, b), (da, db), x0, s.omega_span, u_tip);
         let u = l.u;
         let q = half_rho * c * u * dr;
         let trans_c = q * l.trans_c;
@@ -605,7 +612,7 @@ pub fn span_moment_sums<T: Real>(
     let sixteenth_pi_rho_cbar =
         T::k(std::f64::consts::PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
     let (a1, b1) = (s.a1, s.b1);
-    let l = local_forces(
+    let l = local_forces::<T, false>(
         k.options(),
         k,
         (a1, b1),
