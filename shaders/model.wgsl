@@ -1,5 +1,5 @@
 // flapsweep kernel, part 3 of 3: the quasi-steady blade-element model and the sweep entry point.
-// Twin: src/model.rs, function for function, term for term, in the same order.
+// Twin: src/core/model.rs, function for function, term for term, in the same order.
 
 // The options of the element loop, compiled in when a sweep fixes them (pipeline-overridable
 // constants set by gpu::Gpu::prepare, like the fast path's const generics), so that their
@@ -20,19 +20,19 @@ fn option(fixed: u32, s: u32) -> u32 {
 fn force_coefficients(coeff_set: u32, alpha: f32, sin_a: f32, cos_a: f32) -> vec2<f32> {
     switch coeff_set {
         case TRANS_WHITNEY_WOOD2010: {
-            let cl = 1.8 * (2.0 * sin_a * cos_a);
-            let cd = 0.4 * cos_a * cos_a + 3.4 * sin_a * sin_a;
+            let cl = WHITNEY_WOOD2010_LIFT * (2.0 * sin_a * cos_a);
+            let cd = WHITNEY_WOOD2010_DRAG_EDGE_ON * cos_a * cos_a + WHITNEY_WOOD2010_DRAG_BROADSIDE * sin_a * sin_a;
             return vec2(cl, cd);
         }
         case TRANS_WANG2004: {
-            let cl = 1.2 * (2.0 * sin_a * cos_a);
-            let cd = 1.4 - (cos_a * cos_a - sin_a * sin_a);
+            let cl = WANG2004_LIFT * (2.0 * sin_a * cos_a);
+            let cd = WANG2004_DRAG_MEAN - (cos_a * cos_a - sin_a * sin_a);
             return vec2(cl, cd);
         }
         case TRANS_DICKINSON1999, default: {
             let alpha_cyc = alpha * (1.0 / TAU);
-            let cl = 0.225 + 1.58 * sin_cyc(2.13 * alpha_cyc - 7.2 / 360.0);
-            let cd = 1.92 - 1.55 * cos_cyc(2.04 * alpha_cyc - 9.82 / 360.0);
+            let cl = DICKINSON1999_LIFT_MEAN + DICKINSON1999_LIFT_AMPLITUDE * sin_cyc(DICKINSON1999_LIFT_RATE * alpha_cyc - DICKINSON1999_LIFT_PHASE_DEG / 360.0);
+            let cd = DICKINSON1999_DRAG_MEAN - DICKINSON1999_DRAG_AMPLITUDE * cos_cyc(DICKINSON1999_DRAG_RATE * alpha_cyc - DICKINSON1999_DRAG_PHASE_DEG / 360.0);
             return vec2(cl, cd);
         }
     }
@@ -66,7 +66,7 @@ fn rotational_coefficient(model: u32, c_const: f32, x0: f32, rate_cbar: f32, u_t
             let line = sd02_line(rate_cbar, u_tip);
             return line.x * x0 + line.y;
         }
-        case ROT_THEORY, default: { return PI * (0.75 - x0); }
+        default: { return PI * (ROT_THEORY_NEUTRAL_AXIS - x0); }
     }
 }
 

@@ -267,3 +267,22 @@ fn the_row_is_axes_quantities_valid() {
     // The row the kernel writes: the axes, the quantities, `valid`.
     assert_eq!(flapsweep::backend::row_width(3), 3 + QUANTITIES.len() + 1);
 }
+
+/// The kernel takes every force-model coefficient from Rust (`model::COEFFICIENTS`): each one is
+/// named by the hand-written kernel and so declared by the generated block, and no hand-written
+/// file declares it itself.
+#[test]
+fn the_kernel_takes_every_model_coefficient_from_rust() {
+    let hand_written: String = wgsl::sources().iter().map(|(_, s)| *s).collect();
+    let block = wgsl::constants_block(&hand_written);
+    for &(name, value) in flapsweep::core::model::COEFFICIENTS {
+        assert!(
+            block.contains(&format!("const {name} = {value:?};")),
+            "the generated block declares {name} = {value:?} (is it used by the kernel?)"
+        );
+        assert!(
+            !hand_written.contains(&format!("const {name}")),
+            "a shaders/ file declares {name} by hand"
+        );
+    }
+}

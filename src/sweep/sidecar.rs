@@ -126,9 +126,9 @@ pub fn columns(spec: &Spec) -> (Vec<String>, Vec<String>) {
         .iter()
         .map(|a| a.slot.info().unit.to_string())
         .collect();
-    for (n, u, _) in QUANTITIES {
-        names.push(n.to_string());
-        units.push(u.to_string());
+    for q in QUANTITIES {
+        names.push(q.name.to_string());
+        units.push(q.unit.to_string());
     }
     names.push("valid".into());
     units.push(String::new());
@@ -189,10 +189,10 @@ impl Sidecar {
             format: FORMAT.to_string(),
             quantities: QUANTITIES
                 .iter()
-                .map(|(n, u, d)| Quantity {
-                    meaning: d.to_string(),
-                    name: n.to_string(),
-                    unit: u.to_string(),
+                .map(|q| Quantity {
+                    meaning: q.doc.to_string(),
+                    name: q.name.to_string(),
+                    unit: q.unit.to_string(),
                 })
                 .collect(),
             row_order: ROW_ORDER.to_string(),

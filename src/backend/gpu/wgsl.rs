@@ -5,7 +5,7 @@
 //! `shaders/` file declares one of them itself.
 
 use crate::core::kinematics::{self, MAX_FOURIER_TERMS};
-use crate::core::model::{CH10_CENTRE_OF_PRESSURE, QUANTITIES, SD02_TABLE1};
+use crate::core::model::{COEFFICIENTS, QUANTITIES, SD02_TABLE1};
 use crate::core::params::{Choice, Family, RotationRate, Rotational, Slot, Torque, Translational};
 use crate::core::params::{N_SLOTS, SLOTS};
 use crate::sampling::sobol;
@@ -140,11 +140,16 @@ pub fn constants() -> Vec<Const> {
         QUANTITIES.len(),
         "model::QUANTITIES.len()",
     ));
-    out.push(float(
-        "CH10_CENTRE_OF_PRESSURE",
-        CH10_CENTRE_OF_PRESSURE,
-        "model::CH10_CENTRE_OF_PRESSURE",
-    ));
+    // The force model's coefficients, as abstract constants so that the kernel's constant
+    // expressions (e.g. a phase in degrees / 360) are evaluated exactly, as the literals were.
+    for &(name, value) in COEFFICIENTS {
+        out.push(Const {
+            name: name.into(),
+            ty: String::new(),
+            value: format!("{value:?}"),
+            source: format!("model::{name}"),
+        });
+    }
     out.push(uint(
         "SD02_TABLE1_ROWS",
         SD02_TABLE1.len(),
@@ -207,10 +212,12 @@ pub fn constants_block(hand_written: &str) -> String {
     );
     for c in constants() {
         if used.contains(c.name.as_str()) {
-            out += &format!(
-                "const {}: {} = {}; // {}\n",
-                c.name, c.ty, c.value, c.source
-            );
+            let ty = if c.ty.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", c.ty)
+            };
+            out += &format!("const {}{ty} = {}; // {}\n", c.name, c.value, c.source);
         }
     }
     out
