@@ -480,12 +480,6 @@ impl Spec {
         self.wing
             .elements(self.blade_elements, self.axis_line.as_ref())
     }
-
-    /// The values of each axis for combination `index`, in axis order.
-    pub fn axis_values(&self, index: u64) -> Vec<f64> {
-        let p = self.params(index);
-        self.axes.iter().map(|a| p[a.slot]).collect()
-    }
 }
 
 fn show(item: &Item) -> String {
