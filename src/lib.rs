@@ -3,13 +3,13 @@
 //! millions of parameter combinations in WGSL on any wgpu backend.
 //!
 //! The modules are layers; each imports only from the layers above it in this list
-//! (`docs/ARCHITECTURE.md`):
+//! (`docs/ARCHITECTURE.md`; `tests/layers.rs` checks it):
 //!
 //! * [`core`]: the physics — numbers, parameter slots, wings, kinematics families, forces;
 //! * [`sampling`]: sweep axes and how a combination index becomes a parameter vector;
 //! * [`spec`]: the TOML spec, parsed and checked;
+//! * [`io`]: NPY and CSV reading and writing, atomic files;
 //! * [`backend`]: the f64 reference, the CPU fast path and the GPU kernel, and their validation;
-//! * [`io`]: NPY and CSV writing, atomic files;
 //! * [`sweep`]: a whole sweep — chunks, manifest, resume, sidecar;
 //! * [`table`]: force-map lookup and inversion;
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced.

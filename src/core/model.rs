@@ -32,18 +32,19 @@
 //!   2-D case SD02 wrote).
 
 use crate::core::kinematics::{self, Angles, Fourier};
-use crate::core::params::{Params, Slot};
+use crate::core::params::{Params, Rotational, Slot, Translational};
 use crate::core::real::{atan2_pos, cos_cyc, cos_rad, rad, sin_cyc, sin_rad, Real, Vec3};
 use crate::core::wing::Element;
 
-/// Translational coefficient sets (`params::TRANSLATIONAL`).
-pub const TRANS_DICKINSON1999: usize = 0;
-pub const TRANS_WHITNEY_WOOD2010: usize = 1;
-pub const TRANS_WANG2004: usize = 2;
-/// Rotational coefficient models (`params::ROTATIONAL`).
-pub const ROT_THEORY: usize = 0;
-pub const ROT_CONSTANT: usize = 1;
-pub const ROT_MEASURED: usize = 2;
+/// The slot values of the translational sets ([`Translational`]), as the `usize` that the
+/// const-generic fast path and the `match`es below take.
+pub const TRANS_DICKINSON1999: usize = Translational::Dickinson1999 as usize;
+pub const TRANS_WHITNEY_WOOD2010: usize = Translational::WhitneyWood2010 as usize;
+pub const TRANS_WANG2004: usize = Translational::Wang2004 as usize;
+/// The slot values of the rotational models ([`Rotational`]).
+pub const ROT_THEORY: usize = Rotational::Theory as usize;
+pub const ROT_CONSTANT: usize = Rotational::Constant as usize;
+pub const ROT_MEASURED: usize = Rotational::Measured as usize;
 
 /// Declares the model's scalar coefficients once, as `pub const NAME: f64`, and lists them in
 /// [`COEFFICIENTS`], from which the kernel's constants are generated (`backend::gpu::wgsl`).
