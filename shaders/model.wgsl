@@ -1,4 +1,4 @@
-// flapsweep kernel, part 3 of 3: the quasi-steady blade-element model and the sweep entry point.
+// flapsweep kernel, the quasi-steady blade-element model and the sweep entry point.
 // Twin: src/core/model.rs, function for function, term for term, in the same order.
 
 // The options of the element loop, compiled in when a sweep fixes them (pipeline-overridable

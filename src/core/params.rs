@@ -85,7 +85,7 @@ macro_rules! choice {
 }
 
 choice! {
-    /// `kinematics.family`: how the wing angles move (MODEL.md §2, [`crate::core::kinematics`]).
+    /// `kinematics.family`: how the wing angles move (docs/MODEL.md §4, [`crate::core::kinematics`]).
     Family, FAMILIES, "FAMILY" {
         Sinusoid = "sinusoid",
         BermanWang = "berman-wang",

@@ -1,7 +1,7 @@
 //! The float type the model is written in: `f64` for the reference, `f32` to mirror the WGSL kernel.
 //!
 //! [`Vec3`] is the tiny vector the model needs; its operations have the names WGSL uses
-//! (`dot`, `cross`, `length`) so that `src/model.rs` and `shaders/model.wgsl` read alike.
+//! (`dot`, `cross`, `length`) so that `src/core/model.rs` and `shaders/model.wgsl` read alike.
 
 use num_traits::{Float, FloatConst};
 use std::fmt::Debug;
