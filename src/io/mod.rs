@@ -7,9 +7,11 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod lock;
 pub mod npy;
 
 pub use atomic::{check_target, is_special, resolve, temp_path, write_atomic};
+pub use lock::OutputLock;
 pub use npy::{npy_header, read_npy};
 
 use std::fs::{self, File, OpenOptions};

@@ -8,10 +8,14 @@
 //! renamed into place, the sidecar ([`sidecar`]) last, only when every row is written. A special
 //! target (a device such as `/dev/full`, a pipe) is written straight to, with no partial file,
 //! manifest or sidecar. Tests inject device faults through [`run_with_faults`] ([`faults`]).
+//! One process at a time writes an output ([`io::lock`]); chunks are sized by time
+//! ([`chunks`]); a stop signal ([`stop`]) ends the run at the next safe point, its rows kept.
 
+pub mod chunks;
 pub mod faults;
 pub mod manifest;
 pub mod sidecar;
+pub mod stop;
 
 pub use faults::FaultPlan;
 pub use manifest::manifest_path;
@@ -19,6 +23,7 @@ pub use sidecar::{columns, span_integration, Sidecar};
 
 use crate::backend::gpu::{GpuError, Prepared};
 use crate::backend::{cpu_rows, Engine, Rows};
+use crate::core::wing::Element;
 use crate::io::{self, TableWriter};
 use crate::spec::Spec;
 use manifest::{Found, Manifest};
@@ -60,6 +65,8 @@ pub struct Report {
     pub fallback_reason: Option<String>,
     /// `--resume` found the output complete (same spec and backend): nothing was run.
     pub already_complete: bool,
+    /// The stop signal ([`stop::SIGNALS`]) that ended the run early; `rows` are durable.
+    pub stopped: Option<&'static str>,
 }
 
 /// What to do when the device fails mid-sweep.
@@ -114,6 +121,11 @@ pub fn run_with_faults(
     let fingerprint = manifest::fingerprint(spec, engine, &opts.out);
     let manifest_file = manifest_path(&opts.out);
     let elements = spec.elements();
+    // One writer per output, before anything is read or written.
+    let _lock = match io::is_special(&opts.out) {
+        true => None,
+        false => Some(io::OutputLock::acquire(&opts.out)?),
+    };
 
     // Start, or pick up a partial run (or find the output complete).
     let mut resumed_at = 0;
@@ -158,11 +170,10 @@ pub fn run_with_faults(
             w
         }
     };
-    let chunk = match engine {
-        Engine::Gpu(g) => g.chunk_rows(width, opts.chunk_rows.unwrap_or(1 << 20)),
-        _ => opts.chunk_rows.unwrap_or(1 << 16),
-    }
-    .max(1);
+    let mut sizer = match engine {
+        Engine::Gpu(g) => chunks::Sizer::new(g.chunk_rows(width, 1 << 20), opts.chunk_rows),
+        _ => chunks::Sizer::new(1 << 20, opts.chunk_rows),
+    };
 
     let bar = progress_bar(total, opts.quiet);
     bar.set_position(resumed_at);
@@ -176,10 +187,14 @@ pub fn run_with_faults(
     };
     let t0 = Instant::now();
     let mut start = resumed_at;
-    let mut ordinal = resumed_at / chunk;
+    let mut ordinal = resumed_at / sizer.next();
     let mut on_cpu = on_cpu_already;
     while start < total {
-        let n = chunk.min(total - start);
+        if let Some(sig) = stop::requested() {
+            report.stopped = Some(sig);
+            break;
+        }
+        let mut n = sizer.next().min(total - start);
         let tc = Instant::now();
         let rows = match (&*engine, on_cpu) {
             (Engine::Gpu(g), false) => {
@@ -211,10 +226,15 @@ pub fn run_with_faults(
                     }
                 }
             }
-            (Engine::Reference, _) => Rows::F64(cpu_rows::<f64>(spec, &elements, start, n)),
-            // The CPU path: the vectorised f32 fast path (backend::fastpath).
-            _ => Rows::F32(crate::backend::fastpath::rows(spec, &elements, start, n)),
+            (e, _) => {
+                let (rows, done) = cpu_chunk(spec, &elements, e, start, n, &sizer);
+                n = done;
+                rows
+            }
         };
+        if n == 0 {
+            continue; // stopped before the first slice
+        }
         if on_cpu {
             report.fallback_chunks += 1;
         }
@@ -245,6 +265,7 @@ pub fn run_with_faults(
             .map_err(io_err)?;
         }
         report.write += tw.elapsed();
+        sizer.observe(n, tc.elapsed());
         if let Some(d) = faults.chunk_delay {
             std::thread::sleep(d);
         }
@@ -253,8 +274,17 @@ pub fn run_with_faults(
         report.chunks += 1;
         bar.set_position(start);
     }
-    report.rows = total;
     report.elapsed = t0.elapsed();
+    if report.stopped.is_some() && start < total {
+        report.rows = start;
+        bar.abandon();
+        if start == resumed_at && start == 0 {
+            // Nothing durable: leave nothing behind.
+            writer.abandon();
+        }
+        return Ok(report);
+    }
+    report.rows = total;
     bar.finish_and_clear();
     let fallback = report.fallback_reason.clone().map(|reason| Fallback {
         chunks_on_cpu: report.fallback_chunks,
@@ -269,6 +299,38 @@ pub fn run_with_faults(
         let _ = std::fs::remove_file(&manifest_file);
     }
     Ok(report)
+}
+
+/// A chunk on a CPU path (the f64 reference, or the f32 fast path of `backend::fastpath`),
+/// evaluated slice by slice until done or a stop is requested: the rows of the finished slices
+/// and their count.
+fn cpu_chunk(
+    spec: &Spec,
+    elements: &[Element],
+    engine: &Engine,
+    start: u64,
+    n: u64,
+    sizer: &chunks::Sizer,
+) -> (Rows, u64) {
+    let mut rows = match engine {
+        Engine::Reference => Rows::F64(Vec::new()),
+        _ => Rows::F32(Vec::new()),
+    };
+    let mut done = 0;
+    while done < n && stop::requested().is_none() {
+        let k = sizer.slice().min(n - done);
+        match &mut rows {
+            Rows::F64(v) => v.extend(cpu_rows::<f64>(spec, elements, start + done, k)),
+            Rows::F32(v) => v.extend(crate::backend::fastpath::rows(
+                spec,
+                elements,
+                start + done,
+                k,
+            )),
+        }
+        done += k;
+    }
+    (rows, done)
 }
 
 fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {

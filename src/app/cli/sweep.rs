@@ -18,6 +18,11 @@ pub const DEFAULT_MAX_COMBINATIONS: u64 = 10_000_000_000;
 flapsweep sweep                      # the built-in hover map → hover-map.npy\n  \
 flapsweep sweep my.toml --out my.csv --backend cpu\n  \
 flapsweep sweep big.toml --resume    # continue a killed run\n\n\
+Under a scheduler: SIGTERM, SIGINT or SIGUSR1 stops the sweep within seconds, keeps every \
+finished row and exits with status 75 (EX_TEMPFAIL); `--resume` continues, byte-identical. Chunks \
+hold about 2 s of work, so even a SIGKILL loses only seconds. One process at a time writes an \
+output (a lock file .NAME.lock beside it); a second is refused, naming the first's pid and \
+host.\n\n\
 Each row is one combination: the swept parameters, the stroke-averaged forces, torques and power, \
 the peak force, ω̂ and Re, and a `valid` flag (the sidecar .json names every column with its \
 unit; `flapsweep params` lists the keys a spec can sweep). Check the GPU's numbers with \
@@ -49,7 +54,8 @@ pub struct SweepArgs {
     /// meant).
     #[arg(long, default_value_t = DEFAULT_MAX_COMBINATIONS)]
     pub max_combinations: u64,
-    /// Rows per chunk (default: what the device allows, at most 2^20 on a GPU, 2^16 on the CPU).
+    /// Rows per chunk (default: about 2 s of work, measured as the sweep runs, within what the
+    /// device's memory allows).
     #[arg(long)]
     pub chunk_rows: Option<u64>,
     /// What to do when the GPU fails mid-sweep.
@@ -93,6 +99,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     if a.chunk_rows == Some(0) {
         return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
     }
+    sweep::stop::install()?;
     let (mut engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
     if !a.quiet {
         eprintln!("{line}");
@@ -129,6 +136,16 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             );
         }
         return Ok(());
+    }
+    if let Some(sig) = r.stopped {
+        // Said even with -q: the run is not complete.
+        eprintln!(
+            "stopped by {sig}: {} of {n} rows of {} are saved; `--resume` continues from there (exit status {})",
+            r.rows,
+            out.display(),
+            sweep::stop::EXIT_STOPPED
+        );
+        std::process::exit(sweep::stop::EXIT_STOPPED.into());
     }
     if !a.quiet {
         let secs = r.elapsed.as_secs_f64();
