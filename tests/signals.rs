@@ -56,7 +56,12 @@ fn signal(child: &Child, sig: i32) {
 
 /// A spec heavy enough that one CPU chunk of all its rows takes seconds.
 fn heavy() -> String {
-    small_spec(60, 60)
+    heavy_of(60)
+}
+
+/// [`heavy`] of `n × n` rows.
+fn heavy_of(n: usize) -> String {
+    small_spec(n, n)
         .replace("time_samples = 16", "time_samples = 256")
         .replace("blade_elements = 4", "blade_elements = 32")
 }
@@ -175,12 +180,12 @@ fn sigterm_mid_chunk_on_the_cpu_keeps_the_finished_rows() {
 #[test]
 fn sigterm_on_the_gpu_keeps_the_finished_chunks() {
     let Some(b) = gpu_backend() else { return };
-    term_then_resume(&heavy(), &b, &[], libc::SIGTERM, 1);
+    term_then_resume(&heavy_of(150), &b, &[], libc::SIGTERM, 1);
 }
 
 #[test]
 fn sigkill_loses_at_most_one_time_sized_chunk() {
-    let spec = heavy();
+    let spec = heavy_of(150);
     let out = "o.npy";
     let want = clean(&spec, out, "cpu");
     let d = TempDir::new("signals-kill");
