@@ -84,6 +84,8 @@ fn the_architecture_page_lists_the_same_layers() {
         .lines()
         .filter_map(|l| l.strip_prefix("| `"))
         .filter_map(|l| l.split_once("` |").map(|(name, _)| name.to_string()))
+        // The layer table's first column is a bare module name; other tables name paths.
+        .filter(|name| name.chars().all(|c| c.is_ascii_lowercase() || c == '_'))
         .collect();
     assert_eq!(documented, layers());
 }
