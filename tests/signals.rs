@@ -180,7 +180,10 @@ fn sigterm_mid_chunk_on_the_cpu_keeps_the_finished_rows() {
 #[test]
 fn sigterm_on_the_gpu_keeps_the_finished_chunks() {
     let Some(b) = gpu_backend() else { return };
-    term_then_resume(&heavy_of(150), &b, &[], libc::SIGTERM, 1);
+    // Small chunks, each followed by a pause, so that the signal always lands mid-run however
+    // fast the adapter is (a fast GPU could otherwise finish before it).
+    let slow = ["--chunk-rows", "256", "--test-faults", "chunk-delay-ms=100"];
+    term_then_resume(&heavy_of(150), &b, &slow, libc::SIGTERM, 1);
 }
 
 #[test]
