@@ -66,7 +66,7 @@ fn rotational_coefficient(model: u32, c_const: f32, x0: f32, rate_cbar: f32, u_t
             let line = sd02_line(rate_cbar, u_tip);
             return line.x * x0 + line.y;
         }
-        default: { return PI * (ROT_THEORY_NEUTRAL_AXIS - x0); }
+        case ROT_THEORY, default: { return PI * (ROT_THEORY_NEUTRAL_AXIS - x0); }
     }
 }
 
