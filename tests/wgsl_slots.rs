@@ -114,10 +114,11 @@ fn generated_constants_carry_the_rust_values() {
     assert_eq!(u("SD02_TABLE1_ROWS"), SD02_TABLE1.len());
     let table: Vec<f32> = SD02_TABLE1.iter().flatten().map(|&x| x as f32).collect();
     assert_eq!(f("SD02_TABLE1"), table, "bit for bit");
-    assert_eq!(
-        f("CH10_CENTRE_OF_PRESSURE"),
-        [CH10_CENTRE_OF_PRESSURE as f32]
-    );
+    // CH10_CENTRE_OF_PRESSURE is one of model::COEFFICIENTS, declared as an abstract constant
+    // (naga folds those into their uses): see the_kernel_takes_every_model_coefficient_from_rust.
+    assert!(wgsl::constants_block(&SHADER).contains(&format!(
+        "const CH10_CENTRE_OF_PRESSURE = {CH10_CENTRE_OF_PRESSURE:?};"
+    )));
     let pi = std::f64::consts::PI;
     assert_eq!(f("PI"), [pi as f32]);
     assert_eq!(f("TAU"), [(2.0 * pi) as f32]);
