@@ -960,7 +960,7 @@ impl InFlight {
 
 /// The Fourier coefficients as the kernel reads them: per angle (φ, θ, ψ) a0, a[8], b[8].
 pub fn fourier_flat(f: &crate::core::kinematics::Fourier<f64>) -> Vec<f32> {
-    let mut out = Vec::with_capacity(51);
+    let mut out = Vec::with_capacity(3 * wgsl::FOURIER_STRIDE);
     for s in [&f.phi, &f.theta, &f.psi] {
         out.push(s.a0 as f32);
         out.extend(s.a.iter().map(|v| *v as f32));

@@ -278,7 +278,7 @@ pub fn run_with_faults(
     if report.stopped.is_some() && start < total {
         report.rows = start;
         bar.abandon();
-        if start == resumed_at && start == 0 {
+        if start == 0 {
             // Nothing durable: leave nothing behind.
             writer.abandon();
         }

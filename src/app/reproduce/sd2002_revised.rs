@@ -14,7 +14,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         let spec = format!(
             r#"# SD02 Fig. 3, {name} rotation: the revised quasi-steady model (translational + rotational with
 # C_rot = 1.55 + added mass, SD02 eq. 2 without wake capture), robofly in mineral oil, one wing.
-# Kinematics: our smooth Sane–Dickinson family (src/kinematics.rs): stroke 160°, α_mid 40°,
+# Kinematics: our smooth Sane–Dickinson family (src/core/kinematics/sane_dickinson.rs): stroke 160°, α_mid 40°,
 # flip over 16 % of the cycle, centred {when}. Regenerate: flapsweep reproduce sd2002-revised-model
 [wing]
 preset = "robofly"
