@@ -183,10 +183,22 @@ fn sweep_writes_npy_rows_and_a_sidecar() {
         meta["tolerance"]["u"].as_f64().unwrap() > 0.0,
         "the tolerance"
     );
-    if gpu {
+    let software_only = flapsweep::backend::gpu::adapters(flapsweep::backend::gpu::Api::Any)
+        .first()
+        .is_some_and(|a| a.is_software());
+    if software_only {
+        assert_eq!(
+            meta["backend"]["kind"], "cpu",
+            "auto never takes a software GPU: {stderr}"
+        );
+        assert!(
+            stderr.contains("auto never takes a software GPU"),
+            "{stderr}"
+        );
+    } else if gpu {
         assert_eq!(
             meta["backend"]["kind"], "gpu",
-            "auto takes the (software) GPU"
+            "auto takes the hardware GPU"
         );
         assert!(!meta["backend"]["adapter"]["name"]
             .as_str()

@@ -17,7 +17,9 @@ pub use reference::{cpu_rows, row};
 /// The `--backend` choices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BackendKind {
-    /// A hardware GPU if there is one, else a software GPU (lavapipe, llvmpipe), else the CPU path.
+    /// A hardware GPU if there is one, else the CPU fast path. A software GPU (lavapipe,
+    /// llvmpipe) runs on the same cores as the fast path, so it is taken only when asked for
+    /// (`--backend vulkan`, `gl`, or `--adapter NAME`).
     Auto,
     Vulkan,
     Metal,
@@ -53,6 +55,20 @@ impl Engine {
             BackendKind::Dx12 => Api::Dx12,
             BackendKind::Gl => Api::Gl,
         };
+        if kind == BackendKind::Auto && adapter.is_none() {
+            // Hardware adapters sort first: a software one first means there is no hardware one.
+            if let Some(soft) = gpu::adapters(api).first().filter(|a| a.is_software()) {
+                return Ok((
+                    Engine::Cpu,
+                    format!(
+                        "backend: cpu (f32, all cores) — auto: the only GPU adapter is the software \
+                         rasteriser {} ({}), which runs on these same cores; auto never takes a \
+                         software GPU, `--backend {}` does",
+                        soft.name, soft.backend, soft.backend
+                    ),
+                ));
+            }
+        }
         match Gpu::open(api, adapter) {
             Ok(g) => {
                 let kind_word = if g.adapter.is_software() {
