@@ -27,6 +27,11 @@ enum Command {
     Trace(cli::trace::TraceArgs),
     /// Sweep a spec's grid or sample and write a force map (NPY + JSON sidecar, or CSV).
     Sweep(cli::sweep::SweepArgs),
+    /// Join the shards of a sharded sweep (`sweep --shard I/N`) into the file one run writes.
+    Merge(cli::merge::MergeArgs),
+    /// Write (and with --submit, submit) a SLURM job array that runs a sweep's shards, and the
+    /// merge job after it.
+    Slurm(cli::slurm::SlurmArgs),
     /// Check the GPU (or CPU f32) path against the f64 reference on a sample of a spec.
     Validate(cli::validate::ValidateArgs),
     /// List the GPU adapters wgpu finds, per backend.
@@ -49,6 +54,8 @@ impl Command {
             Command::Wing(a) => cli::wing::run(a),
             Command::Trace(a) => cli::trace::run(a),
             Command::Sweep(a) => cli::sweep::run(a),
+            Command::Merge(a) => cli::merge::run(a),
+            Command::Slurm(a) => cli::slurm::run(a),
             Command::Validate(a) => cli::validate::run(a),
             Command::Adapters(a) => cli::adapters::run(a),
             Command::Params(a) => cli::params::run(a),

@@ -260,6 +260,7 @@ blade_elements = 6
         quiet: true,
         chunk_rows: None,
         on_device_error: flapsweep::sweep::OnDeviceError::Fail,
+        shard: None,
     };
     flapsweep::sweep::run(&spec, &mut engine, &opts, serde_json::json!(null)).unwrap();
     let m = ForceMap::load(&out).unwrap();

@@ -311,6 +311,7 @@ fn end_to_end(
         quiet: true,
         chunk_rows: Some(chunk),
         on_device_error: OnDeviceError::Fail,
+        shard: None,
     };
     let reps = a.reps.clamp(1, 3);
     let (mut e2e, mut kern, mut comp, mut wr) = (vec![], vec![], vec![], vec![]);

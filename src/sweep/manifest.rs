@@ -2,6 +2,7 @@
 //! many rows are durable), and what `--resume` finds at an output — a partial run to continue,
 //! a complete output of the same spec and backend, or nothing.
 
+use super::shard::{fnv1a, ShardRecord};
 use super::sidecar::{columns, Sidecar};
 use crate::backend::Engine;
 use crate::io::{self, Format};
@@ -29,16 +30,6 @@ pub fn manifest_path(out: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     out.with_file_name(format!(".{name}.manifest.json"))
-}
-
-/// FNV-1a, for the manifest's fingerprint.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
 }
 
 /// What a partial output must match to be continued: the spec's text, the backend, the columns
@@ -72,8 +63,14 @@ pub enum Found {
 }
 
 /// Looks at `out` for `--resume`. A manifest of another spec, backend or output, and a complete
-/// output of another spec or backend, are errors (nothing is touched).
-pub fn find(spec: &Spec, engine: &Engine, out: &Path) -> Result<Found, String> {
+/// output of another spec, backend or shard, are errors (nothing is touched). `shard` is the
+/// shard this run is to write (`None`: the whole sweep).
+pub fn find(
+    spec: &Spec,
+    engine: &Engine,
+    out: &Path,
+    shard: Option<&ShardRecord>,
+) -> Result<Found, String> {
     if io::is_special(out) {
         return Err(format!(
             "--resume: --out {} is a device or pipe, which keeps no partial output to resume",
@@ -103,9 +100,9 @@ pub fn find(spec: &Spec, engine: &Engine, out: &Path) -> Result<Found, String> {
     let Ok(side) = Sidecar::read(&io::sidecar_path(out)) else {
         return Ok(Found::Nothing);
     };
-    if !made_by(&side, spec, engine) {
+    if !made_by(&side, spec, engine, shard) {
         return Err(format!(
-            "--resume: {} is complete, but its sidecar records a different spec or backend; run without --resume (with --force) to replace it",
+            "--resume: {} is complete, but its sidecar records a different spec, backend or shard; run without --resume (with --force) to replace it",
             out.display()
         ));
     }
@@ -119,12 +116,15 @@ pub fn find(spec: &Spec, engine: &Engine, out: &Path) -> Result<Found, String> {
     Ok(Found::Complete)
 }
 
-/// True when `side` records a sweep of `spec` on `engine`'s backend, with `spec`'s columns.
-fn made_by(side: &Sidecar, spec: &Spec, engine: &Engine) -> bool {
+/// True when `side` records a sweep (or the shard `shard` of one) of `spec` on `engine`'s
+/// backend, with `spec`'s columns.
+fn made_by(side: &Sidecar, spec: &Spec, engine: &Engine, shard: Option<&ShardRecord>) -> bool {
     let (names, _) = columns(spec);
+    let rows = shard.map_or(spec.combinations(), |s| s.end - s.start);
     side.spec == spec.text
         && side.backend.short_name() == engine.short_name()
-        && side.rows == spec.combinations()
+        && side.shard.as_ref() == shard
+        && side.rows == rows
         && side.dtype == engine.dtype().descr()
         && side.columns.iter().map(|c| &c.name).eq(names.iter())
 }

@@ -14,11 +14,14 @@
 pub mod chunks;
 pub mod faults;
 pub mod manifest;
+pub mod merge;
+pub mod shard;
 pub mod sidecar;
 pub mod stop;
 
 pub use faults::FaultPlan;
 pub use manifest::manifest_path;
+pub use shard::{Shard, ShardArg};
 pub use sidecar::{columns, span_integration, Sidecar};
 
 use crate::backend::gpu::{GpuError, Prepared};
@@ -88,6 +91,9 @@ pub struct Options {
     /// Rows per chunk (default: what fits the device, at most 2^20).
     pub chunk_rows: Option<u64>,
     pub on_device_error: OnDeviceError,
+    /// Run only this shard of the sweep, into `out` as given (`Shard::path` names it for the
+    /// command line).
+    pub shard: Option<Shard>,
 }
 
 /// Runs a whole sweep into `opts.out`; `tolerance` is `validate::Tolerance::describe`'s record
@@ -114,7 +120,21 @@ pub fn run_with_faults(
     if let (Engine::Gpu(g), Some(t)) = (&mut *engine, faults.poll_timeout) {
         g.timeout = t;
     }
-    let total = spec.combinations();
+    let combinations = spec.combinations();
+    let range = opts
+        .shard
+        .map_or(0..combinations, |s| s.range(combinations));
+    let shard_record = opts.shard.map(|s| s.record(&spec.text, combinations));
+    if shard_record.is_some()
+        && (io::is_special(&opts.out) || io::Format::from_path(&opts.out) != Ok(io::Format::Npy))
+    {
+        return Err(format!(
+            "--shard: --out {} must be an .npy file (shards are merged into one NPY by `flapsweep merge`)",
+            opts.out.display()
+        ));
+    }
+    // Rows of this output; `start` below runs over combination indices.
+    let total = range.end - range.start;
     let (names, units) = columns(spec);
     let width = names.len();
     let dtype = engine.dtype();
@@ -132,7 +152,7 @@ pub fn run_with_faults(
     let mut resumed_fallback: (Option<String>, u64) = (None, 0);
     let mut writer = None;
     if opts.resume {
-        match manifest::find(spec, engine, &opts.out)? {
+        match manifest::find(spec, engine, &opts.out, shard_record.as_ref())? {
             Found::Nothing => {}
             Found::Complete => {
                 return Ok(Report {
@@ -186,15 +206,15 @@ pub fn run_with_faults(
         ..Default::default()
     };
     let t0 = Instant::now();
-    let mut start = resumed_at;
+    let mut start = range.start + resumed_at;
     let mut ordinal = resumed_at / sizer.next();
     let mut on_cpu = on_cpu_already;
-    while start < total {
+    while start < range.end {
         if let Some(sig) = stop::requested() {
             report.stopped = Some(sig);
             break;
         }
-        let mut n = sizer.next().min(total - start);
+        let mut n = sizer.next().min(range.end - start);
         let tc = Instant::now();
         let rows = match (&*engine, on_cpu) {
             (Engine::Gpu(g), false) => {
@@ -216,13 +236,14 @@ pub fn run_with_faults(
                     }
                     Err(e) => {
                         bar.abandon();
-                        if start == 0 || writer.is_direct() {
+                        let saved = start - range.start;
+                        if saved == 0 || writer.is_direct() {
                             // Nothing durable: leave nothing behind.
                             writer.abandon();
                             return Err(format!("{e}; no rows were saved"));
                         }
                         let _ = writer.sync();
-                        return Err(format!("{e}. {start} of {total} rows are saved; `--resume` continues from there"));
+                        return Err(format!("{e}. {saved} of {total} rows are saved; `--resume` continues from there"));
                     }
                 }
             }
@@ -253,7 +274,7 @@ pub fn run_with_faults(
             let bytes_done = std::fs::metadata(writer.temp_path()).map_err(io_err)?.len();
             let m = Manifest {
                 fingerprint: fingerprint.clone(),
-                rows_done: start + n,
+                rows_done: start + n - range.start,
                 bytes_done,
                 fallback_reason: report.fallback_reason.clone(),
                 fallback_chunks: report.fallback_chunks,
@@ -272,13 +293,13 @@ pub fn run_with_faults(
         start += n;
         ordinal += 1;
         report.chunks += 1;
-        bar.set_position(start);
+        bar.set_position(start - range.start);
     }
     report.elapsed = t0.elapsed();
-    if report.stopped.is_some() && start < total {
-        report.rows = start;
+    if report.stopped.is_some() && start < range.end {
+        report.rows = start - range.start;
         bar.abandon();
-        if start == 0 {
+        if report.rows == 0 {
             // Nothing durable: leave nothing behind.
             writer.abandon();
         }
@@ -290,7 +311,11 @@ pub fn run_with_faults(
         chunks_on_cpu: report.fallback_chunks,
         reason,
     });
-    let side = Sidecar::new(spec, engine, fallback, tolerance).to_json();
+    let mut side = Sidecar::new(spec, engine, fallback, tolerance);
+    if let Some(r) = shard_record {
+        side = side.for_shard(r);
+    }
+    let side = side.to_json();
     let direct = writer.is_direct();
     writer
         .finish(&side)

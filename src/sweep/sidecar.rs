@@ -5,6 +5,7 @@
 //! The file is the struct through `serde_json::Value`, whose object keys are sorted, pretty
 //! printed; the fields are declared in that (alphabetical) order too.
 
+use super::shard::ShardRecord;
 use crate::backend::{BackendInfo, Engine};
 use crate::core::model::{self, QUANTITIES};
 use crate::core::params::{Kind, Slot};
@@ -46,6 +47,10 @@ pub struct Sidecar {
     pub rows: u64,
     #[serde(with = "sampling_text")]
     pub sampling: Sampling,
+    /// Set on a shard's output (`sweep --shard`): which slice of the sweep it holds. `rows` is
+    /// then the shard's row count; `flapsweep merge` removes it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardRecord>,
     pub span_integration: SpanIntegration,
     /// The spec's TOML text as given.
     pub spec: String,
@@ -198,6 +203,7 @@ impl Sidecar {
             row_order: ROW_ORDER.to_string(),
             rows: spec.combinations(),
             sampling: spec.sampling,
+            shard: None,
             span_integration: span_integration(spec),
             spec: spec.text.clone(),
             spec_source: spec.source.clone(),
@@ -211,6 +217,13 @@ impl Sidecar {
     }
 
     /// As written to the file.
+    /// The sidecar of shard `shard` of this sweep: its rows only, and the record.
+    pub fn for_shard(mut self, shard: ShardRecord) -> Sidecar {
+        self.rows = shard.end - shard.start;
+        self.shard = Some(shard);
+        self
+    }
+
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::to_value(self).expect("a sidecar is plain data")
     }

@@ -4,7 +4,9 @@
 //! ([`crate::table`], [`crate::app::plot`], [`crate::app::reproduce`], [`crate::app::bench`]).
 
 pub mod adapters;
+pub mod merge;
 pub mod params;
+pub mod slurm;
 pub mod sweep;
 pub mod trace;
 pub mod validate;

@@ -17,7 +17,9 @@ pub const DEFAULT_MAX_COMBINATIONS: u64 = 10_000_000_000;
 #[command(after_help = "Examples:\n  \
 flapsweep sweep                      # the built-in hover map → hover-map.npy\n  \
 flapsweep sweep my.toml --out my.csv --backend cpu\n  \
-flapsweep sweep big.toml --resume    # continue a killed run\n\n\
+flapsweep sweep big.toml --resume    # continue a killed run\n  \
+flapsweep sweep big.toml --shard 2/8 --resume   # one of 8 shards → big.shard-2-of-8.npy\n  \
+flapsweep merge --out big.npy big.shard-*.npy   # the 8 shards → what one run writes\n\n\
 Under a scheduler: SIGTERM, SIGINT or SIGUSR1 stops the sweep within seconds, keeps every \
 finished row and exits with status 75 (EX_TEMPFAIL); `--resume` continues, byte-identical. Chunks \
 hold about 2 s of work, so even a SIGKILL loses only seconds. One process at a time writes an \
@@ -58,6 +60,11 @@ pub struct SweepArgs {
     /// device's memory allows).
     #[arg(long)]
     pub chunk_rows: Option<u64>,
+    /// Run shard I of N (0-based) only: a contiguous slice of the combinations, written to
+    /// NAME.shard-I-of-N.npy beside --out. `slurm` takes I and N from the job array
+    /// (SLURM_ARRAY_TASK_ID, _COUNT, _MIN, _STEP). `flapsweep merge` joins the shards.
+    #[arg(long, value_name = "I/N|slurm")]
+    pub shard: Option<sweep::ShardArg>,
     /// What to do when the GPU fails mid-sweep.
     #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
     pub on_device_error: OnDeviceError,
@@ -83,8 +90,13 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         ),
         None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
     };
-    let out = a.out.clone().unwrap_or(default_out);
-    io::Format::from_path(&out)?;
+    let whole = a.out.clone().unwrap_or(default_out);
+    io::Format::from_path(&whole)?;
+    let shard = a
+        .shard
+        .map(|s| s.resolve(|k| std::env::var(k).ok()))
+        .transpose()?;
+    let out = shard.map_or(whole.clone(), |s| s.path(&whole));
     let n = spec.combinations();
     if n > a.max_combinations {
         return Err(format!(
@@ -115,6 +127,18 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             "{n} combinations × {} time samples × {} blade elements × {wings}",
             spec.time_samples, spec.blade_elements
         );
+        if let Some(s) = shard {
+            let r = s.range(n);
+            eprintln!(
+                "shard {} of {}: combinations {}..{} ({} rows) → {}",
+                s.index,
+                s.count,
+                r.start,
+                r.end,
+                r.end - r.start,
+                out.display()
+            );
+        }
     }
     let opts = sweep::Options {
         out: out.clone(),
@@ -123,6 +147,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         quiet: a.quiet,
         chunk_rows: a.chunk_rows,
         on_device_error: a.on_device_error,
+        shard,
     };
     let tol = validate::Tolerance::default().describe();
     let faults = a.test_faults.unwrap_or_default();
@@ -139,6 +164,10 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     }
     if let Some(sig) = r.stopped {
         // Said even with -q: the run is not complete.
+        let n = shard.map_or(n, |s| {
+            let r = s.range(n);
+            r.end - r.start
+        });
         eprintln!(
             "stopped by {sig}: {} of {n} rows of {} are saved; `--resume` continues from there (exit status {})",
             r.rows,

@@ -110,6 +110,7 @@ impl Out {
             quiet: true,
             chunk_rows: None,
             on_device_error: OnDeviceError::Fail,
+            shard: None,
         };
         sweep::run(&spec, &mut engine, &opts, serde_json::Value::Null)?;
         ForceMap::load(&npy)

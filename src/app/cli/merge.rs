@@ -1,0 +1,68 @@
+//! `flapsweep merge`: a sharded sweep's shards → the file one unsharded run writes.
+
+use crate::sweep::merge;
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+#[command(after_help = "Example:\n  \
+flapsweep sweep big.toml --shard 0/4 … --shard 3/4   # four processes, or a SLURM array\n  \
+flapsweep merge --out big.npy big.shard-*-of-4.npy\n\n\
+The result is byte for byte the NPY file and sidecar that `flapsweep sweep big.toml --out big.npy` \
+writes on the same backend. Every shard must be there exactly once, complete, and of the same \
+spec, backend and flapsweep version; anything else is refused, naming the shard and its \
+combinations, and nothing is written. The rows are streamed: memory stays small for any size.")]
+pub struct MergeArgs {
+    /// The shards' NPY files (their .json sidecars beside them), in any order.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// The merged output (.npy; its sidecar goes beside it).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing output.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress line.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+pub fn run(a: MergeArgs) -> Result<(), String> {
+    let t0 = Instant::now();
+    let bytes: u64 = a
+        .shards
+        .iter()
+        .filter_map(|p| std::fs::metadata(p).ok())
+        .map(|m| m.len())
+        .sum();
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::with_draw_target(
+            Some(bytes),
+            indicatif::ProgressDrawTarget::stderr_with_hz(4),
+        )
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {bytes}/{total_bytes}  {bytes_per_sec}  ETA {eta}",
+        )
+        .unwrap(),
+    );
+    let r = merge::merge(&a.out, &a.shards, a.force, |b| bar.set_position(b));
+    bar.finish_and_clear();
+    let r = r?;
+    if !a.quiet {
+        let secs = t0.elapsed().as_secs_f64();
+        eprintln!(
+            "merged {} shards into {}: {} rows, {:.1} MB in {secs:.2} s ({:.0} MB/s)",
+            r.shards,
+            a.out.display(),
+            r.rows,
+            r.bytes as f64 / 1e6,
+            r.bytes as f64 / 1e6 / secs.max(1e-9)
+        );
+    }
+    Ok(())
+}

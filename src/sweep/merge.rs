@@ -1,0 +1,277 @@
+//! `flapsweep merge`: the shards of one sweep ([`super::shard`]) put back into the NPY file and
+//! sidecar that the unsharded sweep on the same backend writes, byte for byte.
+//!
+//! Every shard's sidecar is read first and checked against the first's (spec, backend, element
+//! type, columns, shard count); every shard index must be there exactly once and hold exactly
+//! its rows. Only then are the rows copied, shard after shard through a fixed buffer, into a
+//! temporary file that is renamed into place, the sidecar last.
+
+use super::shard::{Shard, ShardRecord};
+use super::sidecar::{Fallback, Sidecar};
+use crate::io::{self, Dtype};
+use std::fs::{File, OpenOptions};
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+/// What a merge did.
+#[derive(Clone, Debug)]
+pub struct MergeReport {
+    pub shards: usize,
+    pub rows: u64,
+    pub bytes: u64,
+}
+
+/// One shard's output, checked.
+struct Part {
+    path: PathBuf,
+    side: Sidecar,
+    shard: ShardRecord,
+    header_len: u64,
+}
+
+fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, String> {
+    [Dtype::F32, Dtype::F64]
+        .into_iter()
+        .find(|d| d.descr() == side.dtype)
+        .ok_or_else(|| {
+            format!(
+                "{}: unknown dtype {:?} in its sidecar",
+                path.display(),
+                side.dtype
+            )
+        })
+}
+
+/// Reads and checks one shard's output: a sidecar with a shard record, and an NPY file of
+/// exactly the sidecar's rows.
+fn part(path: &Path) -> Result<Part, String> {
+    let side_path = io::sidecar_path(path);
+    let side = Sidecar::read(&side_path)?;
+    let Some(shard) = side.shard.clone() else {
+        return Err(format!(
+            "{}: not a shard's output (its sidecar {} has no \"shard\" record; `sweep --shard I/N` writes one)",
+            path.display(),
+            side_path.display()
+        ));
+    };
+    let dtype = dtype_of(&side, path)?;
+    let cols = side.columns.len();
+    let header = io::npy_header(dtype, side.rows, cols);
+    let mut head = vec![0u8; header.len()];
+    let mut f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let len = f
+        .metadata()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .len();
+    let expect = header.len() as u64 + side.rows * (cols * dtype.size()) as u64;
+    if len != expect || f.read_exact(&mut head).is_err() || head != header {
+        return Err(format!(
+            "{}: shard {} of {} (combinations {}..{}) is not a complete NPY file of {} rows × {cols} columns ({len} bytes, {expect} expected); run it again with `--resume`",
+            path.display(),
+            shard.index,
+            shard.count,
+            shard.start,
+            shard.end,
+            side.rows
+        ));
+    }
+    Ok(Part {
+        path: path.to_path_buf(),
+        side,
+        header_len: header.len() as u64,
+        shard,
+    })
+}
+
+/// Refuses shards that are not of one sweep, or that do not cover it exactly once.
+fn check(parts: &[Part]) -> Result<(), String> {
+    let first = &parts[0];
+    let name = |p: &Part| {
+        format!(
+            "{} (shard {} of {}, combinations {}..{})",
+            p.path.display(),
+            p.shard.index,
+            p.shard.count,
+            p.shard.start,
+            p.shard.end
+        )
+    };
+    for p in &parts[1..] {
+        let differs = |what: &str| {
+            Err(format!(
+                "{} and {} are not shards of one sweep: their {what} differ",
+                name(first),
+                name(p)
+            ))
+        };
+        if p.shard.spec_hash != first.shard.spec_hash || p.side.spec != first.side.spec {
+            return differs("specs");
+        }
+        if p.side.backend.short_name() != first.side.backend.short_name() {
+            return differs(&format!(
+                "backends ({} and {})",
+                first.side.backend.short_name(),
+                p.side.backend.short_name()
+            ));
+        }
+        if p.side.dtype != first.side.dtype || p.side.columns != first.side.columns {
+            return differs("element types or columns");
+        }
+        if p.shard.count != first.shard.count || p.shard.total != first.shard.total {
+            return differs("shard counts or sweep sizes");
+        }
+        if p.side.crate_version != first.side.crate_version {
+            return differs("flapsweep versions");
+        }
+    }
+    let (count, total) = (first.shard.count, first.shard.total);
+    for i in 0..count {
+        let of_i: Vec<&Part> = parts.iter().filter(|p| p.shard.index == i).collect();
+        let want = Shard::new(i, count)?.range(total);
+        match of_i.as_slice() {
+            [] => {
+                return Err(format!(
+                    "shard {i} of {count} is missing: combinations {}..{} are not in any of the files given",
+                    want.start, want.end
+                ))
+            }
+            [p] => {
+                if p.shard.start != want.start || p.shard.end != want.end {
+                    return Err(format!(
+                        "{}: shard {i} of {count} must hold combinations {}..{}",
+                        name(p),
+                        want.start,
+                        want.end
+                    ));
+                }
+            }
+            [a, b, ..] => {
+                return Err(format!(
+                    "combinations {}..{} overlap: shard {i} of {count} is given twice, as {} and {}",
+                    want.start,
+                    want.end,
+                    a.path.display(),
+                    b.path.display()
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The unsharded sidecar: the shards' own, less the shard record, with every row, and the
+/// device-error fallbacks of all shards added up.
+fn merged_sidecar(parts: &[Part]) -> Sidecar {
+    let mut side = parts[0].side.clone();
+    side.shard = None;
+    side.rows = parts[0].shard.total;
+    let fallbacks: Vec<&Fallback> = parts
+        .iter()
+        .filter_map(|p| p.side.device_error_fallback.as_ref())
+        .collect();
+    side.device_error_fallback = fallbacks.first().map(|f| Fallback {
+        chunks_on_cpu: fallbacks.iter().map(|f| f.chunks_on_cpu).sum(),
+        reason: f.reason.clone(),
+    });
+    side
+}
+
+/// Merges the shard outputs `inputs` into `out`; `force` replaces an existing `out`;
+/// `progress(bytes)` is told the bytes copied so far.
+pub fn merge(
+    out: &Path,
+    inputs: &[PathBuf],
+    force: bool,
+    progress: impl Fn(u64),
+) -> Result<MergeReport, String> {
+    if inputs.is_empty() {
+        return Err("merge: no shard files given".into());
+    }
+    if io::Format::from_path(out)? != io::Format::Npy || io::is_special(out) {
+        return Err(format!(
+            "merge: --out {} must be an .npy file",
+            out.display()
+        ));
+    }
+    // A glob such as `map.shard-*` also names the sidecars: a .json stands for its .npy.
+    let npy_of = |p: &PathBuf| match p.extension().and_then(|e| e.to_str()) {
+        Some("json") => p.with_extension("npy"),
+        _ => p.clone(),
+    };
+    let inputs: Vec<PathBuf> = inputs
+        .iter()
+        .filter(|p| npy_of(p) == **p || !inputs.contains(&npy_of(p)))
+        .map(npy_of)
+        .collect();
+    let mut parts = inputs
+        .iter()
+        .map(|p| part(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    check(&parts)?;
+    parts.sort_by_key(|p| p.shard.index);
+    let side = merged_sidecar(&parts);
+    let dtype = dtype_of(&side, out)?;
+    let cols = side.columns.len();
+
+    let _lock = io::OutputLock::acquire(out)?;
+    io::check_target(out, force)?;
+    let temp = io::temp_path(&io::resolve(out));
+    let fail = |e: std::io::Error| format!("writing {}: {e}", out.display());
+    let result = (|| -> Result<u64, String> {
+        let file = OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&temp)
+            .map_err(fail)?;
+        let mut w = BufWriter::with_capacity(1 << 20, file);
+        let header = io::npy_header(dtype, side.rows, cols);
+        w.write_all(&header).map_err(fail)?;
+        let mut copied = header.len() as u64;
+        let mut buf = vec![0u8; 1 << 20];
+        for p in &parts {
+            let mut f = File::open(&p.path).map_err(|e| format!("{}: {e}", p.path.display()))?;
+            f.seek(SeekFrom::Start(p.header_len))
+                .map_err(|e| format!("{}: {e}", p.path.display()))?;
+            let mut r = BufReader::with_capacity(0, f);
+            loop {
+                let k = r
+                    .read(&mut buf)
+                    .map_err(|e| format!("{}: {e}", p.path.display()))?;
+                if k == 0 {
+                    break;
+                }
+                w.write_all(&buf[..k]).map_err(fail)?;
+                copied += k as u64;
+                progress(copied);
+            }
+        }
+        let file = w.into_inner().map_err(|e| fail(e.into_error()))?;
+        file.sync_all().map_err(fail)?;
+        Ok(copied)
+    })();
+    let bytes = match result {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = std::fs::remove_file(&temp);
+            return Err(format!("{e}; nothing was written to {}", out.display()));
+        }
+    };
+    let expect = io::npy_header(dtype, side.rows, cols).len() as u64
+        + side.rows * (cols * dtype.size()) as u64;
+    if bytes != expect {
+        let _ = std::fs::remove_file(&temp);
+        return Err(format!(
+            "merge: {bytes} bytes copied, {expect} expected (a shard changed while it was read?); nothing was written to {}",
+            out.display()
+        ));
+    }
+    std::fs::rename(&temp, io::resolve(out)).map_err(fail)?;
+    let text = serde_json::to_string_pretty(&side.to_json()).expect("a sidecar is plain data");
+    io::write_atomic(&io::sidecar_path(out), text.as_bytes()).map_err(fail)?;
+    Ok(MergeReport {
+        shards: parts.len(),
+        rows: side.rows,
+        bytes,
+    })
+}
