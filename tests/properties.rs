@@ -13,7 +13,7 @@ use paper_common as common;
 use common::params_for;
 use flapsweep::core::kinematics::{self, Fourier};
 use flapsweep::core::model::{self, Consts, Scales, Summary};
-use flapsweep::core::params::{Family, Params, Slot, FAMILIES};
+use flapsweep::core::params::{Choice, Family, Params, RotationRate, Slot, FAMILIES};
 use flapsweep::core::wing::{Element, Wing};
 
 const SINUSOID: usize = Family::Sinusoid as usize;
@@ -541,4 +541,121 @@ fn body_rate_sign_mirrors_the_torque() {
         }
     }
     println!("body rate sign: mirrored to {worst:.1e} of the scale");
+}
+
+/// `model.rotation_rate` defaults to `spanwise` (docs/MODEL.md §7), in the slot table and in a
+/// spec that does not name it.
+#[test]
+fn rotation_rate_defaults_to_spanwise() {
+    let spanwise = RotationRate::Spanwise.value::<f64>();
+    assert_eq!(Params::<f64>::defaults()[Slot::RotationRate], spanwise);
+    let spec = flapsweep::spec::Spec::parse(
+        "[kinematics]\nfamily = \"sinusoid\"\n",
+        "default.toml",
+        std::path::Path::new("."),
+    )
+    .unwrap();
+    assert_eq!(spec.base[Slot::RotationRate], spanwise);
+}
+
+/// The two rotation rates of docs/MODEL.md §7 coincide without deviation (θ ≡ 0) and without
+/// body rotation, for any body velocity in the stroke plane (hover included): the span then
+/// lies in the stroke plane, the section plane normal to it holds ẑ and the in-plane direction
+/// ê_⊥ = ẑ × ê_s, and every element's velocity projects onto ê_⊥ alone (the stroke velocity
+/// r φ̇ ê_⊥ plus the in-plane part of v_b). The inflow direction in the section is fixed, the
+/// chord turns only about the span, and α̇ = (Ȧ B − A Ḃ)/U² equals the spanwise angular
+/// velocity ω_w·ê_s = −ψ̇ exactly. The two paths compute α̇ U by different operations (a
+/// difference of products over U against a product), so they agree to f64 round-off, not bit
+/// for bit: a few roundings of each contribution, far below 1e-12 of the scale (the `Scales`
+/// sums bound it). Every family (the `fourier` series without its θ part), every model option,
+/// both span integrations, hinges off the centre of mass.
+#[test]
+fn rotation_rates_coincide_without_deviation_or_body_motion() {
+    let el = robofly().elements(16, None);
+    let mut f = series();
+    f.theta = Default::default();
+    let mut worst = 0.0f64;
+    for fam in ALL {
+        for o in options().into_iter().filter(|o| o[4] == 0.0) {
+            let mut p = with_options(base(fam), o);
+            for s in [
+                Slot::DeviationAmplitude,
+                Slot::DeviationOffset,
+                Slot::DeviationSlope,
+            ] {
+                p[s] = 0.0;
+            }
+            let mut moving = p;
+            moving[Slot::BodyVelocityX] = 0.05;
+            moving[Slot::BodyVelocityY] = -0.02;
+            for (p, how) in [
+                (p, model::Integration::Auto),
+                (p, model::Integration::Elements),
+                (moving, model::Integration::Auto),
+            ] {
+                let mut q = p;
+                q[Slot::RotationRate] = RotationRate::Spanwise.value();
+                let (a, sc) = model::evaluate_with(&p, &f, &el, 64, how);
+                let (b, _) = model::evaluate_with(&q, &f, &el, 64, how);
+                for (k, ((x, scale), (y, _))) in
+                    scaled(&a, &sc).iter().zip(scaled(&b, &sc)).enumerate()
+                {
+                    let e = (x - y).abs() / scale;
+                    worst = worst.max(e);
+                    assert!(
+                        e <= 1e-12,
+                        "{} {o:?} {how:?}, quantity {k}: alpha-dot {x} vs spanwise {y}",
+                        FAMILIES[fam]
+                    );
+                }
+                assert_eq!(a.omega_hat_peak, b.omega_hat_peak);
+            }
+        }
+    }
+    println!("rotation rates without deviation: equal to {worst:.1e} of the scale");
+}
+
+/// With deviation, or in forward flight with the stroke plane tilted against the flight path,
+/// the two rates differ (docs/MODEL.md §7): the spanwise rate holds φ̇ sin θ, and α̇ holds the
+/// turning of the inflow in the section (a body velocity across the stroke plane turns it
+/// fastest around the reversals). The mean lift of the sinusoid with deviation, and of the
+/// sinusoid without deviation at an advance ratio of 0.3 with a stroke plane tilted 28° (the
+/// issue's bumblebee case), moves between the two by more than 1e-3 of the force scale (5e-2 and
+/// 6e-3 here; 16 % and 1.6 % of the lift), where round-off would be 1e-16.
+#[test]
+fn rotation_rates_differ_with_deviation_or_forward_flight() {
+    let el = robofly().elements(16, None);
+    let mut deviating = base(SINUSOID);
+    deviating[Slot::HingeX] = 0.0;
+    let mut forward = deviating;
+    for s in [
+        Slot::DeviationAmplitude,
+        Slot::DeviationOffset,
+        Slot::DeviationSlope,
+    ] {
+        forward[s] = 0.0;
+    }
+    // Advance ratio J = v / (2 Φ R n) = 0.3, the stroke plane tilted 28° from the flight path.
+    let v = 0.3
+        * 2.0
+        * forward[Slot::StrokeAmplitude].to_radians()
+        * forward[Slot::WingLength]
+        * forward[Slot::Frequency];
+    let tilt = 28f64.to_radians();
+    forward[Slot::BodyVelocityX] = v * tilt.cos();
+    forward[Slot::BodyVelocityZ] = -v * tilt.sin();
+    for (name, p) in [("deviation", deviating), ("forward flight", forward)] {
+        let mut p = p;
+        p[Slot::RotationRate] = RotationRate::AlphaDot.value();
+        let mut q = p;
+        q[Slot::RotationRate] = RotationRate::Spanwise.value();
+        let (a, sc) = run(&p, &el, 128);
+        let (b, _) = run(&q, &el, 128);
+        let d = (a.lift_mean - b.lift_mean).abs() / sc.force;
+        println!(
+            "{name}: lift alpha-dot {:.6e} N, spanwise {:.6e} N ({d:.2e} of the scale)",
+            a.lift_mean, b.lift_mean
+        );
+        assert!(d > 1e-3, "{name}: {} vs {}", a.lift_mean, b.lift_mean);
+    }
 }

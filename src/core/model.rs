@@ -23,9 +23,9 @@
 //!   0° ≤ α ≤ 90°, are used for the upside-down wing after reversal too.
 //! * Rotational force (SD02 eq. 8–12, MFI eq. 3–4): dF_rot = C_rot ρ c² α̇ U dr along
 //!   sign(B)·n̂, i.e. on the side of the translational normal force when |α| grows.
-//!   α̇ is the rate of the angle of attack (default) or, with `rotation_rate = "spanwise"`,
-//!   the spanwise component of the wing's angular velocity. x̂0 is measured from the
-//!   anatomical leading edge in both cases.
+//!   α̇ is the spanwise component of the wing's angular velocity (default) or, with
+//!   `rotation_rate = "alpha-dot"`, the rate of the angle of attack (docs/MODEL.md §7). x̂0 is
+//!   measured from the anatomical leading edge in both cases.
 //! * Added mass (SD02 eq. 3, as printed, per element): dF_a = [ρπ/4 c² d(U sin α)/dt
 //!   − ρπ/16 c̄ c² α̈] dr along n̂, written as d(−u·n̂)/dt so that its stroke average is
 //!   exactly zero; α̈ is the spanwise angular acceleration of the wing (equal to α̈ for the

@@ -209,7 +209,7 @@ slots! {
     Axis = 37: "model", "axis", "chord", 0.25, range(-10.0, 10.0), "rotation axis x̂0: 0 leading edge, 1 trailing edge";
     AddedMass = 38: "model", "added_mass", "", 1.0, Kind::Bool, "include the added-mass force (SD02 eq. 3)";
     Torque = 39: "model", "torque", "", Torque::Integrated as usize as f64, Kind::Choice(TORQUE), "torque from the element forces, or all force at 70 % span (CH10)";
-    RotationRate = 40: "model", "rotation_rate", "", RotationRate::AlphaDot as usize as f64, Kind::Choice(ROTATION_RATE), "rate in the rotational force: α̇, or the spanwise wing angular velocity";
+    RotationRate = 40: "model", "rotation_rate", "", RotationRate::Spanwise as usize as f64, Kind::Choice(ROTATION_RATE), "rate in the rotational force: the spanwise wing angular velocity, or α̇ (docs/MODEL.md §7)";
     Wings = 41: "model", "wings", "", 2.0, range(1.0, 2.0), "1: right wing only, 2: both wings (mirror images)";
 }
 

@@ -5,7 +5,7 @@
 //! steps }`, `{ from, to, step }`, or with `spacing = "log"`. Every error names the file, the
 //! line and column, the key, the value and what is allowed.
 
-use crate::core::kinematics::{self, Fourier};
+use crate::core::kinematics::{self, FitReport, Fourier};
 use crate::core::params::{self, Kind, Params, Slot};
 use crate::core::wing::{AxisLine, Element, Planform, Wing};
 use crate::sampling::pcg::unit_hash;
@@ -57,6 +57,9 @@ pub struct Spec {
     pub base: Params<f64>,
     pub axes: Vec<Axis>,
     pub fourier: Fourier<f64>,
+    /// Where `kinematics.fourier.csv` was fitted: the CSV and the fit's residuals, which the
+    /// commands print (`app::cli::load_spec`).
+    pub fourier_fit: Option<(PathBuf, FitReport)>,
     pub time_samples: usize,
     pub blade_elements: usize,
     pub sampling: Sampling,
@@ -245,6 +248,7 @@ impl Spec {
 
         // [kinematics]: family and preset first, so that explicit keys override the preset.
         let mut fourier = Fourier::zero();
+        let mut fourier_fit = None;
         if let Some(t) = section("kinematics") {
             if let Some((k, item)) = t.get_key_value("preset") {
                 let name = str_value(&cx, "kinematics.preset", item)?;
@@ -257,7 +261,7 @@ impl Spec {
                 }
             }
             if let Some((_, item)) = t.get_key_value("fourier") {
-                fourier = parse_fourier(&cx, item)?;
+                (fourier, fourier_fit) = parse_fourier(&cx, item)?;
             }
         }
 
@@ -430,6 +434,7 @@ impl Spec {
             base,
             axes,
             fourier,
+            fourier_fit,
             time_samples,
             blade_elements,
             sampling,
@@ -897,7 +902,12 @@ fn first_value(cx: &Ctx, t: &dyn TableLike, key: &str) -> Result<Option<f64>, Sp
     }
 }
 
-fn parse_fourier(cx: &Ctx, item: &Item) -> Result<Fourier<f64>, SpecError> {
+/// `kinematics.fourier`: coefficients, or a fit to a CSV (with its residuals).
+#[allow(clippy::type_complexity)]
+fn parse_fourier(
+    cx: &Ctx,
+    item: &Item,
+) -> Result<(Fourier<f64>, Option<(PathBuf, FitReport)>), SpecError> {
     let t = item
         .as_table_like()
         .ok_or_else(|| cx.err(item.span(), "kinematics.fourier must be a table"))?;
@@ -919,8 +929,9 @@ fn parse_fourier(cx: &Ctx, item: &Item) -> Result<Fourier<f64>, SpecError> {
     if let Some(c) = t.get("csv") {
         let rel = str_value(cx, "kinematics.fourier.csv", c)?;
         let path = cx.dir.join(rel);
-        return Fourier::fit_csv(&path, terms)
-            .map_err(|m| cx.err(c.span(), format!("kinematics.fourier.csv: {m}")));
+        let (fit, report) = Fourier::fit_csv(&path, terms)
+            .map_err(|m| cx.err(c.span(), format!("kinematics.fourier.csv: {m}")))?;
+        return Ok((fit, Some((path, report))));
     }
     // Coefficients in degrees: phi_a0, phi_a = [...], phi_b = [...], likewise theta_, psi_.
     let mut f = Fourier::zero();
@@ -968,7 +979,7 @@ fn parse_fourier(cx: &Ctx, item: &Item) -> Result<Fourier<f64>, SpecError> {
             }
         }
     }
-    Ok(f)
+    Ok((f, None))
 }
 
 fn parse_sampling(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Sampling, SpecError> {

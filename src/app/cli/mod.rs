@@ -9,3 +9,17 @@ pub mod sweep;
 pub mod trace;
 pub mod validate;
 pub mod wing;
+
+use crate::spec::Spec;
+use std::path::Path;
+
+/// Loads the spec of `trace`, `sweep` and `validate`. A `kinematics.fourier` fitted to a CSV
+/// prints the fit's residuals (angle and rate, per angle) to stderr, unless `quiet`, so that one
+/// sees when `terms` is too small (docs/MODEL.md §4).
+pub fn load_spec(path: &Path, quiet: bool) -> Result<Spec, String> {
+    let spec = Spec::load(path).map_err(|e| e.to_string())?;
+    if let (Some((csv, report)), false) = (&spec.fourier_fit, quiet) {
+        eprintln!("kinematics.fourier.csv = {}: {report}", csv.display());
+    }
+    Ok(spec)
+}

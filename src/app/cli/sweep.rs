@@ -41,7 +41,8 @@ pub struct SweepArgs {
     /// Use the adapter whose name contains this text (see `flapsweep adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
-    /// No progress bar.
+    /// No progress bar and no messages (the Fourier fit's residuals included); errors and a stop
+    /// are still said.
     #[arg(long, short)]
     pub quiet: bool,
     /// Replace an existing output.
@@ -75,7 +76,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         });
     let (spec, default_out) = match &a.spec {
         Some(p) => (
-            Spec::load(p).map_err(|e| e.to_string())?,
+            super::load_spec(p, a.quiet)?,
             p.with_extension("npy")
                 .file_name()
                 .map(PathBuf::from)

@@ -3,7 +3,6 @@
 use crate::core::model;
 use crate::core::trace::TRACE_COLUMNS;
 use crate::io::{self, Dtype, TableWriter};
-use crate::spec::Spec;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -30,7 +29,7 @@ pub struct TraceArgs {
 }
 
 pub fn run(a: TraceArgs) -> Result<(), String> {
-    let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
+    let spec = super::load_spec(&a.spec, false)?;
     let n = spec.combinations();
     let index = match a.index {
         Some(i) if i >= n => return Err(format!("--index {i} is out of range: the spec has {n} combinations (0 … {})", n - 1)),

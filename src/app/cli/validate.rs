@@ -37,7 +37,7 @@ pub struct ValidateArgs {
 
 pub fn run(a: ValidateArgs) -> Result<(), String> {
     let spec = match &a.spec {
-        Some(p) => Spec::load(p).map_err(|e| e.to_string())?,
+        Some(p) => super::load_spec(p, false)?,
         None => Spec::hover_map(),
     };
     let (engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;

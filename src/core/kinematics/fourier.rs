@@ -8,8 +8,9 @@ use crate::core::real::{cos_cyc, rad, sin_cyc, Real};
 use nalgebra::{DMatrix, SVD};
 use std::path::Path;
 
-/// Most harmonics a [`Fourier`] series holds.
-pub const MAX_FOURIER_TERMS: usize = 8;
+/// Most harmonics a [`Fourier`] series holds (measured rotation angles need about 19; the
+/// kernel's `tables` layout follows from it, `gpu::wgsl::FOURIER_STRIDE`).
+pub const MAX_FOURIER_TERMS: usize = 32;
 
 /// Fourier series of the three angles (radians): x(τ) = a0 + Σ_k a_k cos(2πkτ) + b_k sin(2πkτ),
 /// k = 1..terms.
@@ -67,7 +68,8 @@ impl Fourier<f64> {
     /// `t,phi_deg,theta_deg,psi_deg` where t is the fraction of the cycle in [0,1) (theta column
     /// optional; without it θ ≡ 0). Like MFI did with 4 terms (MFI Fig. 8). Lines starting with
     /// `#` are comments. Errors name file, line, column; need at least 2*terms+1 samples.
-    pub fn fit_csv(path: &Path, terms: usize) -> Result<Self, String> {
+    /// Returns the series and its [`FitReport`] (the residuals at the samples).
+    pub fn fit_csv(path: &Path, terms: usize) -> Result<(Self, FitReport), String> {
         let file = path.display();
         let mut rdr = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
@@ -124,7 +126,9 @@ impl Fourier<f64> {
             };
             samples.push((t, [get(cphi)?, theta, get(cpsi)?]));
         }
-        Self::fit(&samples, terms).map_err(|e| format!("{file}: {e}"))
+        let fit = Self::fit(&samples, terms).map_err(|e| format!("{file}: {e}"))?;
+        let report = FitReport::new(&fit, &samples, [true, ctheta.is_some(), true]);
+        Ok((fit, report))
     }
 
     /// Least-squares fit of `terms` harmonics to samples (τ, [φ, θ, ψ] in degrees); τ in cycles.
@@ -191,6 +195,197 @@ impl Fourier<f64> {
             psi: series(2),
         })
     }
+}
+
+/// How far a fitted series is from the samples it was fitted to, per angle (φ, θ, ψ): the rms
+/// and the largest |series − data| over the samples, of the angle (degrees) and of its rate
+/// (degrees per cycle, d/dτ). The data have no rate of their own: it is taken as the slope at
+/// the samples of the periodic cubic spline through them ([`periodic_spline_slopes`]), and
+/// compared with the series' analytic derivative there. For samples evenly spaced by h, the
+/// spline's slope of a harmonic of k cycles is the true slope times
+/// g(kh) = 6 sin θ / (θ (4 + 2 cos θ)), θ = 2πkh, i.e. 1 − θ⁴/180 + …; so the rate residual of
+/// an exact fit is of that order, and a dropped harmonic adds its full rate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitReport {
+    pub terms: usize,
+    pub samples: usize,
+    /// `None` for an angle that the data do not give (θ without a `theta_deg` column).
+    pub angles: [Option<Residual>; 3],
+}
+
+/// The residuals of one angle's fit ([`FitReport`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Residual {
+    pub angle_rms_deg: f64,
+    pub angle_max_deg: f64,
+    /// `None` where the samples have no spline (fewer than 3 distinct times).
+    pub rate: Option<RateResidual>,
+}
+
+/// The rms and largest residual of the rate, degrees per cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateResidual {
+    pub rms_deg_per_cycle: f64,
+    pub max_deg_per_cycle: f64,
+}
+
+impl FitReport {
+    /// The residuals of series `fit` at `samples` (τ in cycles, [φ, θ, ψ] in degrees), for
+    /// the angles marked `given`.
+    pub fn new(fit: &Fourier<f64>, samples: &[(f64, [f64; 3])], given: [bool; 3]) -> Self {
+        let mut sorted = samples.to_vec();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let t: Vec<f64> = sorted.iter().map(|s| s.0).collect();
+        let distinct = t.len() >= 3 && t.windows(2).all(|w| w[1] > w[0]) && t[0] + 1.0 > t[t.len() - 1];
+        let rms_max = |r: &mut dyn Iterator<Item = f64>| {
+            let (mut sq, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
+            for x in r {
+                sq += x * x;
+                max = max.max(x.abs());
+                n += 1;
+            }
+            ((sq / n.max(1) as f64).sqrt(), max)
+        };
+        let series = [&fit.phi, &fit.theta, &fit.psi];
+        let angles = std::array::from_fn(|i| {
+            if !given[i] {
+                return None;
+            }
+            let s = series[i];
+            let y: Vec<f64> = sorted.iter().map(|x| x.1[i]).collect();
+            let (angle_rms_deg, angle_max_deg) = rms_max(
+                &mut t
+                    .iter()
+                    .zip(&y)
+                    .map(|(&tau, &yi)| series_value(s, fit.terms, tau).0.to_degrees() - yi),
+            );
+            let rate = distinct.then(|| {
+                let slopes = periodic_spline_slopes(&t, &y);
+                let (rms, max) = rms_max(
+                    &mut t
+                        .iter()
+                        .zip(&slopes)
+                        .map(|(&tau, &m)| series_value(s, fit.terms, tau).1.to_degrees() - m),
+                );
+                RateResidual {
+                    rms_deg_per_cycle: rms,
+                    max_deg_per_cycle: max,
+                }
+            });
+            Some(Residual {
+                angle_rms_deg,
+                angle_max_deg,
+                rate,
+            })
+        });
+        FitReport {
+            terms: fit.terms,
+            samples: samples.len(),
+            angles,
+        }
+    }
+}
+
+impl std::fmt::Display for FitReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "{} harmonics fitted to {} samples; residual (series − data) at the samples:",
+            self.terms, self.samples
+        )?;
+        for (name, r) in ["phi", "theta", "psi"].iter().zip(&self.angles) {
+            match r {
+                None => writeln!(f, "  {name:<5}  not in the CSV (≡ 0)")?,
+                Some(r) => {
+                    write!(
+                        f,
+                        "  {name:<5}  angle rms {:.3e}°, max {:.3e}°",
+                        r.angle_rms_deg, r.angle_max_deg
+                    )?;
+                    match r.rate {
+                        Some(q) => writeln!(
+                            f,
+                            "; rate rms {:.3e}°/cycle, max {:.3e}°/cycle",
+                            q.rms_deg_per_cycle, q.max_deg_per_cycle
+                        )?,
+                        None => writeln!(f, "; rate not checked (fewer than 3 distinct times)")?,
+                    }
+                }
+            }
+        }
+        write!(
+            f,
+            "  (rate: d/dτ of the series against the slope of the periodic cubic spline through              the samples; if the residuals are large, raise `terms`, at most {MAX_FOURIER_TERMS})"
+        )
+    }
+}
+
+/// A series' value and derivative d/dτ (radians, radians per cycle) at τ, in f64.
+fn series_value(s: &Series<f64>, terms: usize, tau: f64) -> (f64, f64) {
+    let (mut x, mut dx) = (s.a0, 0.0);
+    for k in 0..terms.min(MAX_FOURIER_TERMS) {
+        let m = (k + 1) as f64;
+        let (c, sn) = (cos_cyc(m * tau), sin_cyc(m * tau));
+        x += s.a[k] * c + s.b[k] * sn;
+        dx += std::f64::consts::TAU * m * (s.b[k] * c - s.a[k] * sn);
+    }
+    (x, dx)
+}
+
+/// Slopes at the knots of the periodic cubic spline (period 1) through (t_j, y_j), t strictly
+/// increasing in [t_0, t_0 + 1), at least 3 knots. C² continuity at knot j, with
+/// h₋ = t_j − t_{j−1} and h₊ = t_{j+1} − t_j (wrapped), gives
+/// m_{j−1}/h₋ + 2(1/h₋ + 1/h₊) m_j + m_{j+1}/h₊ = 3[(y_j − y_{j−1})/h₋² + (y_{j+1} − y_j)/h₊²],
+/// a cyclic tridiagonal system, solved by the Thomas algorithm with a Sherman–Morrison
+/// correction for the two corner entries (diagonally dominant, so no pivoting is needed).
+pub fn periodic_spline_slopes(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    assert!(n >= 3 && y.len() == n);
+    let h = |j: usize| {
+        // t_{j+1} − t_j, wrapped.
+        if j + 1 < n {
+            t[j + 1] - t[j]
+        } else {
+            t[0] + 1.0 - t[n - 1]
+        }
+    };
+    let (mut sub, mut diag, mut sup, mut rhs) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for j in 0..n {
+        let (jm, jp) = ((j + n - 1) % n, (j + 1) % n);
+        let (hm, hp) = (h(jm), h(j));
+        sub[j] = 1.0 / hm;
+        sup[j] = 1.0 / hp;
+        diag[j] = 2.0 * (sub[j] + sup[j]);
+        rhs[j] = 3.0 * ((y[j] - y[jm]) / (hm * hm) + (y[jp] - y[j]) / (hp * hp));
+    }
+    // Corners: row 0 holds sub[0] at column n−1, row n−1 holds sup[n−1] at column 0.
+    let (beta, alpha) = (sub[0], sup[n - 1]);
+    let gamma = -diag[0];
+    let mut d = diag.clone();
+    d[0] -= gamma;
+    d[n - 1] -= alpha * beta / gamma;
+    let solve = |r: &[f64]| -> Vec<f64> {
+        // Thomas algorithm on (sub[1..], d, sup[..n−1]).
+        let (mut c, mut x) = (vec![0.0; n], vec![0.0; n]);
+        c[0] = sup[0] / d[0];
+        x[0] = r[0] / d[0];
+        for j in 1..n {
+            let m = d[j] - sub[j] * c[j - 1];
+            c[j] = if j + 1 < n { sup[j] / m } else { 0.0 };
+            x[j] = (r[j] - sub[j] * x[j - 1]) / m;
+        }
+        for j in (0..n - 1).rev() {
+            x[j] -= c[j] * x[j + 1];
+        }
+        x
+    };
+    let x = solve(&rhs);
+    let mut u = vec![0.0; n];
+    u[0] = gamma;
+    u[n - 1] = alpha;
+    let z = solve(&u);
+    let fact = (x[0] + beta * x[n - 1] / gamma) / (1.0 + z[0] + beta * z[n - 1] / gamma);
+    x.iter().zip(&z).map(|(xi, zi)| xi - fact * zi).collect()
 }
 
 /// One Fourier series as a jet in time.
@@ -286,9 +481,134 @@ mod tests {
         // Too few samples, too many terms, and degenerate times.
         let s = sample(&known, &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
         assert!(Fourier::fit(&s, 4).unwrap_err().contains("need at least 9"));
-        assert!(Fourier::fit(&s, 9).unwrap_err().contains("at most 8"));
+        let over = MAX_FOURIER_TERMS + 1;
+        assert!(Fourier::fit(&s, over)
+            .unwrap_err()
+            .contains(&format!("at most {MAX_FOURIER_TERMS}")));
         let s = sample(&known, &[0.25; 9]);
         assert!(Fourier::fit(&s, 4).unwrap_err().contains("rank"));
+    }
+
+    /// `n` harmonics in every angle with coefficients ∝ 1/k (radians), so that no two
+    /// harmonics have the same weight.
+    fn harmonics(n: usize) -> Fourier<f64> {
+        let mut f = Fourier::zero();
+        f.terms = n;
+        for (i, s) in [&mut f.phi, &mut f.theta, &mut f.psi].into_iter().enumerate() {
+            s.a0 = 0.1 * i as f64;
+            for k in 0..n {
+                let w = 1.0 / (k + 1) as f64;
+                s.a[k] = w * (0.6 - 0.2 * i as f64 + 0.01 * k as f64);
+                s.b[k] = w * (0.3 + 0.15 * i as f64 - 0.02 * k as f64);
+            }
+        }
+        f
+    }
+
+    /// Samples (τ, degrees) of `f` at `m` evenly spaced times, offset from τ = 0.
+    fn even(f: &Fourier<f64>, m: usize) -> Vec<(f64, [f64; 3])> {
+        (0..m)
+            .map(|j| {
+                let tau = (j as f64 + 0.3) / m as f64;
+                let v = [&f.phi, &f.theta, &f.psi]
+                    .map(|s| series_value(s, f.terms, tau).0.to_degrees());
+                (tau, v)
+            })
+            .collect()
+    }
+
+    /// The residuals of an N-term series sampled at M even times and fitted with n terms, by
+    /// Parseval (discrete orthogonality holds for every harmonic below M/2, so the fit is the
+    /// series truncated to n terms, and mean squares are sums over harmonics): angle rms
+    /// √(Σ_{k>n} (a_k² + b_k²)/2); with P_k = (2πk)²(a_k² + b_k²)/2 the harmonic's mean squared
+    /// rate and g_k the spline's slope factor of `FitReport` (θ = 2πk/M), rate rms
+    /// √(Σ_{k≤n} (1 − g_k)² P_k + Σ_{k>n} g_k² P_k). Fitted with n ≥ N terms the angle residual
+    /// is round-off, and the rate residual is the spline's alone (θ⁴/180 ≈ 1e-4 of the slope
+    /// of the 20th harmonic at M = 240). Parseval's sums are met to 1e-9 (angle) and 1e-7 (rate,
+    /// whose residual is a small difference of slopes ~1e4 °/cycle) relative.
+    #[test]
+    fn fit_residuals_follow_parseval() {
+        let (big_n, m) = (20, 240);
+        let f = harmonics(big_n);
+        let samples = even(&f, m);
+        for n in [4, 8, 12, 19, 20, 24, MAX_FOURIER_TERMS] {
+            let fit = Fourier::fit(&samples, n).unwrap();
+            let report = FitReport::new(&fit, &samples, [true; 3]);
+            assert_eq!((report.terms, report.samples), (n, m));
+            for (i, s) in [&f.phi, &f.theta, &f.psi].into_iter().enumerate() {
+                let r = report.angles[i].unwrap();
+                let q = r.rate.unwrap();
+                let (mut angle2, mut rate2, mut dropped_amplitude) = (0.0, 0.0, 0.0);
+                for k in 1..=big_n {
+                    let amp2 = s.a[k - 1].to_degrees().powi(2) + s.b[k - 1].to_degrees().powi(2);
+                    let p = (std::f64::consts::TAU * k as f64).powi(2) * amp2 / 2.0;
+                    let th = std::f64::consts::TAU * k as f64 / m as f64;
+                    let g = 6.0 * th.sin() / (th * (4.0 + 2.0 * th.cos()));
+                    if k <= n {
+                        rate2 += (1.0 - g).powi(2) * p;
+                    } else {
+                        angle2 += amp2 / 2.0;
+                        rate2 += g * g * p;
+                        dropped_amplitude += amp2.sqrt();
+                    }
+                }
+                let ctx = format!("angle {i}, {n} terms: {r:?}");
+                if n >= big_n {
+                    assert!(r.angle_rms_deg < 1e-10 && r.angle_max_deg < 1e-10, "{ctx}");
+                } else {
+                    let want = angle2.sqrt();
+                    assert!((r.angle_rms_deg - want).abs() <= 1e-9 * want, "{ctx}: {want}");
+                    assert!(r.angle_max_deg >= r.angle_rms_deg, "{ctx}");
+                    assert!(r.angle_max_deg <= dropped_amplitude * (1.0 + 1e-9), "{ctx}");
+                }
+                let want = rate2.sqrt();
+                assert!(
+                    (q.rms_deg_per_cycle - want).abs() <= 1e-7 * want,
+                    "{ctx}: rate rms {want}"
+                );
+                assert!(q.max_deg_per_cycle >= q.rms_deg_per_cycle, "{ctx}");
+            }
+        }
+    }
+
+    /// The periodic spline's slopes at uneven knots approach the true slope (h⁴-accurate at
+    /// the knots for even spacing, h³ for uneven): 200 random knots of one harmonic are within
+    /// 1e-4 of its peak slope 2π. The residual of an exact fit at uneven samples is then the
+    /// spline's alone.
+    #[test]
+    fn spline_slopes_and_uneven_fit() {
+        let mut g = Lcg(5);
+        let mut t: Vec<f64> = (0..200).map(|_| g.next()).collect();
+        t.sort_by(f64::total_cmp);
+        let y: Vec<f64> = t.iter().map(|&tau| sin_cyc(tau + 0.1)).collect();
+        let m = periodic_spline_slopes(&t, &y);
+        let tau2pi = std::f64::consts::TAU;
+        for (&tau, &mj) in t.iter().zip(&m) {
+            assert!((mj - tau2pi * cos_cyc(tau + 0.1)).abs() < 1e-4 * tau2pi, "{tau}: {mj}");
+        }
+        // A 4-term series at those times, unsorted, fitted exactly.
+        let f = harmonics(4);
+        let samples: Vec<(f64, [f64; 3])> = t
+            .iter()
+            .rev()
+            .map(|&tau| {
+                let v = [&f.phi, &f.theta, &f.psi]
+                    .map(|s| series_value(s, f.terms, tau).0.to_degrees());
+                (tau, v)
+            })
+            .collect();
+        let fit = Fourier::fit(&samples, 6).unwrap();
+        let r = FitReport::new(&fit, &samples, [true, false, true]);
+        assert!(r.angles[1].is_none());
+        for a in [r.angles[0].unwrap(), r.angles[2].unwrap()] {
+            assert!(a.angle_max_deg < 1e-10, "{a:?}");
+            // Peak slope of the series: Σ 2πk |c_k| ≈ 2π·(0.6+0.3+…) rad/cycle ≈ 300 °/cycle.
+            assert!(a.rate.unwrap().max_deg_per_cycle < 1e-2, "{a:?}");
+        }
+        let text = r.to_string();
+        assert!(text.contains("6 harmonics fitted to 200 samples"), "{text}");
+        assert!(text.contains("theta  not in the CSV"), "{text}");
+        assert!(text.contains("periodic cubic spline"), "{text}");
     }
 
     fn temp_csv(name: &str, text: &str) -> std::path::PathBuf {
@@ -312,14 +632,16 @@ mod tests {
             no_theta += &format!("{tau:.17}, {psi:.17}, {phi:.17}\n");
         }
         let path = temp_csv("full", &text);
-        let fit = Fourier::fit_csv(&path, 4).unwrap();
+        let (fit, _) = Fourier::fit_csv(&path, 4).unwrap();
         assert_series_close(&fit.phi, &known.phi, 1e-10);
         assert_series_close(&fit.theta, &known.theta, 1e-10);
         assert_series_close(&fit.psi, &known.psi, 1e-10);
         std::fs::remove_file(&path).unwrap();
 
         let path = temp_csv("no_theta", &no_theta);
-        let fit = Fourier::fit_csv(&path, 4).unwrap();
+        let (fit, report) = Fourier::fit_csv(&path, 4).unwrap();
+        assert!(report.angles[1].is_none() && report.angles[0].is_some());
+        assert!(report.angles[2].unwrap().angle_max_deg < 1e-10, "{report:?}");
         assert_series_close(&fit.phi, &known.phi, 1e-10);
         assert_series_close(&fit.theta, &Series::default(), 1e-15);
         assert_series_close(&fit.psi, &known.psi, 1e-10);

@@ -61,7 +61,7 @@ pub mod sane_dickinson;
 pub mod sinusoid;
 pub mod two_actuator;
 
-pub use fourier::{Fourier, Series, MAX_FOURIER_TERMS};
+pub use fourier::{FitReport, Fourier, RateResidual, Residual, Series, MAX_FOURIER_TERMS};
 
 /// The wing angles (rad) and their first (rad/s) and second (rad/s²) time derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
