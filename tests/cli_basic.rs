@@ -173,3 +173,75 @@ fn trace_of_one_wing_says_right_wing() {
     assert!(l1 > 0.0 && (l2 - 2.0 * l1).abs() <= 1e-12 * l2, "{l1} {l2}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `fourier = { csv = …, terms = N }` says how well the fit meets the data: `trace` and
+/// `validate` print the residuals of each angle and of its rate to stderr; `sweep -q` does not.
+/// ψ has a third harmonic of 3° that 2 terms drop, so its angle rms is 3°/√2 = 2.121° (Parseval,
+/// 60 even samples); φ (two harmonics) fits exactly; θ is not in the CSV.
+#[test]
+fn fourier_csv_fit_prints_its_residuals() {
+    let dir = std::env::temp_dir().join(format!("flapsweep-fourier-fit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut csv = String::from("t,phi_deg,psi_deg\n");
+    for j in 0..60 {
+        let tau = j as f64 / 60.0;
+        let w = std::f64::consts::TAU * tau;
+        let phi = 70.0 * w.cos() + 5.0 * (2.0 * w).sin();
+        let psi = 45.0 * w.sin() + 3.0 * (3.0 * w).cos();
+        csv += &format!("{tau},{phi},{psi}\n");
+    }
+    std::fs::write(dir.join("angles.csv"), csv).unwrap();
+    let spec = dir.join("fit.toml");
+    std::fs::write(
+        &spec,
+        "[wing]\npreset = \"robofly\"\n[kinematics]\nfamily = \"fourier\"\nfrequency_hz = 0.168\n\
+         fourier = { csv = \"angles.csv\", terms = 2 }\n[resolution]\ntime_samples = 32\n\
+         blade_elements = 8\n",
+    )
+    .unwrap();
+    let out = flapsweep()
+        .arg("trace")
+        .arg(&spec)
+        .arg("--out")
+        .arg(dir.join("trace.csv"))
+        .arg("--force")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("angles.csv: 2 harmonics fitted to 60 samples"), "{err}");
+    assert!(err.contains("theta  not in the CSV"), "{err}");
+    let line = |name: &str| {
+        err.lines()
+            .find(|l| l.trim_start().starts_with(name))
+            .unwrap_or_else(|| panic!("no {name} line in {err}"))
+            .to_string()
+    };
+    // The number after `key` in a line (`… angle rms 2.121e0°, …`).
+    let num = |l: &str, key: &str| -> f64 {
+        let rest = &l[l.find(key).unwrap_or_else(|| panic!("no {key} in {l}")) + key.len()..];
+        let end = rest.find('°').unwrap();
+        rest[..end].trim().parse().unwrap()
+    };
+    let (psi, phi) = (line("psi"), line("phi"));
+    assert!((num(&psi, "angle rms") - 3.0 / 2f64.sqrt()).abs() < 1e-3, "{psi}");
+    assert!((num(&psi, "max") - 3.0).abs() < 1e-3, "{psi}");
+    // The dropped harmonic's rate, 2π·3·3° = 56.5°/cycle at its peak, 40.0 rms (the spline
+    // adds (2π·3/60)⁴/180 ≈ 4e-4 of it).
+    assert!((num(&psi, "rate rms") - 40.0).abs() < 0.1, "{psi}");
+    assert!(num(&phi, "angle rms") < 1e-9, "{phi}");
+    // φ fits exactly; its rate residual is the spline's alone, (2πk/60)⁴/180 of each
+    // harmonic's slope (440 and 63 °/cycle): below 1e-3 °/cycle.
+    assert!(num(&phi, "rate rms") < 1e-2, "{phi}");
+    let quiet = flapsweep()
+        .args(["sweep", "-q", "--backend", "reference", "--force"])
+        .arg(&spec)
+        .arg("--out")
+        .arg(dir.join("map.npy"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&quiet.stderr);
+    assert!(quiet.status.success(), "{err}");
+    assert!(!err.contains("harmonics fitted"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

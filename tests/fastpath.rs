@@ -3,10 +3,13 @@
 //! element loop (forward flight: u0 ≠ 0) for every coefficient set and option, with an axis
 //! line (MFI eq. 8: x̂0 per element), and on the span-moment collapse (hover).
 
+mod common;
+
 use flapsweep::backend::fastpath;
 use flapsweep::backend::row_width;
 use flapsweep::backend::validate;
 use flapsweep::backend::Engine;
+use flapsweep::core::kinematics::MAX_FOURIER_TERMS;
 use flapsweep::core::model::N_QUANTITIES;
 use flapsweep::core::params::Params;
 use flapsweep::spec::Spec;
@@ -69,6 +72,25 @@ fn fast_path_passes_validation_with_an_axis_line() {
     let s = spec(&text);
     assert!(s.axis_line.is_some());
     check(&s, 800);
+}
+
+/// The `fourier` family with every harmonic the engine holds (`MAX_FOURIER_TERMS`), in hover
+/// (the collapse) and in forward flight (the element loop).
+#[test]
+fn fast_path_passes_validation_with_all_fourier_terms() {
+    let n = MAX_FOURIER_TERMS;
+    let text = OPTIONS
+        .replace(
+            "family = \"berman-wang\"",
+            &format!("family = \"fourier\"\n{}", common::fourier_all_terms(n)),
+        )
+        .replace("alpha_mid_deg = { from = 10, to = 80, steps = 5 }\n", "")
+        .replace("rotation_shape_c_eta = [0.5, 5.0]\n", "")
+        .replace("rotation_phase = [-0.2, 0.0, 0.2]\n", "")
+        .replace("stroke_amplitude_deg = { from = 60, to = 180, steps = 5 }\n", "");
+    let s = spec(&text);
+    assert_eq!(s.fourier.terms, n);
+    check(&s, 400);
 }
 
 #[test]

@@ -31,6 +31,7 @@ mod common;
 
 use flapsweep::backend::validate::{self, Report};
 use flapsweep::backend::Engine;
+use flapsweep::core::kinematics::MAX_FOURIER_TERMS;
 use flapsweep::core::model::QUANTITIES;
 use flapsweep::core::params::Slot;
 use flapsweep::spec::Spec;
@@ -246,6 +247,26 @@ fn parity_fourier() {
     );
     assert_eq!(spec.fourier.terms, 3, "the coefficients reach the spec");
     check("fourier", &spec, 15);
+}
+
+/// The `fourier` family with every harmonic the engine holds (`MAX_FOURIER_TERMS`), each with
+/// a coefficient ∝ 1/k like measured angles: the kernel's coefficient layout (`FOURIER_STRIDE`)
+/// and loop reach the last harmonic as the f64 reference and the mirror do.
+#[test]
+fn parity_fourier_all_terms() {
+    let n = MAX_FOURIER_TERMS;
+    let spec = random_spec(
+        "preset = \"robofly\"",
+        &format!(
+            "[kinematics]\nfamily = \"fourier\"\nfrequency_hz = {{ from = 0.1, to = 0.3, steps = 3 }}\n{}",
+            common::fourier_all_terms(n)
+        ),
+        64,
+        21,
+    );
+    assert_eq!(spec.fourier.terms, n, "the coefficients reach the spec");
+    assert!(spec.fourier.psi.b[n - 1] != 0.0);
+    check("fourier, all terms", &spec, 21);
 }
 
 #[test]

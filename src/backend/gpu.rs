@@ -958,7 +958,8 @@ impl InFlight {
     }
 }
 
-/// The Fourier coefficients as the kernel reads them: per angle (φ, θ, ψ) a0, a[8], b[8].
+/// The Fourier coefficients as the kernel reads them: per angle (φ, θ, ψ) a0,
+/// a[MAX_FOURIER_TERMS], b[MAX_FOURIER_TERMS] (`wgsl::FOURIER_STRIDE` each).
 pub fn fourier_flat(f: &crate::core::kinematics::Fourier<f64>) -> Vec<f32> {
     let mut out = Vec::with_capacity(3 * wgsl::FOURIER_STRIDE);
     for s in [&f.phi, &f.theta, &f.psi] {

@@ -249,3 +249,27 @@ pub fn gpu(test: &str) -> Option<Gpu> {
 pub fn spec(text: &str) -> Spec {
     Spec::parse(text, "<test spec>", Path::new(".")).unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
+
+/// `fourier = { terms = n, … }` (degrees) with every one of the `n` harmonics in use, each
+/// coefficient ∝ 1/k like measured angles (a stroke, a small deviation and a rotation).
+pub fn fourier_all_terms(n: usize) -> String {
+    let list = |amp: f64, phase: f64| {
+        (1..=n)
+            .map(|k| {
+                let k = k as f64;
+                format!("{:.6}", amp / k * (phase * k).cos())
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "fourier = {{ terms = {n}, phi_a0 = 5.0, phi_a = [{}], phi_b = [{}], theta_a = [{}], \
+         theta_b = [{}], psi_a0 = 2.0, psi_a = [{}], psi_b = [{}] }}",
+        list(60.0, 0.3),
+        list(8.0, 1.1),
+        list(4.0, 0.7),
+        list(3.0, 2.0),
+        list(6.0, 0.5),
+        list(45.0, 0.2)
+    )
+}

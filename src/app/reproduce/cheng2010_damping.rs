@@ -288,7 +288,10 @@ Regenerate with `flapsweep reproduce cheng2010-damping`.
 θ = (Θ/2) cos(4πnt + β) + Θ0 (G: θ ∝ φ, 30° at the reversals), ψ = 45° sin 2πnt; translational
 force only (CH10 neglects rotational lift and wake capture: `rotational = "constant"` with
 C_rot = 0, `added_mass = false`), torques with all force at CH10's 70 % centre of pressure, hinges
-at the centre of mass. Each set is swept over body rates {{0, ω_j}} about roll x_s, pitch y_s and
+at the centre of mass. The rotation rate (`model.rotation_rate`, docs/MODEL.md §7) enters no term
+of this set-up (it multiplies C_rot = 0, and the added mass is off), so the change of its default
+from `alpha-dot` to `spanwise` left every force and torque here unchanged, bit for bit, the sets
+with deviation included. Each set is swept over body rates {{0, ω_j}} about roll x_s, pitch y_s and
 yaw z_s with CH10's rates (2000, 1000, 2000 deg/s), and the damping coefficient is
 C_i−j = −(τ̄_i(ω_j) − τ̄_i(0)) / ω_j (CH10 eq. 3–7; the zero-rate torque, non-zero for the
 pitch of sets with a deviation offset, is subtracted), in 10⁻¹² N m s with ω in rad/s.

@@ -600,10 +600,14 @@ mod tests {
         let fit = Fourier::fit(&samples, 6).unwrap();
         let r = FitReport::new(&fit, &samples, [true, false, true]);
         assert!(r.angles[1].is_none());
-        for a in [r.angles[0].unwrap(), r.angles[2].unwrap()] {
+        for (a, s) in [(r.angles[0].unwrap(), &f.phi), (r.angles[2].unwrap(), &f.psi)] {
             assert!(a.angle_max_deg < 1e-10, "{a:?}");
-            // Peak slope of the series: Σ 2πk |c_k| ≈ 2π·(0.6+0.3+…) rad/cycle ≈ 300 °/cycle.
-            assert!(a.rate.unwrap().max_deg_per_cycle < 1e-2, "{a:?}");
+            // Against the bound Σ 2πk |c_k| of the series' slope (≈ 1000 °/cycle): the
+            // spline's own error at these random gaps, 2e-4 of it here.
+            let peak: f64 = (0..4)
+                .map(|k| tau2pi * (k + 1) as f64 * s.a[k].hypot(s.b[k]).to_degrees())
+                .sum();
+            assert!(a.rate.unwrap().max_deg_per_cycle < 1e-3 * peak, "{a:?} {peak}");
         }
         let text = r.to_string();
         assert!(text.contains("6 harmonics fitted to 200 samples"), "{text}");
