@@ -209,7 +209,10 @@ fn fourier_csv_fit_prints_its_residuals() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("angles.csv: 2 harmonics fitted to 60 samples"), "{err}");
+    assert!(
+        err.contains("angles.csv: 2 harmonics fitted to 60 samples"),
+        "{err}"
+    );
     assert!(err.contains("theta  not in the CSV"), "{err}");
     let line = |name: &str| {
         err.lines()
@@ -224,7 +227,10 @@ fn fourier_csv_fit_prints_its_residuals() {
         rest[..end].trim().parse().unwrap()
     };
     let (psi, phi) = (line("psi"), line("phi"));
-    assert!((num(&psi, "angle rms") - 3.0 / 2f64.sqrt()).abs() < 1e-3, "{psi}");
+    assert!(
+        (num(&psi, "angle rms") - 3.0 / 2f64.sqrt()).abs() < 1e-3,
+        "{psi}"
+    );
     assert!((num(&psi, "max") - 3.0).abs() < 1e-3, "{psi}");
     // The dropped harmonic's rate, 2π·3·3° = 56.5°/cycle at its peak, 40.0 rms (the spline
     // adds (2π·3/60)⁴/180 ≈ 4e-4 of it).

@@ -87,7 +87,10 @@ fn fast_path_passes_validation_with_all_fourier_terms() {
         .replace("alpha_mid_deg = { from = 10, to = 80, steps = 5 }\n", "")
         .replace("rotation_shape_c_eta = [0.5, 5.0]\n", "")
         .replace("rotation_phase = [-0.2, 0.0, 0.2]\n", "")
-        .replace("stroke_amplitude_deg = { from = 60, to = 180, steps = 5 }\n", "");
+        .replace(
+            "stroke_amplitude_deg = { from = 60, to = 180, steps = 5 }\n",
+            "",
+        );
     let s = spec(&text);
     assert_eq!(s.fourier.terms, n);
     check(&s, 400);

@@ -107,8 +107,8 @@ revised quasi-steady model — translational (Dickinson 1999 fits, SD02 eq. 5–
 the constant C_rot = 1.55 (SD02: ω̂ = 0.374, x̂0 = 0.25), added mass (SD02 eq. 3), no wake capture.
 The rotational rate is the wing's spanwise angular velocity (`rotation_rate = "spanwise"`, the
 default, docs/MODEL.md §7); without deviation or body motion it equals α̇ exactly, so the numbers
-are those of `rotation_rate = "alpha-dot"` to round-off (1e-15 relative; the symmetrical
-pattern's mean rotational lift is zero to round-off, of either sign).
+are those of `rotation_rate = "alpha-dot"` to round-off (the stroke averages to 1e-15; the
+symmetrical pattern's mean rotational lift is zero to round-off, of either sign).
 The traces (`*.csv`, `flapsweep trace`'s columns) are plotted as SD02 Fig. 3 in `fig3.png`: lift
 (force along z_s) above drag (horizontal force against the direction of the stroke), one line per
 term; the downstroke (φ decreasing, sweeping forward) is shaded.

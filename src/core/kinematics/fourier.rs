@@ -236,7 +236,8 @@ impl FitReport {
         let mut sorted = samples.to_vec();
         sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
         let t: Vec<f64> = sorted.iter().map(|s| s.0).collect();
-        let distinct = t.len() >= 3 && t.windows(2).all(|w| w[1] > w[0]) && t[0] + 1.0 > t[t.len() - 1];
+        let distinct =
+            t.len() >= 3 && t.windows(2).all(|w| w[1] > w[0]) && t[0] + 1.0 > t[t.len() - 1];
         let rms_max = |r: &mut dyn Iterator<Item = f64>| {
             let (mut sq, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
             for x in r {
@@ -349,7 +350,8 @@ pub fn periodic_spline_slopes(t: &[f64], y: &[f64]) -> Vec<f64> {
             t[0] + 1.0 - t[n - 1]
         }
     };
-    let (mut sub, mut diag, mut sup, mut rhs) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut sub, mut diag, mut sup, mut rhs) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for j in 0..n {
         let (jm, jp) = ((j + n - 1) % n, (j + 1) % n);
         let (hm, hp) = (h(jm), h(j));
@@ -494,7 +496,10 @@ mod tests {
     fn harmonics(n: usize) -> Fourier<f64> {
         let mut f = Fourier::zero();
         f.terms = n;
-        for (i, s) in [&mut f.phi, &mut f.theta, &mut f.psi].into_iter().enumerate() {
+        for (i, s) in [&mut f.phi, &mut f.theta, &mut f.psi]
+            .into_iter()
+            .enumerate()
+        {
             s.a0 = 0.1 * i as f64;
             for k in 0..n {
                 let w = 1.0 / (k + 1) as f64;
@@ -557,7 +562,10 @@ mod tests {
                     assert!(r.angle_rms_deg < 1e-10 && r.angle_max_deg < 1e-10, "{ctx}");
                 } else {
                     let want = angle2.sqrt();
-                    assert!((r.angle_rms_deg - want).abs() <= 1e-9 * want, "{ctx}: {want}");
+                    assert!(
+                        (r.angle_rms_deg - want).abs() <= 1e-9 * want,
+                        "{ctx}: {want}"
+                    );
                     assert!(r.angle_max_deg >= r.angle_rms_deg, "{ctx}");
                     assert!(r.angle_max_deg <= dropped_amplitude * (1.0 + 1e-9), "{ctx}");
                 }
@@ -584,7 +592,10 @@ mod tests {
         let m = periodic_spline_slopes(&t, &y);
         let tau2pi = std::f64::consts::TAU;
         for (&tau, &mj) in t.iter().zip(&m) {
-            assert!((mj - tau2pi * cos_cyc(tau + 0.1)).abs() < 1e-4 * tau2pi, "{tau}: {mj}");
+            assert!(
+                (mj - tau2pi * cos_cyc(tau + 0.1)).abs() < 1e-4 * tau2pi,
+                "{tau}: {mj}"
+            );
         }
         // A 4-term series at those times, unsorted, fitted exactly.
         let f = harmonics(4);
@@ -600,14 +611,20 @@ mod tests {
         let fit = Fourier::fit(&samples, 6).unwrap();
         let r = FitReport::new(&fit, &samples, [true, false, true]);
         assert!(r.angles[1].is_none());
-        for (a, s) in [(r.angles[0].unwrap(), &f.phi), (r.angles[2].unwrap(), &f.psi)] {
+        for (a, s) in [
+            (r.angles[0].unwrap(), &f.phi),
+            (r.angles[2].unwrap(), &f.psi),
+        ] {
             assert!(a.angle_max_deg < 1e-10, "{a:?}");
             // Against the bound Σ 2πk |c_k| of the series' slope (≈ 1000 °/cycle): the
             // spline's own error at these random gaps, 2e-4 of it here.
             let peak: f64 = (0..4)
                 .map(|k| tau2pi * (k + 1) as f64 * s.a[k].hypot(s.b[k]).to_degrees())
                 .sum();
-            assert!(a.rate.unwrap().max_deg_per_cycle < 1e-3 * peak, "{a:?} {peak}");
+            assert!(
+                a.rate.unwrap().max_deg_per_cycle < 1e-3 * peak,
+                "{a:?} {peak}"
+            );
         }
         let text = r.to_string();
         assert!(text.contains("6 harmonics fitted to 200 samples"), "{text}");
@@ -645,7 +662,10 @@ mod tests {
         let path = temp_csv("no_theta", &no_theta);
         let (fit, report) = Fourier::fit_csv(&path, 4).unwrap();
         assert!(report.angles[1].is_none() && report.angles[0].is_some());
-        assert!(report.angles[2].unwrap().angle_max_deg < 1e-10, "{report:?}");
+        assert!(
+            report.angles[2].unwrap().angle_max_deg < 1e-10,
+            "{report:?}"
+        );
         assert_series_close(&fit.phi, &known.phi, 1e-10);
         assert_series_close(&fit.theta, &Series::default(), 1e-15);
         assert_series_close(&fit.psi, &known.psi, 1e-10);
