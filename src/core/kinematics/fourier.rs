@@ -316,7 +316,9 @@ impl std::fmt::Display for FitReport {
         }
         write!(
             f,
-            "  (rate: d/dτ of the series against the slope of the periodic cubic spline through              the samples; if the residuals are large, raise `terms`, at most {MAX_FOURIER_TERMS})"
+            "  (rate: d/dτ of the series against the slope of the periodic cubic spline \
+             through the samples; if the residuals are large, raise `terms`, at most \
+             {MAX_FOURIER_TERMS})"
         )
     }
 }
@@ -629,7 +631,10 @@ mod tests {
         let text = r.to_string();
         assert!(text.contains("6 harmonics fitted to 200 samples"), "{text}");
         assert!(text.contains("theta  not in the CSV"), "{text}");
-        assert!(text.contains("periodic cubic spline"), "{text}");
+        assert!(
+            text.contains("periodic cubic spline through the samples"),
+            "{text}"
+        );
     }
 
     fn temp_csv(name: &str, text: &str) -> std::path::PathBuf {
