@@ -374,6 +374,15 @@ mod testing {
                 *mi = mi.max(x.abs());
             }
         }
+        if p[Slot::Family] == Family::TwoActuator.value::<f64>() {
+            // ψ = g_ψ (v2 − v1) cancels for a small actuator phase: its rounding is relative
+            // to the operands |v1|, |v2| ≤ V/2 (and their rates, ×2πn per derivative), not to ψ.
+            let w = std::f64::consts::TAU / per;
+            let op = rad(p[Slot::RotationGain]).abs() * p[Slot::VoltagePP] / 2.0;
+            for (k, i) in [2, 5, 8].into_iter().enumerate() {
+                m[i] = m[i].max(op * w.powi(k as i32));
+            }
+        }
         m
     }
 
