@@ -61,7 +61,7 @@ pub mod sane_dickinson;
 pub mod sinusoid;
 pub mod two_actuator;
 
-pub use fourier::{Fourier, Series, MAX_FOURIER_TERMS};
+pub use fourier::{FitReport, Fourier, RateResidual, Residual, Series, MAX_FOURIER_TERMS};
 
 /// The wing angles (rad) and their first (rad/s) and second (rad/s²) time derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -372,6 +372,15 @@ mod testing {
             let a = angles(p, f, per * i as f64 / 1000.0);
             for (mi, x) in m.iter_mut().zip(all9(&a)) {
                 *mi = mi.max(x.abs());
+            }
+        }
+        if p[Slot::Family] == Family::TwoActuator.value::<f64>() {
+            // ψ = g_ψ (v2 − v1) cancels for a small actuator phase: its rounding is relative
+            // to the operands |v1|, |v2| ≤ V/2 (and their rates, ×2πn per derivative), not to ψ.
+            let w = std::f64::consts::TAU / per;
+            let op = rad(p[Slot::RotationGain]).abs() * p[Slot::VoltagePP] / 2.0;
+            for (k, i) in [2, 5, 8].into_iter().enumerate() {
+                m[i] = m[i].max(op * w.powi(k as i32));
             }
         }
         m
