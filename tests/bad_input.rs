@@ -28,6 +28,15 @@ const BASE: &str =
 
 fn nothing(_: &Path) {}
 
+/// The MFI wing (MFI eq. 9) with a measured axis column.
+fn write_le_csv(d: &Path) {
+    std::fs::write(
+        d.join("w.csv"),
+        "r_mm,chord_mm,x_le_mm\n3,2,0.5\n8,4,1.2\n11,0,0.1\n",
+    )
+    .unwrap()
+}
+
 fn sweep(extra: &[&str]) -> Vec<String> {
     let mut v: Vec<String> = [
         "sweep",
@@ -220,6 +229,41 @@ fn cases() -> Vec<Case> {
             args: args(&["trace", "s.toml", "--out", "t.csv", "--index", "2"]),
             setup: nothing,
             expect: vec!["--index 2", "out of range", "0 … 1"],
+        },
+        // One source of the rotation axis (docs/MODEL.md §3), and a tabulated wing's size is
+        // its table's: each conflict is refused, naming both keys.
+        case(
+            "model.axis with wing.axis_line",
+            "[wing]\npreset = \"mfi\"\naxis_line = { angle_deg = 5.0, point_m = [0.0, -0.001] }\n[model]\naxis = 0.3\n",
+            &["s.toml:5:1", "model.axis", "wing.axis_line", "keep one"],
+        ),
+        Case {
+            name: "model.axis with an x_le_m column",
+            spec: Some("[wing]\ncsv = \"w.csv\"\n[model]\naxis = [0.2, 0.3]\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:4:1", "model.axis", "x_le_m column of wing.csv", "keep one"],
+        },
+        Case {
+            name: "wing.axis_line with an x_le_m column",
+            spec: Some("[wing]\ncsv = \"w.csv\"\naxis_line = { angle_deg = 5.0, point_m = [0.0, -0.001] }\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:3:1", "wing.axis_line", "x_le_m column", "w.csv"],
+        },
+        Case {
+            name: "wing.length_m on a tabulated wing",
+            spec: Some("[wing]\ncsv = \"w.csv\"\nlength_m = 0.02\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:3:1", "wing.length_m", "wing.csv", "R = 0.011 m", "scale the r, chord and x_le columns"],
+        },
+        Case {
+            name: "wing.mean_chord_m on a tabulated wing",
+            spec: Some("[wing]\ncsv = \"w.csv\"\nmean_chord_m = { from = 0.001, to = 0.003, steps = 3 }\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:3:1", "wing.mean_chord_m", "wing.csv", "c̄ = S/R"],
         },
         Case {
             name: "wing without --preset or --csv",

@@ -62,10 +62,13 @@ fn fast_path_passes_validation_for_every_option() {
 
 #[test]
 fn fast_path_passes_validation_with_an_axis_line() {
-    let text = OPTIONS.replace(
-        "preset = \"robofly\"",
-        "preset = \"robofly\"\naxis_line = { angle_deg = 8.0, point_m = [0.05, -0.01] }",
-    );
+    // The axis line replaces `[model] axis` (a spec may give only one axis).
+    let text = OPTIONS
+        .replace(
+            "preset = \"robofly\"",
+            "preset = \"robofly\"\naxis_line = { angle_deg = 8.0, point_m = [0.05, -0.01] }",
+        )
+        .replace("axis = [0.0, 0.25, 0.6]\n", "");
     let s = spec(&text);
     assert!(s.axis_line.is_some());
     check(&s, 800);

@@ -143,9 +143,21 @@ deviation_amplitude_deg = [0.0, 10.0]"#
 }
 
 fn random_spec(wing: &str, kin: &str, count: u64, seed: u64) -> Spec {
-    common::spec(&format!(
-        "[wing]\n{wing}\n{FLUID}\n{kin}\n{BODY}\n{MODEL}\n{RESOLUTION}\n[sampling]\nmode = \"random\"\ncount = {count}\nseed = {seed}\n"
-    ))
+    common::spec(&random_text(wing, kin, MODEL, count, seed))
+}
+
+/// The text of [`random_spec`] with a given `[model]` block.
+fn random_text(wing: &str, kin: &str, model: &str, count: u64, seed: u64) -> String {
+    format!(
+        "[wing]\n{wing}\n{FLUID}\n{kin}\n{BODY}\n{model}\n{RESOLUTION}\n[sampling]\nmode = \"random\"\ncount = {count}\nseed = {seed}\n"
+    )
+}
+
+/// The model options without `axis` (a per-element axis replaces it).
+fn model_without_axis() -> String {
+    let m = MODEL.replace("axis = { from = -0.25, to = 1.25, steps = 7 }\n", "");
+    assert!(!m.contains("axis ="));
+    m
 }
 
 /// Runs the parity check and asserts both bounds; also that every listed option of every
@@ -260,12 +272,13 @@ fn parity_axis_line_all_families() {
     let kin = format!(
         "[kinematics]\nfamily = [\"sinusoid\", \"berman-wang\", \"sane-dickinson\", \"constant-rotation\", \"fourier\", \"two-actuator\"]\nfrequency_hz = {{ from = 100, to = 140, steps = 3 }}\nstroke_amplitude_deg = {{ from = 60, to = 150, steps = 4 }}\nalpha_mid_deg = {{ from = 20, to = 70, steps = 4 }}\ntip_speed_m_s = {{ from = 1, to = 3, steps = 3 }}\nangular_velocity_rad_s = {{ from = -300, to = 300, steps = 3 }}\n{FOURIER}\n"
     );
-    let spec = random_spec(
+    let spec = common::spec(&random_text(
         "preset = \"mfi\"\naxis_line = { angle_deg = 12.0, point_m = [0.0, -0.0005] }",
         &kin,
+        &model_without_axis(),
         144,
         17,
-    );
+    ));
     assert!(spec.axis_line.is_some());
     let elements = spec.elements();
     let x0: Vec<f64> = elements.iter().map(|e| e.x0_hat).collect();
@@ -274,6 +287,34 @@ fn parity_axis_line_all_families() {
         "an axis line gives each element its own x̂0: {x0:?}"
     );
     check("axis line, all families", &spec, 17);
+}
+
+/// A measured axis (`x_le_m` column of the wing CSV: x̂0 = x_LE/c per element, docs/MODEL.md §3)
+/// with a curved leading edge, x̂0 from 0.16 to 0.44 along the span; the kernel reads the
+/// per-element x̂0 as for an axis line.
+#[test]
+fn parity_measured_axis() {
+    let dir = common::TempDir::new("parity-le");
+    std::fs::write(
+        dir.join("bee.csv"),
+        "r_mm,chord_mm,x_le_mm\n1,1.5,0.24\n4,3.6,0.9\n9,4.1,1.3\n13,2.2,0.97\n14,0.8,0.35\n",
+    )
+    .unwrap();
+    let text = random_text(
+        "csv = \"bee.csv\"",
+        &kinematics("sinusoid"),
+        &model_without_axis(),
+        96,
+        19,
+    );
+    let spec = Spec::parse(&text, "bee.toml", dir.path()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(spec.leading_edge.is_some());
+    let x0: Vec<f64> = spec.elements().iter().map(|e| e.x0_hat).collect();
+    assert!(
+        x0.iter().all(|v| (0.15..0.45).contains(v)) && x0.windows(2).any(|w| w[0] != w[1]),
+        "x̂0 = x_LE/c per element: {x0:?}"
+    );
+    check("measured axis (x_le_m)", &spec, 19);
 }
 
 /// The same families with a constant axis and no body motion, grid-free: a wider random draw

@@ -50,7 +50,7 @@ pub struct SweepUniforms {
     /// Index of the chunk's first combination (64-bit, split).
     pub index_lo: u32,
     pub index_hi: u32,
-    /// 1 when the elements carry their own axis position x̂0(r) (an axis line).
+    /// 1 when the elements carry their own axis position x̂0(r) (an axis line or `x_le_m`).
     pub axis_line: u32,
     pub fourier_terms: u32,
     /// Mixed-radix digits of the chunk's first index, per axis (grid sampling).
@@ -541,6 +541,7 @@ impl Gpu {
             })
             .collect();
         let n_elements = elements.len();
+        let axis_varies = spec_elements.iter().any(|e| !e.x0_hat.is_nan());
         // The span moments of the exact collapse (model::span_moments, f64 → f32), read by the
         // kernel's `span_moments()` from the two entries after the elements.
         let m = crate::core::model::span_moments(&spec_elements).unwrap_or_default();
@@ -586,6 +587,7 @@ impl Gpu {
             ),
             n_axes: spec.axes.len(),
             n_elements,
+            axis_varies,
         })
     }
 
@@ -707,7 +709,7 @@ impl Gpu {
             count: rows as u32,
             index_lo: start as u32,
             index_hi: (start >> 32) as u32,
-            axis_line: spec.axis_line.is_some() as u32,
+            axis_line: prep.axis_varies as u32,
             fourier_terms: spec.fourier.terms as u32,
             ..Default::default()
         };
@@ -980,4 +982,6 @@ pub struct Prepared {
     tables: wgpu::Buffer,
     pub n_axes: usize,
     pub n_elements: usize,
+    /// The elements carry their own x̂0 (an axis line or a measured leading edge).
+    pub axis_varies: bool,
 }

@@ -61,6 +61,15 @@ pub struct AxisLine {
     pub point_m: [f64; 2],
 }
 
+/// A measured rotation axis: the leading edge's distance `x_LE(r)` ahead of the rotation axis at
+/// each span station (the `x_le_m` column of a wing CSV), linear between the knots like the chord.
+/// Each element then has `x̂0(r) = x_LE(r)/c(r)` (docs/MODEL.md §3, §9).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeadingEdge {
+    /// `(r_m, x_le_m)` knots, at the chord table's stations.
+    pub knots: Vec<[f64; 2]>,
+}
+
 /// One blade element (a quadrature node).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Element {
@@ -71,8 +80,8 @@ pub struct Element {
     /// `ĉ = c/c̄` at the node.
     pub c_hat: f64,
     /// Per-element axis position `x̂0(r) = (y_LE − y_axis(r))/c(r)` (MFI eq. 8), `0` leading edge,
-    /// `1` trailing edge. `NaN` when no [`AxisLine`] was given: the model then uses the constant
-    /// `Slot::Axis`. Where the chord is exactly zero it is `0.0` (the element carries no force).
+    /// `1` trailing edge. `NaN` when neither an [`AxisLine`] nor a [`LeadingEdge`] was given: the
+    /// model then uses the constant `Slot::Axis`. Where the chord is exactly zero it is `0.0` (the element carries no force).
     pub x0_hat: f64,
 }
 
@@ -147,6 +156,13 @@ impl AxisLine {
             ));
         }
         Ok(())
+    }
+}
+
+impl LeadingEdge {
+    /// `x_LE` at span station `r_m`, interpolated linearly between the knots.
+    pub fn x_le_m(&self, r_m: f64) -> f64 {
+        pl_chord(&self.knots, r_m)
     }
 }
 
@@ -225,14 +241,25 @@ impl Wing {
     }
 
     /// Reads a tabulated chord from a CSV file with the header `r_m,chord_m` (or
-    /// `r_mm,chord_mm`, scaled by 1e-3); lines starting with `#` and blank lines are skipped.
-    /// The wing is named after the file stem and becomes `PiecewiseLinear`.
+    /// `r_mm,chord_mm`, scaled by 1e-3); see [`Wing::read_csv`]. An `x_le` column, if present,
+    /// is read and checked but not returned.
     pub fn from_csv(path: &Path) -> Result<Wing, String> {
+        Wing::read_csv(path).map(|(w, _)| w)
+    }
+
+    /// Reads a tabulated wing: the header `r_m,chord_m` or `r_m,chord_m,x_le_m` (or the same
+    /// in mm, `r_mm,chord_mm[,x_le_mm]`, scaled by 1e-3; one unit for every column). `x_le` is
+    /// the leading edge's distance ahead of the rotation axis at each station (docs/MODEL.md §3),
+    /// any sign. Lines starting with `#` and blank lines are skipped. The wing is named after
+    /// the file stem and becomes `PiecewiseLinear`.
+    pub fn read_csv(path: &Path) -> Result<(Wing, Option<LeadingEdge>), String> {
         let file = path.display();
         let text =
             std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-        let mut scale = None;
+        let mut header: Option<(f64, usize)> = None;
         let mut knots: Vec<[f64; 2]> = Vec::new();
+        let mut x_le: Vec<[f64; 2]> = Vec::new();
+        let cols = ["r", "chord", "x_le"];
         for (i, raw) in text.lines().enumerate() {
             let line_no = i + 1;
             let line = raw.trim().trim_start_matches('\u{feff}');
@@ -240,28 +267,32 @@ impl Wing {
                 continue;
             }
             let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            let Some(s) = scale else {
-                let header: Vec<String> = fields.iter().map(|f| f.to_ascii_lowercase()).collect();
-                scale = match header.iter().map(String::as_str).collect::<Vec<_>>()[..] {
-                    ["r_m", "chord_m"] => Some(1.0),
-                    ["r_mm", "chord_mm"] => Some(1.0e-3),
+            let Some((s, width)) = header else {
+                let names: Vec<String> = fields.iter().map(|f| f.to_ascii_lowercase()).collect();
+                header = match names.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+                    ["r_m", "chord_m"] => Some((1.0, 2)),
+                    ["r_m", "chord_m", "x_le_m"] => Some((1.0, 3)),
+                    ["r_mm", "chord_mm"] => Some((1.0e-3, 2)),
+                    ["r_mm", "chord_mm", "x_le_mm"] => Some((1.0e-3, 3)),
                     _ => {
                         return Err(format!(
                             "{file}: line {line_no}: header must be `r_m,chord_m` or \
-                             `r_mm,chord_mm`, found `{line}`"
+                             `r_mm,chord_mm`, optionally with a third column `x_le_m` \
+                             (`x_le_mm`) in the same unit, found `{line}`"
                         ))
                     }
                 };
                 continue;
             };
-            if fields.len() != 2 {
+            if fields.len() != width {
                 return Err(format!(
-                    "{file}: line {line_no}: expected 2 columns (r, chord), found {}: `{line}`",
+                    "{file}: line {line_no}: expected {width} columns ({}), found {}: `{line}`",
+                    cols[..width].join(", "),
                     fields.len()
                 ));
             }
-            let mut v = [0.0; 2];
-            for (k, (f, col)) in fields.iter().zip(["r", "chord"]).enumerate() {
+            let mut v = [0.0; 3];
+            for (k, (f, col)) in fields.iter().zip(cols).enumerate() {
                 v[k] = match f.parse::<f64>() {
                     Ok(x) if x.is_finite() => x * s,
                     _ => {
@@ -285,18 +316,22 @@ impl Wing {
                     ));
                 }
             }
-            knots.push(v);
+            knots.push([v[0], v[1]]);
+            if width == 3 {
+                x_le.push([v[0], v[2]]);
+            }
         }
-        if scale.is_none() {
+        let Some((_, width)) = header else {
             return Err(format!(
                 "{file}: no header line `r_m,chord_m` or `r_mm,chord_mm`"
             ));
-        }
+        };
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        Wing::piecewise_linear(&name, knots).map_err(|e| format!("{file}: {e}"))
+        let wing = Wing::piecewise_linear(&name, knots).map_err(|e| format!("{file}: {e}"))?;
+        Ok((wing, (width == 3).then_some(LeadingEdge { knots: x_le })))
     }
 
     /// Checks every field; messages name the field and its allowed range. Never panics.
@@ -488,6 +523,22 @@ impl Wing {
     /// `Σ w_hat c_hat = S/(R c̄) = 1` to round-off for piecewise-linear, rectangular and
     /// elliptic wings. With an `axis`, each element gets `x̂0(r) = −y_axis(r)/c(r)` (MFI eq. 8).
     pub fn elements(&self, n: usize, axis: Option<&AxisLine>) -> Vec<Element> {
+        match axis {
+            None => self.elements_by(n, None),
+            Some(a) => self.elements_by(n, Some(&|r| -a.y_m(r))),
+        }
+    }
+
+    /// [`Wing::elements`] with a measured axis: each element gets `x̂0(r) = x_LE(r)/c(r)`, with
+    /// `x_LE` and `c` interpolated between the same knots (a straight `x_LE(r) = −y_axis(r)` gives
+    /// the elements of that [`AxisLine`]).
+    pub fn elements_with_leading_edge(&self, n: usize, le: &LeadingEdge) -> Vec<Element> {
+        self.elements_by(n, Some(&|r| le.x_le_m(r)))
+    }
+
+    /// The elements, with `x̂0 = x_le(r)/c` where `x_le` (the leading edge ahead of the axis) is
+    /// given, else `NaN`.
+    fn elements_by(&self, n: usize, x_le: Option<&dyn Fn(f64) -> f64>) -> Vec<Element> {
         let (r, cbar) = (self.length_m, self.mean_chord_m);
         self.nodes_m(n)
             .into_iter()
@@ -495,10 +546,10 @@ impl Wing {
                 r_hat: rm / r,
                 w_hat: wm / r,
                 c_hat: cm / cbar,
-                x0_hat: match axis {
+                x0_hat: match x_le {
                     None => f64::NAN,
                     Some(_) if cm == 0.0 => 0.0,
-                    Some(a) => -a.y_m(rm) / cm,
+                    Some(f) => f(rm) / cm,
                 },
             })
             .collect()
@@ -1418,6 +1469,49 @@ mod tests {
         }
         let e = Wing::from_csv(&dir.join("missing.csv")).unwrap_err();
         assert!(e.contains("missing.csv"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// An `x_le` column: read in the header's unit; on a straight line it gives the elements of
+    /// that axis line (to round-off), also on the strip rule (fewer elements than segments);
+    /// a short row and a mixed-unit header name the line.
+    #[test]
+    fn csv_leading_edge_column() {
+        let dir = std::env::temp_dir().join(format!("flapsweep-le-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let axis = AxisLine::new(12.0, [4.0e-3, -0.7e-3]);
+        let mut text = String::from("r_mm,chord_mm,x_le_mm\n");
+        for [r, c] in [[3.0, 2.0], [8.0, 4.0], [11.0, 0.0]] {
+            text += &format!("{r},{c},{:.17}\n", -axis.y_m(r * 1e-3) * 1e3);
+        }
+        let p = dir.join("mfi_le.csv");
+        std::fs::write(&p, &text).unwrap();
+        let (w, le) = Wing::read_csv(&p).unwrap();
+        let le = le.expect("an x_le column");
+        assert_eq!(w, Wing::from_csv(&p).unwrap());
+        for n in [1, 2, 7, 16] {
+            let (a, b) = (
+                w.elements(n, Some(&axis)),
+                w.elements_with_leading_edge(n, &le),
+            );
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!((x.r_hat, x.w_hat, x.c_hat), (y.r_hat, y.w_hat, y.c_hat));
+                assert!((x.x0_hat - y.x0_hat).abs() < 1e-12, "n = {n}: {x:?} {y:?}");
+            }
+            assert_eq!(a.len(), b.len());
+        }
+        for (text, want) in [
+            (
+                "r_m,chord_m,x_le_m\n0,1,0.2\n1,1\n",
+                "line 3: expected 3 columns",
+            ),
+            ("r_m,chord_m,x_le_mm\n0,1,0.2\n", "line 1: header"),
+            ("r_m,chord_m,x_le_m\n0,1,nan\n1,1,0\n", "line 2: x_le `nan`"),
+        ] {
+            std::fs::write(&p, text).unwrap();
+            let e = Wing::read_csv(&p).unwrap_err();
+            assert!(e.contains(want) && e.contains("mfi_le.csv"), "{e}");
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -7,7 +7,7 @@
 
 use crate::core::kinematics::{self, Fourier};
 use crate::core::params::{self, Kind, Params, Slot};
-use crate::core::wing::{AxisLine, Element, Planform, Wing};
+use crate::core::wing::{AxisLine, Element, LeadingEdge, Planform, Wing};
 use crate::sampling::pcg::unit_hash;
 pub use crate::sampling::{Axis, Sampling};
 use std::fmt;
@@ -53,6 +53,8 @@ pub struct Spec {
     pub text: String,
     pub wing: Wing,
     pub axis_line: Option<AxisLine>,
+    /// A measured axis: the `x_le_m` column of `wing.csv` (never together with `axis_line`).
+    pub leading_edge: Option<LeadingEdge>,
     /// Values of every slot that is not swept.
     pub base: Params<f64>,
     pub axes: Vec<Axis>,
@@ -239,7 +241,22 @@ impl Spec {
         let mut axes: Vec<Axis> = Vec::new();
 
         // [wing]
-        let (wing, axis_line) = parse_wing(&cx, section("wing"))?;
+        let (wing, axis_line, leading_edge) = parse_wing(&cx, section("wing"))?;
+        // One source of the rotation axis: `[model] axis` (when written), `wing.axis_line` or
+        // the `x_le_m` column of the wing CSV (docs/MODEL.md §3).
+        if let Some((key, item)) = section("model").and_then(|t| t.get_key_value("axis")) {
+            let other = match (&axis_line, &leading_edge) {
+                (Some(_), _) => Some("wing.axis_line"),
+                (_, Some(_)) => Some("the x_le_m column of wing.csv"),
+                _ => None,
+            };
+            if let Some(other) = other {
+                return Err(cx.err(
+                    key.span().or(item.span()),
+                    format!("model.axis and {other} both give the rotation axis: keep one (model.axis is a constant x̂0; {other} gives each blade element its own x̂0)"),
+                ));
+            }
+        }
         base[Slot::WingLength] = wing.length_m;
         base[Slot::MeanChord] = wing.mean_chord_m;
 
@@ -427,6 +444,7 @@ impl Spec {
             text: text.to_string(),
             wing,
             axis_line,
+            leading_edge,
             base,
             axes,
             fourier,
@@ -477,8 +495,14 @@ impl Spec {
 
     /// The blade-element table for this spec's wing and resolution.
     pub fn elements(&self) -> Vec<Element> {
-        self.wing
-            .elements(self.blade_elements, self.axis_line.as_ref())
+        match &self.leading_edge {
+            Some(le) => self
+                .wing
+                .elements_with_leading_edge(self.blade_elements, le),
+            None => self
+                .wing
+                .elements(self.blade_elements, self.axis_line.as_ref()),
+        }
     }
 }
 
@@ -749,9 +773,12 @@ fn parse_range(
     Ok((values, log, true))
 }
 
-fn parse_wing(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<(Wing, Option<AxisLine>), SpecError> {
+/// The wing, its axis line and its measured axis (`x_le_m` column), if given.
+type WingAndAxis = (Wing, Option<AxisLine>, Option<LeadingEdge>);
+
+fn parse_wing(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<WingAndAxis, SpecError> {
     let Some(t) = t else {
-        return Ok((Wing::preset("robofly").expect("preset"), None));
+        return Ok((Wing::preset("robofly").expect("preset"), None, None));
     };
     let span_of = |k: &str| {
         t.get(k)
@@ -783,6 +810,7 @@ fn parse_wing(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<(Wing, Option<AxisL
             },
         }
     };
+    let mut leading_edge = None;
     let mut wing = match (t.get("preset"), t.get("planform"), t.get("csv")) {
         (Some(p), None, None) => {
             let name = str_value(cx, "wing.preset", p)?;
@@ -791,7 +819,28 @@ fn parse_wing(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<(Wing, Option<AxisL
         (None, _, Some(c)) => {
             let rel = str_value(cx, "wing.csv", c)?;
             let path = cx.dir.join(&rel);
-            Wing::from_csv(&path).map_err(|m| cx.err(c.span(), format!("wing.csv: {m}")))?
+            let (w, le) =
+                Wing::read_csv(&path).map_err(|m| cx.err(c.span(), format!("wing.csv: {m}")))?;
+            // The table fixes the size: R, c̄ (and x_le) are not stretched by the slots.
+            for key in ["length_m", "mean_chord_m"] {
+                if t.contains_key(key) {
+                    return Err(cx.err(
+                        t.key(key).and_then(|k| k.span()),
+                        format!(
+                            "wing.{key} cannot be given with wing.csv: a tabulated wing's size is its table's (R = {} m, c̄ = S/R = {} m from {rel}); scale the r, chord and x_le columns of the file instead",
+                            w.length_m, w.mean_chord_m
+                        ),
+                    ));
+                }
+            }
+            if le.is_some() && t.contains_key("axis_line") {
+                return Err(cx.err(
+                    t.key("axis_line").and_then(|k| k.span()),
+                    format!("wing.axis_line and the x_le_m column of wing.csv ({rel}) both give the rotation axis: keep one"),
+                ));
+            }
+            leading_edge = le;
+            w
         }
         (None, Some(p), None) => {
             let kind = str_value(cx, "wing.planform", p)?;
@@ -879,7 +928,7 @@ fn parse_wing(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<(Wing, Option<AxisL
             })
         }
     };
-    Ok((wing, axis_line))
+    Ok((wing, axis_line, leading_edge))
 }
 
 /// The first value of a possibly-swept wing size key (the planform is built at that size).

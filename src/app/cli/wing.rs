@@ -11,7 +11,8 @@ pub struct WingArgs {
     /// A preset: robofly (SD02), mfi (MFI eq. 9), drosophila.
     #[arg(long, conflicts_with = "csv")]
     pub preset: Option<String>,
-    /// A tabulated chord: CSV with header r_m,chord_m (or r_mm,chord_mm).
+    /// A tabulated chord: CSV with header r_m,chord_m (or r_mm,chord_mm), optionally a third
+    /// column x_le_m (x_le_mm): the leading edge ahead of the rotation axis (read and checked).
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Print one JSON object in SI units instead of the table.
