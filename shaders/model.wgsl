@@ -117,6 +117,21 @@ fn span_moments() -> SpanMoments {
     return SpanMoments(m0.r_hat, m0.w_hat, m0.c_hat, m0.x0_hat, m1.r_hat);
 }
 
+// Twin: model::flight_velocity — V (cos(γ + β), 0, sin(γ + β)) in stroke-plane components.
+fn flight_velocity() -> vec3<f32> {
+    let v = p[S_FLIGHT_SPEED];
+    let path = rad(p[S_CLIMB_ANGLE] + p[S_STROKE_PLANE_ANGLE]);
+    return vec3(v * cos_rad(path), 0.0, v * sin_rad(path));
+}
+
+// Twin: model::lab_force — (horizontal, vertical) of a stroke-plane (F_x, F_z).
+fn lab_force(fx: f32, fz: f32) -> vec2<f32> {
+    let beta = rad(p[S_STROKE_PLANE_ANGLE]);
+    let s = sin_rad(beta);
+    let c = cos_rad(beta);
+    return vec2(fx * c + fz * s, -fx * s + fz * c);
+}
+
 // Twin: model::Consts::new.
 fn consts() -> Consts {
     var k: Consts;
@@ -130,7 +145,7 @@ fn consts() -> Consts {
     k.added_mass = select(0.0, 1.0, p[S_ADDED_MASS] != 0.0);
     k.centre_of_pressure = choice(S_TORQUE) == TORQUE_CENTRE_OF_PRESSURE;
     k.spanwise_rate = option(ROTATION_RATE, S_ROTATION_RATE) == ROTATION_RATE_SPANWISE;
-    k.body_velocity = vec3(p[S_BODY_VELOCITY_X], p[S_BODY_VELOCITY_Y], p[S_BODY_VELOCITY_Z]);
+    k.body_velocity = vec3(p[S_BODY_VELOCITY_X], p[S_BODY_VELOCITY_Y], p[S_BODY_VELOCITY_Z]) + flight_velocity();
     k.body_rate = vec3(rad(p[S_BODY_ROLL_RATE]), rad(p[S_BODY_PITCH_RATE]), rad(p[S_BODY_YAW_RATE]));
     k.hinge = vec3(p[S_HINGE_X], p[S_HINGE_Y], p[S_HINGE_Z]);
     k.wings = select(1u, 2u, p[S_WINGS] >= 1.5);
@@ -418,6 +433,7 @@ fn evaluate() -> array<f32, N_QUANTITIES> {
     let inv_n = 1.0 / f32(sweep.time_samples);
     let mean = force * inv_n;
     let chi = rad(p[S_BODY_ANGLE]);
+    let lab = lab_force(mean.x, mean.z);
     let u_tip_mean = u_tip_sum * inv_n;
     var omega_hat_peak = 0.0;
     if u_tip_mean > 0.0 {
@@ -429,6 +445,8 @@ fn evaluate() -> array<f32, N_QUANTITIES> {
         mean.y,
         mean.x * cos_rad(chi) + mean.z * sin_rad(chi),
         -mean.x * sin_rad(chi) + mean.z * cos_rad(chi),
+        lab.y,
+        lab.x,
         peak,
         torque.x * inv_n,
         torque.y * inv_n,

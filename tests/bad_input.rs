@@ -265,6 +265,21 @@ fn cases() -> Vec<Case> {
             setup: write_le_csv,
             expect: vec!["s.toml:3:1", "wing.mean_chord_m", "wing.csv", "c̄ = S/R"],
         },
+        case(
+            "flight speed with a stroke-plane body velocity",
+            "[fluid]\nflight_speed_m_s = 2.0\n[body]\nbody_velocity_x_m_s = 1.0\n",
+            &["s.toml:2:1", "fluid.flight_speed_m_s", "body.body_velocity_x_m_s", "not both"],
+        ),
+        case(
+            "climb angle with a stroke-plane body velocity",
+            "[fluid]\nclimb_angle_deg = [0, 10]\n[body]\nbody_velocity_z_m_s = 0.1\n",
+            &["s.toml:2:1", "fluid.climb_angle_deg", "body.body_velocity_z_m_s", "not both"],
+        ),
+        case(
+            "stroke plane angle out of range",
+            "[body]\nstroke_plane_angle_deg = 95\n",
+            &["s.toml:2:26", "body.stroke_plane_angle_deg = 95", "≤ 90 deg"],
+        ),
         Case {
             name: "wing without --preset or --csv",
             spec: None,

@@ -254,7 +254,7 @@ impl<T: Real> Consts<T> {
                 p[Slot::BodyVelocityX],
                 p[Slot::BodyVelocityY],
                 p[Slot::BodyVelocityZ],
-            ),
+            ) + flight_velocity(p),
             body_rate: Vec3::new(
                 rad(p[Slot::BodyRollRate]),
                 rad(p[Slot::BodyPitchRate]),
@@ -275,6 +275,26 @@ impl<T: Real> Consts<T> {
             spanwise_rate: self.spanwise_rate,
         }
     }
+}
+
+/// The flight velocity in stroke-plane components (docs/MODEL.md §2, §10): speed V along a path
+/// γ above the horizontal, with the stroke plane tilted by β, is V (cos(γ + β), 0, sin(γ + β)).
+/// Zero (exactly) at V = 0, so it adds nothing to `body.body_velocity_*` then.
+#[inline(always)]
+pub fn flight_velocity<T: Real>(p: &Params<T>) -> Vec3<T> {
+    let v = p[Slot::FlightSpeed];
+    let path = rad(p[Slot::ClimbAngle] + p[Slot::StrokePlaneAngle]);
+    Vec3::new(v * cos_rad(path), T::zero(), v * sin_rad(path))
+}
+
+/// A stroke-plane force (x_s, z_s components) in the lab frame (docs/MODEL.md §2): (horizontal,
+/// positive in the direction of flight; vertical, positive up), for the stroke plane tilted by β:
+/// F_H = F_x cos β + F_z sin β, F_V = −F_x sin β + F_z cos β.
+#[inline(always)]
+pub fn lab_force<T: Real>(p: &Params<T>, fx: T, fz: T) -> (T, T) {
+    let beta = rad(p[Slot::StrokePlaneAngle]);
+    let (s, c) = (sin_rad(beta), cos_rad(beta));
+    (fx * c + fz * s, -fx * s + fz * c)
 }
 
 /// The area moments of the span for the exact span-moment collapse, Σ ŵ ĉᵐ r̂ⁿ over the blade
@@ -827,6 +847,9 @@ pub struct Summary<T> {
     /// Mean force along the body axes x_b and z_b (pitched up by χ0 from the stroke plane).
     pub force_xb_mean: T,
     pub force_zb_mean: T,
+    /// Mean force in the lab frame ([`lab_force`]): up, and horizontal in the direction of flight.
+    pub vertical_force_mean: T,
+    pub horizontal_force_mean: T,
     /// Largest |F| of both wings over the stroke.
     pub force_peak: T,
     /// Mean torque about the centre of mass about x_s (roll), y_s (pitch), z_s (yaw).
@@ -913,6 +936,18 @@ pub const QUANTITIES: &[Quantity] = &{
             Force,
         ),
         q(
+            "vertical_force_mean",
+            "N",
+            "mean force up (lab frame), both wings",
+            Force,
+        ),
+        q(
+            "horizontal_force_mean",
+            "N",
+            "mean horizontal force in the direction of flight (lab frame), both wings",
+            Force,
+        ),
+        q(
             "force_peak",
             "N",
             "largest |F| of both wings over the stroke",
@@ -961,12 +996,15 @@ impl<T: Real> Summary<T> {
     ) -> Self {
         let chi = rad(p[Slot::BodyAngle]);
         let cbar = p[Slot::MeanChord];
+        let (horizontal, vertical) = lab_force(p, mean.x, mean.z);
         Summary {
             lift_mean: mean.z,
             thrust_mean: mean.x,
             lateral_mean: mean.y,
             force_xb_mean: mean.x * cos_rad(chi) + mean.z * sin_rad(chi),
             force_zb_mean: -mean.x * sin_rad(chi) + mean.z * cos_rad(chi),
+            vertical_force_mean: vertical,
+            horizontal_force_mean: horizontal,
             force_peak: peak,
             roll_torque_mean: torque.x,
             pitch_torque_mean: torque.y,
@@ -989,6 +1027,8 @@ impl<T: Real> Summary<T> {
             self.lateral_mean,
             self.force_xb_mean,
             self.force_zb_mean,
+            self.vertical_force_mean,
+            self.horizontal_force_mean,
             self.force_peak,
             self.roll_torque_mean,
             self.pitch_torque_mean,

@@ -211,6 +211,9 @@ slots! {
     Torque = 39: "model", "torque", "", Torque::Integrated as usize as f64, Kind::Choice(TORQUE), "torque from the element forces, or all force at 70 % span (CH10)";
     RotationRate = 40: "model", "rotation_rate", "", RotationRate::AlphaDot as usize as f64, Kind::Choice(ROTATION_RATE), "rate in the rotational force: α̇, or the spanwise wing angular velocity";
     Wings = 41: "model", "wings", "", 2.0, range(1.0, 2.0), "1: right wing only, 2: both wings (mirror images)";
+    StrokePlaneAngle = 42: "body", "stroke_plane_angle_deg", "deg", 0.0, range(-90.0, 90.0), "stroke plane tilt β from the horizontal, + = z_s tilted forward (lab frame, docs/MODEL.md §2)";
+    FlightSpeed = 43: "fluid", "flight_speed_m_s", "m/s", 0.0, NONNEG, "flight speed through still air (lab frame; adds to the body velocity, docs/MODEL.md §10)";
+    ClimbAngle = 44: "fluid", "climb_angle_deg", "deg", 0.0, range(-90.0, 90.0), "flight path above the horizontal, + = climbing (with flight_speed_m_s)";
 }
 
 /// Number of slots (the WGSL `N_SLOTS`).

@@ -33,6 +33,8 @@ pub const TRACE_COLUMNS: &[(&str, &str)] = &[
     ("power", "W"),
     ("force_xb", "N"),
     ("force_zb", "N"),
+    ("force_vertical", "N"),
+    ("force_horizontal", "N"),
 ];
 
 /// The time series of one combination over one wingbeat of `time_samples` instants: one row per
@@ -57,11 +59,12 @@ pub fn rows(
             let s = model::section(&pose, k.hinge, k.body_velocity, k.body_rate);
             let (aa, bb) = (s.a0 + r2 * s.a1, s.b0 + r2 * s.b1);
             let sum = |f: fn(&model::WingInstant<f64>) -> Vec3<f64>| f(&w[0]) + f(&w[1]);
-            let (tr, ro, ad, fo, to) = (
+            let fo = sum(|x| x.force);
+            let lab = model::lab_force(p, fo.x, fo.z);
+            let (tr, ro, ad, to) = (
                 sum(|x| x.trans),
                 sum(|x| x.rot),
                 sum(|x| x.added),
-                sum(|x| x.force),
                 sum(|x| x.torque),
             );
             [
@@ -91,6 +94,9 @@ pub fn rows(
                 // Body frame: x_b pitched up by χ0 from x_s (as in model::Summary).
                 fo.x * chi.cos() + fo.z * chi.sin(),
                 -fo.x * chi.sin() + fo.z * chi.cos(),
+                // Lab frame (as in model::Summary): up, and horizontal in the direction of flight.
+                lab.1,
+                lab.0,
             ]
         })
         .collect()

@@ -314,6 +314,26 @@ impl Spec {
                 }
             }
         }
+        // The flight through the air is given once: in the lab frame (docs/MODEL.md §10), or
+        // as stroke-plane components of the body velocity.
+        for lab in [Slot::FlightSpeed, Slot::ClimbAngle] {
+            let Some((key, item)) = section("fluid").and_then(|t| t.get_key_value(lab.info().name))
+            else {
+                continue;
+            };
+            for old in [Slot::BodyVelocityX, Slot::BodyVelocityZ] {
+                if section("body").is_some_and(|t| t.contains_key(old.info().name)) {
+                    return Err(cx.err(
+                        key.span().or(item.span()),
+                        format!(
+                            "fluid.{} and body.{} both give the body's velocity through the air: give the flight in the lab frame (fluid.flight_speed_m_s, fluid.climb_angle_deg, with body.stroke_plane_angle_deg) or its stroke-plane components (body.body_velocity_x_m_s, body.body_velocity_z_m_s), not both",
+                            lab.info().name,
+                            old.info().name
+                        ),
+                    ));
+                }
+            }
+        }
         // Wing size axes.
         if let Some(t) = section("wing") {
             for slot in [Slot::WingLength, Slot::MeanChord] {
