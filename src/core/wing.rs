@@ -81,7 +81,8 @@ pub struct Element {
     pub c_hat: f64,
     /// Per-element axis position `x̂0(r) = (y_LE − y_axis(r))/c(r)` (MFI eq. 8), `0` leading edge,
     /// `1` trailing edge. `NaN` when neither an [`AxisLine`] nor a [`LeadingEdge`] was given: the
-    /// model then uses the constant `Slot::Axis`. Where the chord is exactly zero it is `0.0` (the element carries no force).
+    /// model then uses the constant `Slot::Axis`. Where the chord is exactly zero it is `0.0`
+    /// (the element carries no force).
     pub x0_hat: f64,
 }
 
