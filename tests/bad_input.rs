@@ -28,6 +28,15 @@ const BASE: &str =
 
 fn nothing(_: &Path) {}
 
+/// The MFI wing (MFI eq. 9) with a measured axis column.
+fn write_le_csv(d: &Path) {
+    std::fs::write(
+        d.join("w.csv"),
+        "r_mm,chord_mm,x_le_mm\n3,2,0.5\n8,4,1.2\n11,0,0.1\n",
+    )
+    .unwrap()
+}
+
 fn sweep(extra: &[&str]) -> Vec<String> {
     let mut v: Vec<String> = [
         "sweep",
@@ -221,6 +230,56 @@ fn cases() -> Vec<Case> {
             setup: nothing,
             expect: vec!["--index 2", "out of range", "0 … 1"],
         },
+        // One source of the rotation axis (docs/MODEL.md §3), and a tabulated wing's size is
+        // its table's: each conflict is refused, naming both keys.
+        case(
+            "model.axis with wing.axis_line",
+            "[wing]\npreset = \"mfi\"\naxis_line = { angle_deg = 5.0, point_m = [0.0, -0.001] }\n[model]\naxis = 0.3\n",
+            &["s.toml:5:1", "model.axis", "wing.axis_line", "keep one"],
+        ),
+        Case {
+            name: "model.axis with an x_le_m column",
+            spec: Some("[wing]\ncsv = \"w.csv\"\n[model]\naxis = [0.2, 0.3]\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:4:1", "model.axis", "x_le_m column of wing.csv", "keep one"],
+        },
+        Case {
+            name: "wing.axis_line with an x_le_m column",
+            spec: Some("[wing]\ncsv = \"w.csv\"\naxis_line = { angle_deg = 5.0, point_m = [0.0, -0.001] }\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:3:1", "wing.axis_line", "x_le_m column", "w.csv"],
+        },
+        Case {
+            name: "wing.length_m on a tabulated wing",
+            spec: Some("[wing]\ncsv = \"w.csv\"\nlength_m = 0.02\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:3:1", "wing.length_m", "wing.csv", "R = 0.011 m", "scale the r, chord and x_le columns"],
+        },
+        Case {
+            name: "wing.mean_chord_m on a tabulated wing",
+            spec: Some("[wing]\ncsv = \"w.csv\"\nmean_chord_m = { from = 0.001, to = 0.003, steps = 3 }\n"),
+            args: sweep(&[]),
+            setup: write_le_csv,
+            expect: vec!["s.toml:3:1", "wing.mean_chord_m", "wing.csv", "c̄ = S/R"],
+        },
+        case(
+            "flight speed with a stroke-plane body velocity",
+            "[fluid]\nflight_speed_m_s = 2.0\n[body]\nbody_velocity_x_m_s = 1.0\n",
+            &["s.toml:2:1", "fluid.flight_speed_m_s", "body.body_velocity_x_m_s", "not both"],
+        ),
+        case(
+            "climb angle with a stroke-plane body velocity",
+            "[fluid]\nclimb_angle_deg = [0, 10]\n[body]\nbody_velocity_z_m_s = 0.1\n",
+            &["s.toml:2:1", "fluid.climb_angle_deg", "body.body_velocity_z_m_s", "not both"],
+        ),
+        case(
+            "stroke plane angle out of range",
+            "[body]\nstroke_plane_angle_deg = 95\n",
+            &["s.toml:2:26", "body.stroke_plane_angle_deg = 95", "≤ 90 deg"],
+        ),
         Case {
             name: "wing without --preset or --csv",
             spec: None,
