@@ -16,8 +16,9 @@ fn option(fixed: u32, s: u32) -> u32 {
     return choice(s);
 }
 
-// Twin: model::force_coefficients — (C_L, C_D) at the folded angle of attack.
-fn force_coefficients(coeff_set: u32, alpha: f32, sin_a: f32, cos_a: f32) -> vec2<f32> {
+// Twin: model::force_coefficients — (C_L, C_D) at the folded angle of attack; the Dickinson
+// form takes lift = (c0, c1), drag = (d0, d1) from Consts.
+fn force_coefficients(coeff_set: u32, lift: vec2<f32>, drag: vec2<f32>, alpha: f32, sin_a: f32, cos_a: f32) -> vec2<f32> {
     switch coeff_set {
         case TRANS_WHITNEY_WOOD2010: {
             let cl = WHITNEY_WOOD2010_LIFT * (2.0 * sin_a * cos_a);
@@ -29,10 +30,10 @@ fn force_coefficients(coeff_set: u32, alpha: f32, sin_a: f32, cos_a: f32) -> vec
             let cd = WANG2004_DRAG_MEAN - (cos_a * cos_a - sin_a * sin_a);
             return vec2(cl, cd);
         }
-        case TRANS_DICKINSON1999, default: {
+        case TRANS_DICKINSON1999, TRANS_DICKINSON_FORM, default: {
             let alpha_cyc = alpha * (1.0 / TAU);
-            let cl = DICKINSON1999_LIFT_MEAN + DICKINSON1999_LIFT_AMPLITUDE * sin_cyc(DICKINSON1999_LIFT_RATE * alpha_cyc - DICKINSON1999_LIFT_PHASE_DEG / 360.0);
-            let cd = DICKINSON1999_DRAG_MEAN - DICKINSON1999_DRAG_AMPLITUDE * cos_cyc(DICKINSON1999_DRAG_RATE * alpha_cyc - DICKINSON1999_DRAG_PHASE_DEG / 360.0);
+            let cl = lift.x + lift.y * sin_cyc(DICKINSON1999_LIFT_RATE * alpha_cyc - DICKINSON1999_LIFT_PHASE_DEG / 360.0);
+            let cd = drag.x + drag.y * cos_cyc(DICKINSON1999_DRAG_RATE * alpha_cyc - DICKINSON1999_DRAG_PHASE_DEG / 360.0);
             return vec2(cl, cd);
         }
     }
@@ -80,6 +81,8 @@ struct Consts {
     c_rot_const: f32,
     axis: f32,
     added_mass: f32,
+    lift: vec2<f32>,
+    drag: vec2<f32>,
     centre_of_pressure: bool,
     spanwise_rate: bool,
     body_velocity: vec3<f32>,
@@ -127,7 +130,10 @@ fn consts() -> Consts {
     k.rotational = option(ROTATIONAL, S_ROTATIONAL);
     k.c_rot_const = p[S_ROTATIONAL_COEFFICIENT];
     k.axis = p[S_AXIS];
-    k.added_mass = select(0.0, 1.0, p[S_ADDED_MASS] != 0.0);
+    k.added_mass = select(0.0, p[S_ADDED_MASS_SCALE], p[S_ADDED_MASS] != 0.0);
+    let form = k.translational == TRANS_DICKINSON_FORM;
+    k.lift = select(vec2(DICKINSON1999_LIFT_MEAN, DICKINSON1999_LIFT_AMPLITUDE), vec2(p[S_LIFT_COEFFICIENT0], p[S_LIFT_COEFFICIENT1]), form);
+    k.drag = select(vec2(DICKINSON1999_DRAG_MEAN, -DICKINSON1999_DRAG_AMPLITUDE), vec2(p[S_DRAG_COEFFICIENT0], p[S_DRAG_COEFFICIENT1]), form);
     k.centre_of_pressure = choice(S_TORQUE) == TORQUE_CENTRE_OF_PRESSURE;
     k.spanwise_rate = option(ROTATION_RATE, S_ROTATION_RATE) == ROTATION_RATE_SPANWISE;
     k.body_velocity = vec3(p[S_BODY_VELOCITY_X], p[S_BODY_VELOCITY_Y], p[S_BODY_VELOCITY_Z]);
@@ -239,7 +245,7 @@ fn local_forces(k: Consts, s: Section, ab: vec2<f32>, dab: vec2<f32>, x0: f32, u
         cos_a = abs(b) / u;
         alpha = atan2_pos(abs(a), abs(b));
     }
-    let coeff = force_coefficients(k.translational, alpha, sin_a, cos_a);
+    let coeff = force_coefficients(k.translational, k.lift, k.drag, alpha, sin_a, cos_a);
     let cl = coeff.x;
     let cd = coeff.y;
     var rate_u = 0.0;

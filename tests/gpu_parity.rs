@@ -50,11 +50,16 @@ fn engine() -> Option<&'static Engine> {
 /// Every model option as a list axis (random sampling draws each independently).
 const MODEL: &str = r#"
 [model]
-translational = ["dickinson1999", "whitney-wood2010", "wang2004"]
+translational = ["dickinson1999", "whitney-wood2010", "wang2004", "dickinson-form"]
 rotational = ["theory", "constant", "sd2002-measured"]
 rotational_coefficient = { from = 0.5, to = 2.5, steps = 5 }
 axis = { from = -0.25, to = 1.25, steps = 7 }
 added_mass = [true, false]
+added_mass_scale = { from = 0.0, to = 2.0, steps = 5 }
+"lift_coefficients[0]" = { from = -0.5, to = 1.0, steps = 4 }
+"lift_coefficients[1]" = { from = 0.5, to = 2.5, steps = 5 }
+"drag_coefficients[0]" = { from = 0.5, to = 3.0, steps = 6 }
+"drag_coefficients[1]" = { from = -2.5, to = 0.5, steps = 7 }
 torque = ["integrated", "centre-of-pressure"]
 rotation_rate = ["alpha-dot", "spanwise"]
 wings = [1, 2]
@@ -327,7 +332,12 @@ fn parity_hover_map_sample() {
 fn parity_options_compiled_in() {
     use flapsweep::backend::gpu::Options;
     let kin = kinematics("sinusoid");
-    let sets = ["dickinson1999", "whitney-wood2010", "wang2004"];
+    let sets = [
+        "dickinson1999",
+        "whitney-wood2010",
+        "wang2004",
+        "dickinson-form",
+    ];
     let models = ["theory", "constant", "sd2002-measured"];
     let rates = ["alpha-dot", "spanwise"];
     let mut n = 0;
@@ -336,7 +346,7 @@ fn parity_options_compiled_in() {
             for (k, rate) in rates.iter().enumerate() {
                 let model = MODEL
                     .replace(
-                        "translational = [\"dickinson1999\", \"whitney-wood2010\", \"wang2004\"]",
+                        "translational = [\"dickinson1999\", \"whitney-wood2010\", \"wang2004\", \"dickinson-form\"]",
                         &format!("translational = \"{tr}\""),
                     )
                     .replace(

@@ -41,6 +41,7 @@ use crate::core::wing::Element;
 pub const TRANS_DICKINSON1999: usize = Translational::Dickinson1999 as usize;
 pub const TRANS_WHITNEY_WOOD2010: usize = Translational::WhitneyWood2010 as usize;
 pub const TRANS_WANG2004: usize = Translational::Wang2004 as usize;
+pub const TRANS_DICKINSON_FORM: usize = Translational::DickinsonForm as usize;
 /// The slot values of the rotational models ([`Rotational`]).
 pub const ROT_THEORY: usize = Rotational::Theory as usize;
 pub const ROT_CONSTANT: usize = Rotational::Constant as usize;
@@ -109,9 +110,18 @@ pub struct Options {
 }
 
 /// Lift and drag coefficients at the folded angle of attack |α| ∈ [0, π/2], given also as its
-/// sine and cosine (SD02 eq. 5–6 for `dickinson1999`).
+/// sine and cosine (SD02 eq. 5–6 for `dickinson1999`; `dickinson-form` (docs/MODEL.md §6) is the
+/// same arm with the spec's `lift = [c0, c1]`, `drag = [d0, d1]`, which [`Consts::new`] sets to
+/// dickinson1999's for that set).
 #[inline(always)]
-pub fn force_coefficients<T: Real>(set: usize, alpha: T, sin_a: T, cos_a: T) -> (T, T) {
+pub fn force_coefficients<T: Real>(
+    set: usize,
+    lift: [T; 2],
+    drag: [T; 2],
+    alpha: T,
+    sin_a: T,
+    cos_a: T,
+) -> (T, T) {
     match set {
         TRANS_WHITNEY_WOOD2010 => {
             let cl = T::k(WHITNEY_WOOD2010_LIFT) * (T::k(2.0) * sin_a * cos_a);
@@ -128,14 +138,14 @@ pub fn force_coefficients<T: Real>(set: usize, alpha: T, sin_a: T, cos_a: T) -> 
             // α in degrees inside: the arguments are written in cycles so that `sin_cyc`
             // reduces them to [−π, π].
             let alpha_cyc = alpha * T::k(1.0 / std::f64::consts::TAU);
-            let cl = T::k(DICKINSON1999_LIFT_MEAN)
-                + T::k(DICKINSON1999_LIFT_AMPLITUDE)
+            let cl = lift[0]
+                + lift[1]
                     * sin_cyc(
                         T::k(DICKINSON1999_LIFT_RATE) * alpha_cyc
                             - T::k(DICKINSON1999_LIFT_PHASE_DEG / 360.0),
                     );
-            let cd = T::k(DICKINSON1999_DRAG_MEAN)
-                - T::k(DICKINSON1999_DRAG_AMPLITUDE)
+            let cd = drag[0]
+                + drag[1]
                     * cos_cyc(
                         T::k(DICKINSON1999_DRAG_RATE) * alpha_cyc
                             - T::k(DICKINSON1999_DRAG_PHASE_DEG / 360.0),
@@ -218,7 +228,12 @@ pub struct Consts<T> {
     pub rotational: usize,
     pub c_rot_const: T,
     pub axis: T,
+    /// `added_mass_scale` where `added_mass` is on, else 0.
     pub added_mass: T,
+    /// C_L's and C_D's (mean, amplitude) of the Dickinson form: the spec's for
+    /// `dickinson-form`, dickinson1999's otherwise.
+    pub lift: [T; 2],
+    pub drag: [T; 2],
     pub centre_of_pressure: bool,
     pub spanwise_rate: bool,
     /// Body velocity and angular velocity (rad/s) in stroke-frame components.
@@ -244,9 +259,25 @@ impl<T: Real> Consts<T> {
             c_rot_const: p[Slot::RotationalCoefficient],
             axis: p[Slot::Axis],
             added_mass: if p.flag(Slot::AddedMass) {
-                T::one()
+                p[Slot::AddedMassScale]
             } else {
                 T::zero()
+            },
+            lift: if p.choice(Slot::Translational) == TRANS_DICKINSON_FORM {
+                [p[Slot::LiftCoefficient0], p[Slot::LiftCoefficient1]]
+            } else {
+                [
+                    T::k(DICKINSON1999_LIFT_MEAN),
+                    T::k(DICKINSON1999_LIFT_AMPLITUDE),
+                ]
+            },
+            drag: if p.choice(Slot::Translational) == TRANS_DICKINSON_FORM {
+                [p[Slot::DragCoefficient0], p[Slot::DragCoefficient1]]
+            } else {
+                [
+                    T::k(DICKINSON1999_DRAG_MEAN),
+                    -T::k(DICKINSON1999_DRAG_AMPLITUDE),
+                ]
             },
             centre_of_pressure: p.choice(Slot::Torque) == 1,
             spanwise_rate: p.choice(Slot::RotationRate) == 1,
@@ -492,7 +523,7 @@ pub fn local_forces<T: Real, const RECIPROCAL_U: bool>(
     let cos_a = if moving { over_u(ab) } else { T::one() };
     // 0 at U = 0.
     let alpha = atan2_pos(aa, ab);
-    let (cl, cd) = force_coefficients(o.translational, alpha, sin_a, cos_a);
+    let (cl, cd) = force_coefficients(o.translational, k.lift, k.drag, alpha, sin_a, cos_a);
     // α̇ U: the rate of the angle of attack (or the spanwise angular velocity) times U.
     let rate_u = if o.spanwise_rate {
         omega_span * u

@@ -103,6 +103,8 @@ choice! {
         Dickinson1999 = "dickinson1999",
         WhitneyWood2010 = "whitney-wood2010",
         Wang2004 = "wang2004",
+        /// Dickinson's form with the spec's `lift_coefficients` and `drag_coefficients`.
+        DickinsonForm = "dickinson-form",
     }
 }
 
@@ -211,7 +213,29 @@ slots! {
     Torque = 39: "model", "torque", "", Torque::Integrated as usize as f64, Kind::Choice(TORQUE), "torque from the element forces, or all force at 70 % span (CH10)";
     RotationRate = 40: "model", "rotation_rate", "", RotationRate::AlphaDot as usize as f64, Kind::Choice(ROTATION_RATE), "rate in the rotational force: α̇, or the spanwise wing angular velocity";
     Wings = 41: "model", "wings", "", 2.0, range(1.0, 2.0), "1: right wing only, 2: both wings (mirror images)";
+    // --- Fitted coefficients (issue #14; `flapsweep fit` solves for them). The `[i]` slots are
+    // the components of the vector keys `lift_coefficients = [c0, c1]` and `drag_coefficients =
+    // [d0, d1]` (docs/MODEL.md §6); the defaults are dickinson1999's (model::DICKINSON1999_*).
+    LiftCoefficient0 = 42: "model", "lift_coefficients[0]", "", crate::core::model::DICKINSON1999_LIFT_MEAN, ANY, "dickinson-form C_L = c0 + c1 sin(2.13α − 7.20°): c0";
+    LiftCoefficient1 = 43: "model", "lift_coefficients[1]", "", crate::core::model::DICKINSON1999_LIFT_AMPLITUDE, ANY, "dickinson-form C_L: c1";
+    DragCoefficient0 = 44: "model", "drag_coefficients[0]", "", crate::core::model::DICKINSON1999_DRAG_MEAN, ANY, "dickinson-form C_D = d0 + d1 cos(2.04α − 9.82°): d0";
+    DragCoefficient1 = 45: "model", "drag_coefficients[1]", "", -crate::core::model::DICKINSON1999_DRAG_AMPLITUDE, ANY, "dickinson-form C_D: d1";
+    AddedMassScale = 46: "model", "added_mass_scale", "", 1.0, ANY, "factor on the added-mass force (SD02 eq. 3) where added_mass = true";
+    // --- End of the fitted coefficients.
 }
+
+/// The vector keys: (spec key, its component slots). `key = [x0, x1]` sets the components;
+/// a component is swept by its own key, `"key[0]" = [a, b, c]`.
+pub const VECTOR_KEYS: &[(&str, &[Slot])] = &[
+    (
+        "lift_coefficients",
+        &[Slot::LiftCoefficient0, Slot::LiftCoefficient1],
+    ),
+    (
+        "drag_coefficients",
+        &[Slot::DragCoefficient0, Slot::DragCoefficient1],
+    ),
+];
 
 /// Number of slots (the WGSL `N_SLOTS`).
 pub const N_SLOTS: usize = SLOTS.len();

@@ -261,12 +261,28 @@ impl Spec {
             }
         }
 
+        // Slots given by a key so far (a vector key and its component's key clash).
+        let mut given: Vec<Slot> = Vec::new();
         for sec in ["fluid", "kinematics", "body", "model"] {
             let Some(t) = section(sec) else { continue };
             let slots = section_slots(sec);
             for (key, item) in t.iter() {
                 let key_span = t.key(key).and_then(|k| k.span());
                 if sec == "kinematics" && KINEMATICS_KEYS.contains(&key) {
+                    continue;
+                }
+                if let Some((_, parts)) = params::VECTOR_KEYS
+                    .iter()
+                    .find(|(name, parts)| *name == key && parts[0].info().section == sec)
+                {
+                    let values = parse_vector(&cx, sec, key, parts, item)?;
+                    for (&slot, v) in parts.iter().zip(values) {
+                        if given.contains(&slot) {
+                            return Err(cx.err(key_span, format!("`{key}` and `{}` are both given: give the vector or its components, not both", slot.info().name)));
+                        }
+                        given.push(slot);
+                        base[slot] = v;
+                    }
                     continue;
                 }
                 let Some(slot) = slots.iter().copied().find(|s| s.info().name == key) else {
@@ -277,7 +293,13 @@ impl Spec {
                             KINEMATICS_KEYS.to_vec()
                         } else {
                             vec![]
-                        });
+                        })
+                        .chain(
+                            params::VECTOR_KEYS
+                                .iter()
+                                .filter(|(_, parts)| parts[0].info().section == sec)
+                                .map(|(name, _)| *name),
+                        );
                     return Err(cx.err(
                         key_span,
                         format!(
@@ -286,9 +308,10 @@ impl Spec {
                         ),
                     ));
                 };
-                if axes.iter().any(|a| a.slot == slot) {
-                    return Err(cx.err(key_span, format!("`{key}` is given twice")));
+                if axes.iter().any(|a| a.slot == slot) || given.contains(&slot) {
+                    return Err(cx.err(key_span, format!("`{key}` is given twice (or also by its vector key)")));
                 }
+                given.push(slot);
                 let axis = parse_slot(&cx, sec, slot, item)?;
                 if axis.values.len() == 1 {
                     base[slot] = axis.values[0];
@@ -318,6 +341,26 @@ impl Spec {
                 .and_then(|t| t.get("family"))
                 .and_then(|i| i.span());
             return Err(cx.err(span, "kinematics.family = \"fourier\" needs `fourier = { csv = \"angles.csv\", terms = 4 }` or `fourier = { terms = N, phi_a0 = …, phi_a = […], phi_b = […], … }`"));
+        }
+
+        // The Dickinson-form coefficients do nothing under another set: refuse them there.
+        let form = params::Translational::DickinsonForm as usize as f64;
+        let form_possible = base[Slot::Translational] == form
+            || axes
+                .iter()
+                .any(|a| a.slot == Slot::Translational && a.values.contains(&form));
+        if !form_possible {
+            if let Some(t) = section("model") {
+                for (name, parts) in params::VECTOR_KEYS {
+                    let keys = std::iter::once(name.to_string())
+                        .chain(parts.iter().map(|s| s.info().name.to_string()));
+                    for key in keys {
+                        if let Some((k, _)) = t.get_key_value(&key) {
+                            return Err(cx.err(k.span(), format!("model.{key} is used only with model.translational = \"dickinson-form\" (C_L = c0 + c1 sin(2.13α − 7.20°), C_D = d0 + d1 cos(2.04α − 9.82°)); this spec's set ignores it")));
+                        }
+                    }
+                }
+            }
         }
 
         // [resolution]
@@ -613,6 +656,62 @@ fn parse_slot(cx: &Ctx, sec: &str, slot: Slot, item: &Item) -> Result<Axis, Spec
         log,
         continuous,
     })
+}
+
+/// A vector key (`lift_coefficients = [c0, c1]`, [`params::VECTOR_KEYS`]): exactly one number
+/// per component. A list of axis values is a component's own key (`"lift_coefficients[0]"`).
+fn parse_vector(
+    cx: &Ctx,
+    sec: &str,
+    key: &str,
+    parts: &[Slot],
+    item: &Item,
+) -> Result<Vec<f64>, SpecError> {
+    let n = parts.len();
+    let sweep_hint = format!(
+        "to sweep a component, give it its own key, e.g. `\"{}\" = [0.1, 0.2, 0.3]`",
+        parts[0].info().name
+    );
+    let arr = item.as_value().and_then(Value::as_array).ok_or_else(|| {
+        cx.err(
+            item.span(),
+            format!(
+                "{sec}.{key} must be a list of {n} numbers [{}], not {}; {sweep_hint}",
+                (0..n).map(|i| format!("x{i}")).collect::<Vec<_>>().join(", "),
+                show(item)
+            ),
+        )
+    })?;
+    if arr.len() != n {
+        return Err(cx.err(
+            item.span(),
+            format!(
+                "{sec}.{key} takes exactly {n} numbers (the vector), not {}; {sweep_hint}",
+                arr.len()
+            ),
+        ));
+    }
+    parts
+        .iter()
+        .zip(arr.iter())
+        .map(|(&slot, v)| {
+            let comp = format!("{sec}.{}", slot.info().name);
+            let x = match v {
+                Value::Integer(_) | Value::Float(_) => num_value(cx, &comp, v)?,
+                _ => {
+                    return Err(cx.err(
+                        v.span(),
+                        format!(
+                            "{comp} (in {sec}.{key}) must be one number, not {}; {sweep_hint}",
+                            v.to_string().trim()
+                        ),
+                    ))
+                }
+            };
+            check(slot, x).map_err(|m| cx.err(v.span(), m))?;
+            Ok(x)
+        })
+        .collect()
 }
 
 /// `{ from, to, steps }`, `{ from, to, step }`, optionally `spacing = "log"`.
@@ -1023,6 +1122,16 @@ fn parse_sampling(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Sampling, SpecE
 /// The names of the parameter slots, for `--help` and docs: `section.key (unit): doc`.
 pub fn slot_reference() -> String {
     let mut out = String::new();
+    for (name, parts) in params::VECTOR_KEYS {
+        let keys: Vec<&str> = parts.iter().map(|s| s.info().name).collect();
+        out.push_str(&format!(
+            "  [{}] {name} = [{}]  (vector key: a list of {} numbers; sweep a component by its own key, e.g. \"{}\" = [0.1, 0.2])\n",
+            parts[0].info().section,
+            parts.iter().map(|s| default_text(*s)).collect::<Vec<_>>().join(", "),
+            parts.len(),
+            keys[0]
+        ));
+    }
     for s in Slot::ALL {
         let i = s.info();
         let allowed = match i.kind {
