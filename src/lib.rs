@@ -12,11 +12,13 @@
 //! * [`backend`]: the f64 reference, the CPU fast path and the GPU kernel, and their validation;
 //! * [`sweep`]: a whole sweep — chunks, manifest, resume, sidecar;
 //! * [`table`]: force-map lookup and inversion;
+//! * [`fit`]: coefficients fitted to measured forces, and the residual (wake capture);
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced.
 
 pub mod app;
 pub mod backend;
 pub mod core;
+pub mod fit;
 pub mod io;
 pub mod sampling;
 pub mod spec;

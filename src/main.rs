@@ -33,6 +33,8 @@ enum Command {
     Adapters(cli::adapters::AdaptersArgs),
     /// List every parameter a spec accepts, with its unit, default and allowed range.
     Params(cli::params::ParamsArgs),
+    /// Fit the model's linear coefficients to measured forces, or write the residual (wake capture).
+    Fit(cli::fit::FitArgs),
     /// Look up a force map by interpolation (`table query`) or invert it (`table invert`).
     Table(table::TableArgs),
     /// Draw a force map as a heat map with contours, or force traces by component (PNG/SVG).
@@ -52,6 +54,7 @@ impl Command {
             Command::Validate(a) => cli::validate::run(a),
             Command::Adapters(a) => cli::adapters::run(a),
             Command::Params(a) => cli::params::run(a),
+            Command::Fit(a) => cli::fit::run(a),
             Command::Table(a) => table::run(a),
             Command::Plot(a) => plot::run(a),
             Command::Reproduce(a) => reproduce::cmd(a),

@@ -719,6 +719,27 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Re
     Ok(())
 }
 
+/// Draws line charts stacked top to bottom to `out` (the panels of `fit --plot`).
+pub fn stacked(panels: &[Lines], out: &Path) -> Result<(), String> {
+    let size = (900, 300 * panels.len().max(1) as u32);
+    render(
+        out,
+        size,
+        &|root| {
+            for (area, l) in root.split_evenly((panels.len(), 1)).into_iter().zip(panels) {
+                draw_lines(area, l)?;
+            }
+            Ok(())
+        },
+        &|root| {
+            for (area, l) in root.split_evenly((panels.len(), 1)).into_iter().zip(panels) {
+                draw_lines(area, l)?;
+            }
+            Ok(())
+        },
+    )
+}
+
 /// Draws a line chart to `out`.
 pub fn lines(l: &Lines, out: &Path) -> Result<(), String> {
     render(out, (900, 620), &|root| draw_lines(root, l), &|root| {

@@ -4,6 +4,7 @@
 //! ([`crate::table`], [`crate::app::plot`], [`crate::app::reproduce`], [`crate::app::bench`]).
 
 pub mod adapters;
+pub mod fit;
 pub mod params;
 pub mod sweep;
 pub mod trace;
