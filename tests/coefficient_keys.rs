@@ -83,13 +83,20 @@ fn dickinson_form_with_its_defaults_is_dickinson1999_on_the_gpu() {
     let width = flapsweep::backend::row_width(axes);
     for i in 0..n as usize {
         let (x, y) = (2 * i * width, (2 * i + 1) * width);
-        assert_eq!(r[x + axes..x + width], r[y + axes..y + width], "rows {} and {}", 2 * i, 2 * i + 1);
+        assert_eq!(
+            r[x + axes..x + width],
+            r[y + axes..y + width],
+            "rows {} and {}",
+            2 * i,
+            2 * i + 1
+        );
     }
 }
 
 fn gpu_rows(gpu: &flapsweep::backend::gpu::Gpu, s: &Spec) -> Vec<f32> {
     let prep = gpu.prepare(s).expect("kernel prepares");
-    gpu.run_chunk(s, &prep, 0, s.combinations()).expect("kernel runs")
+    gpu.run_chunk(s, &prep, 0, s.combinations())
+        .expect("kernel runs")
 }
 
 #[test]

@@ -123,7 +123,10 @@ fn recovers_model_generated_coefficients_exactly_without_noise() {
     assert_eq!(r["covariance"]["matrix"].as_array().unwrap().len(), 6);
     // The snippet parses back into a spec that reproduces the data.
     let snippet = f.snippet();
-    assert!(snippet.contains("translational = \"dickinson-form\""), "{snippet}");
+    assert!(
+        snippet.contains("translational = \"dickinson-form\""),
+        "{snippet}"
+    );
     let text = SPEC.replace(
         "[model]\ntranslational = \"dickinson-form\"\nrotational = \"constant\"\n",
         &snippet,
@@ -156,7 +159,11 @@ fn noisy_data_recovered_within_three_standard_errors() {
         );
     }
     // The residual's size is the noise's: the standard errors are on the right scale.
-    let rms = (f.residual.iter().flat_map(|v| v.iter().map(|x| x * x)).sum::<f64>()
+    let rms = (f
+        .residual
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x * x))
+        .sum::<f64>()
         / (3 * f.n_samples) as f64)
         .sqrt();
     assert!((rms / sigma - 1.0).abs() < 0.1, "rms {rms} vs σ {sigma}");
@@ -207,25 +214,39 @@ wings = 1
     let free = fit::parse_free("drag_coefficients").unwrap();
     let e = fit::fit(&s, &data, &free, None).unwrap_err();
     assert!(
-        e.contains("drag_coefficients[0] and drag_coefficients[1] are not separable with these kinematics")
-            || e.contains("drag_coefficients[1] and drag_coefficients[0] are not separable with these kinematics"),
+        e.contains(
+            "drag_coefficients[0] and drag_coefficients[1] are not separable with these kinematics"
+        ) || e.contains(
+            "drag_coefficients[1] and drag_coefficients[0] are not separable with these kinematics"
+        ),
         "{e}"
     );
     assert!(e.contains("--ridge"), "{e}");
     // Asked to, it regularises (and says the fit is badly conditioned).
     let r = fit::fit(&s, &data, &free, Some(1e-6)).unwrap();
-    assert!(r.warnings.iter().any(|w| w.contains("not separable")), "{:?}", r.warnings);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("not separable")),
+        "{:?}",
+        r.warnings
+    );
     assert!(r.k_forces < 1e-3, "{:?}", r);
 }
 
 #[test]
 fn bad_input_names_file_line_and_column() {
     let ok = "t_s,fx_N,fy_N,fz_N\n0.0,1,2,3\n0.5,1,2,3\n1.0,1,2,3\n";
-    assert_eq!(fit::parse_forces(ok, "f.csv").unwrap().t, vec![0.0, 0.5, 1.0]);
+    assert_eq!(
+        fit::parse_forces(ok, "f.csv").unwrap().t,
+        vec![0.0, 0.5, 1.0]
+    );
     let cases: &[(&str, &[&str])] = &[
         (
             "t_s,fx_N,fy_N,fz_N\n0.0,1,2,3\n0.5,1,2,3\n0.4,1,2,3\n",
-            &["f.csv:4: column 1 (t_s)", "t = 0.4 does not follow t = 0.5 of line 3", "increase"],
+            &[
+                "f.csv:4: column 1 (t_s)",
+                "t = 0.4 does not follow t = 0.5 of line 3",
+                "increase",
+            ],
         ),
         (
             "t_s,fx_N,fy_N,fz_N\n0.0,1,2,3\n0.5,1,NaN,3\n",
@@ -235,8 +256,14 @@ fn bad_input_names_file_line_and_column() {
             "t_s,fx_N,fy_N,fz_N\n0.0,1,2,3\n0.5,1,x,3\n",
             &["f.csv:3: column 3 (fy_N)", "`x` is not a number"],
         ),
-        ("t,fx,fy,fz\n0.0,1,2,3\n", &["f.csv:1:", "t_s,fx_N,fy_N,fz_N"]),
-        ("t_s,fx_N,fy_N,fz_N\n0.0,1,2\n", &["f.csv:2:", "3 values, expected 4"]),
+        (
+            "t,fx,fy,fz\n0.0,1,2,3\n",
+            &["f.csv:1:", "t_s,fx_N,fy_N,fz_N"],
+        ),
+        (
+            "t_s,fx_N,fy_N,fz_N\n0.0,1,2\n",
+            &["f.csv:2:", "3 values, expected 4"],
+        ),
     ];
     for (text, want) in cases {
         let e = fit::parse_forces(text, "f.csv").unwrap_err();
@@ -246,23 +273,36 @@ fn bad_input_names_file_line_and_column() {
     }
     let d = fit::parse_forces(ok, "f.csv").unwrap();
     let e = d.window(0.2, 1.5).unwrap_err();
-    for w in ["--window 0.2,1.5", "outside the data of f.csv", "from 0 s (line 2) to 1 s (line 4)"] {
+    for w in [
+        "--window 0.2,1.5",
+        "outside the data of f.csv",
+        "from 0 s (line 2) to 1 s (line 4)",
+    ] {
         assert!(e.contains(w), "{e}");
     }
     // Fewer samples than coefficients.
     let s = spec();
     let e = fit::fit(&s, &d, &fit::parse_free(ALL).unwrap(), None).unwrap_err();
-    for w in ["f.csv: lines 2–4 hold 3 sample(s), fewer than the 6 free coefficient(s)"] {
-        assert!(e.contains(w), "{e}");
-    }
+    assert!(
+        e.contains("f.csv: lines 2–4 hold 3 sample(s), fewer than the 6 free coefficient(s)"),
+        "{e}"
+    );
     // Unknown or repeated free names; a coefficient the spec's model does not use.
     let e = fit::parse_free("lift_coefficients,lift_coef").unwrap_err();
-    assert!(e.contains("unknown coefficient `lift_coef`") && e.contains("drag_coefficients[1]"), "{e}");
+    assert!(
+        e.contains("unknown coefficient `lift_coef`") && e.contains("drag_coefficients[1]"),
+        "{e}"
+    );
     let e = fit::parse_free("lift_coefficients,lift_coefficients[1]").unwrap_err();
     assert!(e.contains("named twice"), "{e}");
     let plain = common::spec("[model]\nrotational = \"theory\"\n");
-    let e = fit::fit(&plain, &d, &fit::parse_free("rotational_coefficient").unwrap(), None)
-        .unwrap_err();
+    let e = fit::fit(
+        &plain,
+        &d,
+        &fit::parse_free("rotational_coefficient").unwrap(),
+        None,
+    )
+    .unwrap_err();
     assert!(e.contains("rotational = \"constant\""), "{e}");
 }
 
@@ -280,8 +320,19 @@ fn the_command_writes_traces_plot_and_report() {
     let o = common::run_in(
         dir.path(),
         &[
-            "fit", "wing.toml", "--forces", "forces.csv", "--free", ALL, "--window", "0.1,7.5",
-            "--json", "--out", "fit.csv", "--plot", "fit.png",
+            "fit",
+            "wing.toml",
+            "--forces",
+            "forces.csv",
+            "--free",
+            ALL,
+            "--window",
+            "0.1,7.5",
+            "--json",
+            "--out",
+            "fit.csv",
+            "--plot",
+            "fit.png",
         ],
         &[],
     );
@@ -291,26 +342,57 @@ fn the_command_writes_traces_plot_and_report() {
     assert!((d0 - 2.05).abs() < 1e-8, "{r}");
     let traces = std::fs::read_to_string(dir.join("fit.csv")).unwrap();
     let head = traces.lines().next().unwrap();
-    assert!(head.starts_with("t_s,fx_N,fy_N,fz_N,model_fx_N") && head.ends_with("residual_fz_N"), "{head}");
-    assert_eq!(traces.lines().count() as u64, 1 + r["n_samples"].as_u64().unwrap());
+    assert!(
+        head.starts_with("t_s,fx_N,fy_N,fz_N,model_fx_N") && head.ends_with("residual_fz_N"),
+        "{head}"
+    );
+    assert_eq!(
+        traces.lines().count() as u64,
+        1 + r["n_samples"].as_u64().unwrap()
+    );
     assert!(std::fs::metadata(dir.join("fit.png")).unwrap().len() > 1000);
     // The residual of the spec as given (its default coefficients): the data's own difference.
     let o = common::run_in(
         dir.path(),
-        &["fit", "wing.toml", "--forces", "forces.csv", "--residual-only", "--out", "wake.csv"],
+        &[
+            "fit",
+            "wing.toml",
+            "--forces",
+            "forces.csv",
+            "--residual-only",
+            "--out",
+            "wake.csv",
+        ],
         &[],
     );
     assert!(o.status.success(), "{}", common::stderr(&o));
     let wake = std::fs::read_to_string(dir.join("wake.csv")).unwrap();
-    let row: Vec<f64> = wake.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let row: Vec<f64> = wake
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
     // residual = measured − model, column by column.
     for c in 0..3 {
-        assert!((row[16 + c] - (row[1 + c] - row[4 + c])).abs() <= 1e-12 * row[1 + c].abs().max(1e-9));
+        assert!(
+            (row[16 + c] - (row[1 + c] - row[4 + c])).abs() <= 1e-12 * row[1 + c].abs().max(1e-9)
+        );
     }
     // A bad --free fails before anything is written.
     let o = common::run_in(
         dir.path(),
-        &["fit", "wing.toml", "--forces", "forces.csv", "--free", "lift", "--out", "x.csv"],
+        &[
+            "fit",
+            "wing.toml",
+            "--forces",
+            "forces.csv",
+            "--free",
+            "lift",
+            "--out",
+            "x.csv",
+        ],
         &[],
     );
     assert!(!o.status.success());

@@ -133,10 +133,8 @@ impl Samples {
     pub fn window(&self, t0: f64, t1: f64) -> Result<Samples, String> {
         let (first, last) = (self.t[0], *self.t.last().unwrap());
         let (l0, l1) = (self.lines[0], *self.lines.last().unwrap());
-        if !(t0 < t1) {
-            return Err(format!(
-                "--window {t0},{t1}: T0 must be below T1 (seconds)"
-            ));
+        if t0.partial_cmp(&t1) != Some(std::cmp::Ordering::Less) {
+            return Err(format!("--window {t0},{t1}: T0 must be below T1 (seconds)"));
         }
         if t0 < first || t1 > last {
             return Err(format!(
@@ -203,29 +201,27 @@ pub fn parse_free(list: &str) -> Result<Vec<Slot>, String> {
 /// Whether the spec's model uses a free slot (else its column would be zero).
 fn check_used(p: &Params<f64>, s: Slot) -> Result<(), String> {
     let name = s.info().name;
-    match s {
+    let need = match s {
         Slot::LiftCoefficient0
         | Slot::LiftCoefficient1
         | Slot::DragCoefficient0
-        | Slot::DragCoefficient1 => {
-            if p.option::<Translational>(Slot::Translational) != Some(Translational::DickinsonForm)
-            {
-                return Err(format!("--free {name}: the spec's model does not use it; set [model] translational = \"dickinson-form\""));
-            }
+        | Slot::DragCoefficient1
+            if p.option::<Translational>(Slot::Translational)
+                != Some(Translational::DickinsonForm) =>
+        {
+            "translational = \"dickinson-form\""
         }
-        Slot::RotationalCoefficient => {
-            if p.option::<Rotational>(Slot::Rotational) != Some(Rotational::Constant) {
-                return Err(format!("--free {name}: the spec's model does not use it; set [model] rotational = \"constant\""));
-            }
+        Slot::RotationalCoefficient
+            if p.option::<Rotational>(Slot::Rotational) != Some(Rotational::Constant) =>
+        {
+            "rotational = \"constant\""
         }
-        Slot::AddedMassScale => {
-            if !p.flag(Slot::AddedMass) {
-                return Err(format!("--free {name}: the spec's model does not use it; set [model] added_mass = true"));
-            }
-        }
-        _ => {}
-    }
-    Ok(())
+        Slot::AddedMassScale if !p.flag(Slot::AddedMass) => "added_mass = true",
+        _ => return Ok(()),
+    };
+    Err(format!(
+        "--free {name}: the spec's model does not use it; set [model] {need}"
+    ))
 }
 
 /// The model (f64 reference) at the sample times: per sample, the total force on the spec's
@@ -310,12 +306,7 @@ fn inseparable(free: &[Slot], v: &[f64]) -> String {
 
 /// Fits the free coefficients of `spec` (one combination) to `data`. `free` empty: the
 /// residual of the spec's own model. `ridge`: λ added to the normalised normal equations.
-pub fn fit(
-    spec: &Spec,
-    data: &Samples,
-    free: &[Slot],
-    ridge: Option<f64>,
-) -> Result<Fit, String> {
+pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Result<Fit, String> {
     if spec.combinations() != 1 || !spec.axes.is_empty() {
         return Err(format!(
             "{}: sweeps {} parameter(s); a fit needs one combination: give single values",
@@ -388,8 +379,7 @@ pub fn fit(
             }
         }
         let mut xs = x.clone();
-        for j in 0..m {
-            let s = scale[j];
+        for (j, s) in scale.iter().enumerate() {
             xs.column_mut(j).scale_mut(1.0 / s);
         }
         let svd = xs.clone().svd(true, true);
@@ -403,7 +393,11 @@ pub fn fit(
             }
         }
         let smin = sv[imin];
-        condition_number = if smin > 0.0 { smax / smin } else { f64::INFINITY };
+        condition_number = if smin > 0.0 {
+            smax / smin
+        } else {
+            f64::INFINITY
+        };
         let null: Vec<f64> = vt.row(imin).iter().copied().collect();
         if smin <= RANK_TOLERANCE * smax && ridge.is_none() {
             return Err(format!(
@@ -440,9 +434,9 @@ pub fn fit(
             Some(lambda) => {
                 let xtx = xs.transpose() * &xs;
                 let a = &xtx + DMatrix::<f64>::identity(m, m) * lambda;
-                let inv = a
-                    .try_inverse()
-                    .ok_or_else(|| format!("--ridge {lambda}: the regularised system is singular; use a larger λ"))?;
+                let inv = a.try_inverse().ok_or_else(|| {
+                    format!("--ridge {lambda}: the regularised system is singular; use a larger λ")
+                })?;
                 let b = &inv * (xs.transpose() * &y);
                 bs.copy_from_slice(b.as_slice());
                 cov_s = &inv * xtx * &inv;
@@ -508,7 +502,10 @@ pub fn fit(
         r2[c] = if tot > 0.0 { 1.0 - res / tot } else { f64::NAN };
         res_all += res;
         tot_all += tot;
-        norms[c] = [res.sqrt(), data.f.iter().map(|v| v[c] * v[c]).sum::<f64>().sqrt()];
+        norms[c] = [
+            res.sqrt(),
+            data.f.iter().map(|v| v[c] * v[c]).sum::<f64>().sqrt(),
+        ];
     }
     let k_forces = (norms[0][0] + norms[2][0]) / (norms[0][1] + norms[2][1]);
     let freq = 1.0 / kinematics::period(&base);
@@ -565,7 +562,13 @@ impl Fit {
 
     /// The JSON report.
     pub fn report(&self) -> serde_json::Value {
-        let num = |v: f64| if v.is_finite() { serde_json::json!(v) } else { serde_json::Value::Null };
+        let num = |v: f64| {
+            if v.is_finite() {
+                serde_json::json!(v)
+            } else {
+                serde_json::Value::Null
+            }
+        };
         serde_json::json!({
             "format": "flapsweep fit",
             "coefficients": self.keyed(&self.coefficients),
@@ -590,7 +593,11 @@ impl Fit {
     pub fn snippet(&self) -> String {
         let mut out = String::from("[model]\n");
         let p = &self.params;
-        if self.free.iter().any(|s| VECTOR_KEYS.iter().any(|(_, parts)| parts.contains(s))) {
+        if self
+            .free
+            .iter()
+            .any(|s| VECTOR_KEYS.iter().any(|(_, parts)| parts.contains(s)))
+        {
             out.push_str("translational = \"dickinson-form\"\n");
         }
         let mut done: Vec<Slot> = Vec::new();
@@ -625,8 +632,7 @@ pub fn traces_csv(spec: &Spec, data: &Samples, fit: &Fit) -> String {
     }
     out.push('\n');
     let terms = model_terms(spec, &fit.params, &data.t);
-    for i in 0..data.t.len() {
-        let [_, tr, ro, ad] = terms[i];
+    for (i, &[_, tr, ro, ad]) in terms.iter().enumerate() {
         let mut row = vec![data.t[i]];
         row.extend(data.f[i]);
         row.extend(fit.model[i]);

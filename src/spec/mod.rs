@@ -309,7 +309,10 @@ impl Spec {
                     ));
                 };
                 if axes.iter().any(|a| a.slot == slot) || given.contains(&slot) {
-                    return Err(cx.err(key_span, format!("`{key}` is given twice (or also by its vector key)")));
+                    return Err(cx.err(
+                        key_span,
+                        format!("`{key}` is given twice (or also by its vector key)"),
+                    ));
                 }
                 given.push(slot);
                 let axis = parse_slot(&cx, sec, slot, item)?;
@@ -677,7 +680,10 @@ fn parse_vector(
             item.span(),
             format!(
                 "{sec}.{key} must be a list of {n} numbers [{}], not {}; {sweep_hint}",
-                (0..n).map(|i| format!("x{i}")).collect::<Vec<_>>().join(", "),
+                (0..n)
+                    .map(|i| format!("x{i}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 show(item)
             ),
         )

@@ -25,7 +25,11 @@ pub struct FitArgs {
     #[arg(long)]
     pub forces: PathBuf,
     /// Comma-separated spec keys to fit.
-    #[arg(long, value_name = "K1,K2,...", required_unless_present = "residual_only")]
+    #[arg(
+        long,
+        value_name = "K1,K2,...",
+        required_unless_present = "residual_only"
+    )]
     pub free: Option<String>,
     /// Fit nothing: the residual measured − model of the spec as given.
     #[arg(long, conflicts_with = "free")]
@@ -142,7 +146,11 @@ fn plot_fit(
 ) -> Result<(), String> {
     use crate::app::plot::{self, Lines};
     use plotters::style::RGBColor;
-    let what = if residual_only { "model (spec)" } else { "fitted" };
+    let what = if residual_only {
+        "model (spec)"
+    } else {
+        "fitted"
+    };
     let titles = ["F_x (stroke plane)", "F_y", "F_z"];
     let panels: Vec<Lines> = (0..3)
         .map(|c| Lines {
@@ -152,14 +160,22 @@ fn plot_fit(
             series: vec![
                 (
                     "measured".to_string(),
-                    data.t.iter().zip(&data.f).map(|(t, v)| (*t, v[c])).collect(),
+                    data.t
+                        .iter()
+                        .zip(&data.f)
+                        .map(|(t, v)| (*t, v[c]))
+                        .collect(),
                     RGBColor(40, 40, 40),
                     false,
                     false,
                 ),
                 (
                     what.to_string(),
-                    data.t.iter().zip(&f.model).map(|(t, v)| (*t, v[c])).collect(),
+                    data.t
+                        .iter()
+                        .zip(&f.model)
+                        .map(|(t, v)| (*t, v[c]))
+                        .collect(),
                     RGBColor(200, 60, 40),
                     true,
                     false,
