@@ -357,6 +357,16 @@ fn parity_options_compiled_in() {
                         "rotation_rate = [\"alpha-dot\", \"spanwise\"]",
                         &format!("rotation_rate = \"{rate}\""),
                     );
+                // The Dickinson-form coefficients are refused under another set.
+                let model = if *tr == "dickinson-form" {
+                    model
+                } else {
+                    model
+                        .lines()
+                        .filter(|l| !l.contains("_coefficients["))
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                };
                 let seed = 40 + n;
                 let spec = common::spec(&format!(
                     "[wing]\npreset = \"robofly\"\n{FLUID}\n{kin}\n{BODY}\n{model}\n{RESOLUTION}\n[sampling]\nmode = \"random\"\ncount = 24\nseed = {seed}\n"
