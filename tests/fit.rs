@@ -399,3 +399,16 @@ fn the_command_writes_traces_plot_and_report() {
     assert!(common::stderr(&o).contains("unknown coefficient `lift`"));
     assert!(!dir.join("x.csv").exists());
 }
+
+/// The linearity check catches a coefficient the force is not linear in: `fit` given the
+/// stroke amplitude (not a `--free` key, but the library takes any slot) refuses it.
+#[test]
+fn a_non_linear_coefficient_is_refused_by_the_linearity_check() {
+    let s = spec();
+    let data = samples(&s, &times(60, 2), 0.0, 0);
+    let e = fit::fit(&s, &data, &[Slot::StrokeAmplitude], None).unwrap_err();
+    assert!(
+        e.contains("not linear in the free coefficients (stroke_amplitude_deg)"),
+        "{e}"
+    );
+}
