@@ -103,6 +103,8 @@ choice! {
         Dickinson1999 = "dickinson1999",
         WhitneyWood2010 = "whitney-wood2010",
         Wang2004 = "wang2004",
+        /// Dickinson's form with the spec's `lift_coefficients` and `drag_coefficients`.
+        DickinsonForm = "dickinson-form",
     }
 }
 
@@ -214,7 +216,29 @@ slots! {
     StrokePlaneAngle = 42: "body", "stroke_plane_angle_deg", "deg", 0.0, range(-90.0, 90.0), "stroke plane tilt β from the horizontal, + = z_s tilted forward (lab frame, docs/MODEL.md §2)";
     FlightSpeed = 43: "fluid", "flight_speed_m_s", "m/s", 0.0, NONNEG, "flight speed through still air (lab frame; adds to the body velocity, docs/MODEL.md §10)";
     ClimbAngle = 44: "fluid", "climb_angle_deg", "deg", 0.0, range(-90.0, 90.0), "flight path above the horizontal, + = climbing (with flight_speed_m_s)";
+    // --- Fitted coefficients (issue #14; `flapsweep fit` solves for them). The `[i]` slots are
+    // the components of the vector keys `lift_coefficients = [c0, c1]` and `drag_coefficients =
+    // [d0, d1]` (docs/MODEL.md §6); the defaults are dickinson1999's (model::DICKINSON1999_*).
+    LiftCoefficient0 = 45: "model", "lift_coefficients[0]", "", crate::core::model::DICKINSON1999_LIFT_MEAN, ANY, "dickinson-form C_L = c0 + c1 sin(2.13α − 7.20°): c0";
+    LiftCoefficient1 = 46: "model", "lift_coefficients[1]", "", crate::core::model::DICKINSON1999_LIFT_AMPLITUDE, ANY, "dickinson-form C_L: c1";
+    DragCoefficient0 = 47: "model", "drag_coefficients[0]", "", crate::core::model::DICKINSON1999_DRAG_MEAN, ANY, "dickinson-form C_D = d0 + d1 cos(2.04α − 9.82°): d0";
+    DragCoefficient1 = 48: "model", "drag_coefficients[1]", "", -crate::core::model::DICKINSON1999_DRAG_AMPLITUDE, ANY, "dickinson-form C_D: d1";
+    AddedMassScale = 49: "model", "added_mass_scale", "", 1.0, ANY, "factor on the added-mass force (SD02 eq. 3) where added_mass = true";
+    // --- End of the fitted coefficients.
 }
+
+/// The vector keys: (spec key, its component slots). `key = [x0, x1]` sets the components;
+/// a component is swept by its own key, `"key[0]" = [a, b, c]`.
+pub const VECTOR_KEYS: &[(&str, &[Slot])] = &[
+    (
+        "lift_coefficients",
+        &[Slot::LiftCoefficient0, Slot::LiftCoefficient1],
+    ),
+    (
+        "drag_coefficients",
+        &[Slot::DragCoefficient0, Slot::DragCoefficient1],
+    ),
+];
 
 /// Number of slots (the WGSL `N_SLOTS`).
 pub const N_SLOTS: usize = SLOTS.len();
