@@ -263,7 +263,7 @@ fn resume_of_a_complete_output_says_so_and_succeeds() {
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{err}");
         assert!(
-            err.contains("is complete") && err.contains("different spec or backend"),
+            err.contains("is complete") && err.contains("different spec, backend"),
             "{err}"
         );
         std::fs::write(
@@ -277,7 +277,7 @@ fn resume_of_a_complete_output_says_so_and_succeeds() {
             &[],
         );
         assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-        assert!(stderr(&o).contains("different spec or backend"));
+        assert!(stderr(&o).contains("different spec, backend"));
         assert!(finished(dir.path(), out) == done && dir.listing() == listing);
     }
     // An NPY cut short behind its sidecar's back is not complete.
