@@ -10,6 +10,7 @@
 //! * [`spec`]: the TOML spec, parsed and checked;
 //! * [`io`]: NPY and CSV reading and writing, atomic files;
 //! * [`backend`]: the f64 reference, the CPU fast path and the GPU kernel, and their validation;
+//! * [`reduce`]: reductions of the row stream — filters, top K, Pareto fronts, summaries;
 //! * [`sweep`]: a whole sweep — chunks, manifest, resume, sidecar;
 //! * [`table`]: force-map lookup and inversion;
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced.
@@ -18,6 +19,7 @@ pub mod app;
 pub mod backend;
 pub mod core;
 pub mod io;
+pub mod reduce;
 pub mod sampling;
 pub mod spec;
 pub mod sweep;

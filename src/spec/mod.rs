@@ -15,6 +15,9 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml_edit::{ImDocument, Item, TableLike, Value};
 
+pub mod output;
+pub use output::Output;
+
 /// The example of issue #3: a 1,370,250-combination hover map of the robofly wing.
 pub const HOVER_MAP: &str = include_str!("../../examples/hover-map.toml");
 
@@ -60,6 +63,8 @@ pub struct Spec {
     pub time_samples: usize,
     pub blade_elements: usize,
     pub sampling: Sampling,
+    /// The `[output]` table: reductions of the sweep ([`output`]).
+    pub output: Output,
 }
 
 struct Ctx<'a> {
@@ -104,6 +109,7 @@ const SECTIONS: &[&str] = &[
     "model",
     "resolution",
     "sampling",
+    "output",
 ];
 
 /// Levenshtein distance, for "did you mean".
@@ -358,8 +364,9 @@ impl Spec {
             }
         }
 
-        // [sampling]
+        // [sampling], [output]
         let sampling = parse_sampling(&cx, section("sampling"))?;
+        let output = output::parse_output(&cx, section("output"))?;
         if let Sampling::Sobol { count, .. } = sampling {
             let span = section("sampling")
                 .and_then(|t| t.get("mode"))
@@ -433,6 +440,7 @@ impl Spec {
             time_samples,
             blade_elements,
             sampling,
+            output,
         };
         Ok(spec)
     }

@@ -14,6 +14,7 @@
 pub mod chunks;
 pub mod faults;
 pub mod manifest;
+pub mod reduced;
 pub mod sidecar;
 pub mod stop;
 

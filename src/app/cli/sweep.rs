@@ -5,6 +5,7 @@ use crate::backend::{BackendKind, Engine};
 use crate::core::model;
 use crate::core::params::Slot;
 use crate::io;
+use crate::reduce::{Reducer, Request};
 use crate::spec::Spec;
 use crate::sweep::{self, OnDeviceError};
 use clap::Args;
@@ -17,7 +18,12 @@ pub const DEFAULT_MAX_COMBINATIONS: u64 = 10_000_000_000;
 #[command(after_help = "Examples:\n  \
 flapsweep sweep                      # the built-in hover map → hover-map.npy\n  \
 flapsweep sweep my.toml --out my.csv --backend cpu\n  \
-flapsweep sweep big.toml --resume    # continue a killed run\n\n\
+flapsweep sweep big.toml --resume    # continue a killed run\n  \
+flapsweep sweep --pareto \"max:lift_mean,min:power_mean\" --top 20 --by \"lift_mean / power_mean\" \
+--summary --out hover-reduced   # answers, not a map\n\n\
+The reduction flags may also be given as keys of an [output] table in the spec (keep = \"…\", \
+top = 20, by = \"…\", min = true, pareto = \"…\", summary = true); a flag overrides its key. \
+Rows with valid = 0 are never kept, ranked or on a front. A reduced sweep cannot be resumed.\n\n\
 Under a scheduler: SIGTERM, SIGINT or SIGUSR1 stops the sweep within seconds, keeps every \
 finished row and exits with status 75 (EX_TEMPFAIL); `--resume` continues, byte-identical. Chunks \
 hold about 2 s of work, so even a SIGKILL loses only seconds. One process at a time writes an \
@@ -61,6 +67,27 @@ pub struct SweepArgs {
     /// What to do when the GPU fails mid-sweep.
     #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
     pub on_device_error: OnDeviceError,
+    /// Reduce as the sweep streams (no dense map; `--out` is then a folder): write only the rows
+    /// where this condition on outputs and swept parameters holds, to kept.csv. Arithmetic,
+    /// comparisons, `&& || !`, abs sqrt min max: "lift_mean > 2e-5 && power_mean / lift_mean < 0.3".
+    #[arg(long, value_name = "EXPR", help_heading = "Reductions")]
+    pub keep: Option<String>,
+    /// Keep the K best rows by --by (top.csv); ties go to the lower index.
+    #[arg(long, value_name = "K", help_heading = "Reductions")]
+    pub top: Option<usize>,
+    /// The objective --top ranks by, an expression: "lift_mean / power_mean".
+    #[arg(long, value_name = "EXPR", help_heading = "Reductions")]
+    pub by: Option<String>,
+    /// --top takes the smallest --by values instead of the largest.
+    #[arg(long, help_heading = "Reductions")]
+    pub min: bool,
+    /// The exact Pareto front of 2–4 objectives (pareto.csv): "max:lift_mean,min:power_mean".
+    #[arg(long, value_name = "OBJECTIVES", help_heading = "Reductions")]
+    pub pareto: Option<String>,
+    /// Each output's min, max (with their indices), mean and std, and per grid axis value the
+    /// marginal mean and max (summary.json).
+    #[arg(long, help_heading = "Reductions")]
+    pub summary: bool,
     /// Injected faults for the tests (`sweep::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
     #[arg(long, hide = true, value_name = "FAULTS")]
     pub test_faults: Option<sweep::FaultPlan>,
@@ -83,6 +110,17 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         ),
         None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
     };
+    let request = Request {
+        keep: a.keep.clone().or(spec.output.keep.clone()),
+        top: a.top.or(spec.output.top),
+        by: a.by.clone().or(spec.output.by.clone()),
+        min: a.min || spec.output.min,
+        pareto: a.pareto.clone().or(spec.output.pareto.clone()),
+        summary: a.summary || spec.output.summary,
+    };
+    if request.any() {
+        return run_reduced(&a, &spec, &source, &default_out, &request);
+    }
     let out = a.out.clone().unwrap_or(default_out);
     io::Format::from_path(&out)?;
     let n = spec.combinations();
@@ -160,4 +198,97 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// A sweep with reductions: compiled and checked before the backend opens, written to a folder.
+fn run_reduced(
+    a: &SweepArgs,
+    spec: &Spec,
+    source: &str,
+    default_out: &std::path::Path,
+    request: &Request,
+) -> Result<(), String> {
+    let mut reducer = Reducer::new(spec, request)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out.with_extension("reduced"));
+    if io::Format::from_path(&out).is_ok() && !out.is_dir() {
+        return Err(format!(
+            "--out {}: with --keep, --top, --pareto or --summary the output is a folder for the \
+             reductions' files (kept.csv, top.csv, pareto.csv, summary.json), not a .npy or .csv \
+             file; name a folder",
+            out.display()
+        ));
+    }
+    let n = spec.combinations();
+    if n > a.max_combinations {
+        return Err(format!(
+            "{source}: the sweep has {n} combinations, more than --max-combinations {} allows",
+            a.max_combinations
+        ));
+    }
+    if a.chunk_rows == Some(0) {
+        return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
+    }
+    sweep::reduced::check_folder(&out, a.force)?;
+    if a.resume {
+        return Err(sweep::reduced::RESUME_REFUSED.into());
+    }
+    sweep::stop::install()?;
+    let (mut engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
+    if !a.quiet {
+        eprintln!("{line}");
+        eprintln!(
+            "{n} combinations × {} time samples × {} blade elements, reduced as they stream",
+            spec.time_samples, spec.blade_elements
+        );
+    }
+    let record = serde_json::json!({
+        "backend": engine.describe(),
+        "tolerance": validate::Tolerance::default().describe(),
+    });
+    let opts = options(a, &out);
+    let r = sweep::reduced::run_reduced(spec, &mut engine, &opts, &mut reducer, record)?;
+    if let Some(sig) = r.stopped {
+        eprintln!(
+            "stopped by {sig} after {} of {n} rows: a reduced sweep keeps nothing partial, so {} is left as it was; run it again (exit status {})",
+            r.rows,
+            out.display(),
+            sweep::stop::EXIT_STOPPED
+        );
+        std::process::exit(sweep::stop::EXIT_STOPPED.into());
+    }
+    if !a.quiet {
+        let secs = r.elapsed.as_secs_f64();
+        eprintln!(
+            "reduced {} rows in {secs:.2} s ({:.0} combinations/s): {} invalid{}{}",
+            r.rows,
+            r.rows as f64 / secs.max(1e-9),
+            reducer.invalid,
+            reducer
+                .keep
+                .as_ref()
+                .map_or(String::new(), |_| format!(", {} kept", reducer.kept_rows)),
+            reducer
+                .front
+                .as_ref()
+                .map_or(String::new(), |f| format!(", {} on the Pareto front", f.points.len())),
+        );
+        for f in &r.files {
+            eprintln!("  wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+fn options(a: &SweepArgs, out: &std::path::Path) -> sweep::Options {
+    sweep::Options {
+        out: out.to_path_buf(),
+        force: a.force,
+        resume: a.resume,
+        quiet: a.quiet,
+        chunk_rows: a.chunk_rows,
+        on_device_error: a.on_device_error,
+    }
 }

@@ -1,0 +1,561 @@
+//! The expressions of `--keep`, `--by` and `--pareto`: arithmetic (`+ - * /`, unary `-`),
+//! comparisons (`< <= > >= == !=`), logic (`&& || !`), the functions `abs sqrt min max`,
+//! numbers, parentheses and the names of a row's columns. Parsed and type-checked once into a
+//! postfix program ([`Expr`]), which [`Expr::eval`] runs on each row with no allocation.
+
+use std::fmt;
+
+/// A value's type: a number, or a truth value (comparisons and logic).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Type {
+    Number,
+    Bool,
+}
+
+impl fmt::Display for Type {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Type::Number => "a number",
+            Type::Bool => "a truth value",
+        })
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Op {
+    Const(f64),
+    /// A column of the row.
+    Var(usize),
+    Neg,
+    Not,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    And,
+    Or,
+    Abs,
+    Sqrt,
+    Min,
+    Max,
+}
+
+/// A compiled expression: a postfix program over a row's columns.
+#[derive(Clone, Debug)]
+pub struct Expr {
+    /// The text as given.
+    pub text: String,
+    pub ty: Type,
+    ops: Vec<Op>,
+    depth: usize,
+}
+
+const FUNCTIONS: [&str; 4] = ["abs", "sqrt", "min", "max"];
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Num(f64),
+    Name(String),
+    Sym(&'static str),
+}
+
+struct Parser<'a> {
+    text: &'a str,
+    toks: Vec<(Tok, usize)>,
+    pos: usize,
+    names: &'a [String],
+    ops: Vec<Op>,
+}
+
+const SYMBOLS: [&str; 17] = [
+    "&&", "||", "<=", ">=", "==", "!=", "<", ">", "!", "+", "-", "*", "/", "(", ")", ",", "=",
+];
+
+fn lex(text: &str) -> Result<Vec<(Tok, usize)>, String> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if c.is_ascii_whitespace() {
+            i += 1;
+        } else if c.is_ascii_digit() || (c == b'.' && b.get(i + 1).is_some_and(u8::is_ascii_digit))
+        {
+            let s = i;
+            while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+                i += 1;
+            }
+            if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+                let mut j = i + 1;
+                if j < b.len() && (b[j] == b'+' || b[j] == b'-') {
+                    j += 1;
+                }
+                if j < b.len() && b[j].is_ascii_digit() {
+                    i = j;
+                    while i < b.len() && b[i].is_ascii_digit() {
+                        i += 1;
+                    }
+                }
+            }
+            let v: f64 = text[s..i]
+                .parse()
+                .map_err(|_| format!("`{}` at column {} is not a number", &text[s..i], s + 1))?;
+            out.push((Tok::Num(v), s));
+        } else if c.is_ascii_alphabetic() || c == b'_' {
+            let s = i;
+            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                i += 1;
+            }
+            out.push((Tok::Name(text[s..i].to_string()), s));
+        } else if let Some(sym) = SYMBOLS.iter().find(|s| text[i..].starts_with(**s)) {
+            if *sym == "=" {
+                return Err(format!(
+                    "`=` at column {}: write `==` to compare",
+                    i + 1
+                ));
+            }
+            out.push((Tok::Sym(sym), i));
+            i += sym.len();
+        } else {
+            let ch = text[i..].chars().next().unwrap();
+            return Err(format!(
+                "`{ch}` at column {} is not part of an expression (allowed: numbers, column names, + - * / < <= > >= == != && || ! ( ) , and {})",
+                i + 1,
+                FUNCTIONS.join(" ")
+            ));
+        }
+    }
+    Ok(out)
+}
+
+impl Parser<'_> {
+    fn peek(&self) -> Option<&Tok> {
+        self.toks.get(self.pos).map(|t| &t.0)
+    }
+    fn at(&self) -> String {
+        match self.toks.get(self.pos) {
+            Some((t, c)) => format!("`{}` at column {}", show(t), c + 1),
+            None => "the end".to_string(),
+        }
+    }
+    fn eat(&mut self, sym: &str) -> bool {
+        if self.peek() == Some(&Tok::Sym(leak(sym))) {
+            self.pos += 1;
+            true
+        } else {
+            false
+        }
+    }
+    fn expect(&mut self, sym: &str) -> Result<(), String> {
+        if self.eat(sym) {
+            Ok(())
+        } else {
+            Err(format!("expected `{sym}` but found {}", self.at()))
+        }
+    }
+    fn need(&self, got: Type, want: Type, what: &str, col: usize) -> Result<(), String> {
+        if got == want {
+            Ok(())
+        } else {
+            Err(format!(
+                "`{what}` at column {} needs {want}, but its operand is {got}",
+                col + 1
+            ))
+        }
+    }
+    fn col(&self) -> usize {
+        self.toks.get(self.pos).map_or(self.text.len(), |t| t.1)
+    }
+
+    fn or(&mut self) -> Result<Type, String> {
+        let mut t = self.and()?;
+        while self.peek() == Some(&Tok::Sym("||")) {
+            let c = self.col();
+            self.pos += 1;
+            self.need(t, Type::Bool, "||", c)?;
+            let r = self.and()?;
+            self.need(r, Type::Bool, "||", c)?;
+            self.ops.push(Op::Or);
+            t = Type::Bool;
+        }
+        Ok(t)
+    }
+    fn and(&mut self) -> Result<Type, String> {
+        let mut t = self.cmp()?;
+        while self.peek() == Some(&Tok::Sym("&&")) {
+            let c = self.col();
+            self.pos += 1;
+            self.need(t, Type::Bool, "&&", c)?;
+            let r = self.cmp()?;
+            self.need(r, Type::Bool, "&&", c)?;
+            self.ops.push(Op::And);
+            t = Type::Bool;
+        }
+        Ok(t)
+    }
+    fn cmp(&mut self) -> Result<Type, String> {
+        let t = self.sum()?;
+        let op = match self.peek() {
+            Some(Tok::Sym("<")) => Op::Lt,
+            Some(Tok::Sym("<=")) => Op::Le,
+            Some(Tok::Sym(">")) => Op::Gt,
+            Some(Tok::Sym(">=")) => Op::Ge,
+            Some(Tok::Sym("==")) => Op::Eq,
+            Some(Tok::Sym("!=")) => Op::Ne,
+            _ => return Ok(t),
+        };
+        let c = self.col();
+        let sym = show(self.peek().unwrap());
+        self.pos += 1;
+        self.need(t, Type::Number, &sym, c)?;
+        let r = self.sum()?;
+        self.need(r, Type::Number, &sym, c)?;
+        self.ops.push(op);
+        if matches!(
+            self.peek(),
+            Some(Tok::Sym("<" | "<=" | ">" | ">=" | "==" | "!="))
+        ) {
+            return Err(format!(
+                "{}: comparisons do not chain; join them with `&&`",
+                self.at()
+            ));
+        }
+        Ok(Type::Bool)
+    }
+    fn sum(&mut self) -> Result<Type, String> {
+        let mut t = self.product()?;
+        loop {
+            let op = match self.peek() {
+                Some(Tok::Sym("+")) => Op::Add,
+                Some(Tok::Sym("-")) => Op::Sub,
+                _ => return Ok(t),
+            };
+            let c = self.col();
+            let sym = show(self.peek().unwrap());
+            self.pos += 1;
+            self.need(t, Type::Number, &sym, c)?;
+            let r = self.product()?;
+            self.need(r, Type::Number, &sym, c)?;
+            self.ops.push(op);
+            t = Type::Number;
+        }
+    }
+    fn product(&mut self) -> Result<Type, String> {
+        let mut t = self.unary()?;
+        loop {
+            let op = match self.peek() {
+                Some(Tok::Sym("*")) => Op::Mul,
+                Some(Tok::Sym("/")) => Op::Div,
+                _ => return Ok(t),
+            };
+            let c = self.col();
+            let sym = show(self.peek().unwrap());
+            self.pos += 1;
+            self.need(t, Type::Number, &sym, c)?;
+            let r = self.unary()?;
+            self.need(r, Type::Number, &sym, c)?;
+            self.ops.push(op);
+            t = Type::Number;
+        }
+    }
+    fn unary(&mut self) -> Result<Type, String> {
+        let c = self.col();
+        if self.eat("-") {
+            let t = self.unary()?;
+            self.need(t, Type::Number, "-", c)?;
+            self.ops.push(Op::Neg);
+            return Ok(Type::Number);
+        }
+        if self.eat("!") {
+            let t = self.unary()?;
+            self.need(t, Type::Bool, "!", c)?;
+            self.ops.push(Op::Not);
+            return Ok(Type::Bool);
+        }
+        self.primary()
+    }
+    fn primary(&mut self) -> Result<Type, String> {
+        let Some((tok, c)) = self.toks.get(self.pos).cloned() else {
+            return Err("the expression ends where a value was expected".into());
+        };
+        self.pos += 1;
+        match tok {
+            Tok::Num(v) => {
+                self.ops.push(Op::Const(v));
+                Ok(Type::Number)
+            }
+            Tok::Sym("(") => {
+                let t = self.or()?;
+                self.expect(")")?;
+                Ok(t)
+            }
+            Tok::Name(n) if FUNCTIONS.contains(&n.as_str()) => {
+                self.expect("(")?;
+                let mut args = 0;
+                loop {
+                    let ac = self.col();
+                    let t = self.or()?;
+                    self.need(t, Type::Number, &n, ac)?;
+                    args += 1;
+                    if !self.eat(",") {
+                        break;
+                    }
+                }
+                self.expect(")")?;
+                let (want, op) = match n.as_str() {
+                    "abs" => (1, Op::Abs),
+                    "sqrt" => (1, Op::Sqrt),
+                    "min" => (2, Op::Min),
+                    _ => (2, Op::Max),
+                };
+                if args != want {
+                    return Err(format!(
+                        "`{n}` at column {} takes {want} argument{}, not {args}",
+                        c + 1,
+                        if want == 1 { "" } else { "s" }
+                    ));
+                }
+                self.ops.push(op);
+                Ok(Type::Number)
+            }
+            Tok::Name(n) => match self.names.iter().position(|x| *x == n) {
+                Some(i) => {
+                    self.ops.push(Op::Var(i));
+                    Ok(Type::Number)
+                }
+                None => Err(format!(
+                    "unknown name `{n}` at column {}; allowed are {} (and the functions {})",
+                    c + 1,
+                    self.names.join(", "),
+                    FUNCTIONS.join(", ")
+                )),
+            },
+            Tok::Sym(s) => Err(format!(
+                "`{s}` at column {} where a value was expected",
+                c + 1
+            )),
+        }
+    }
+}
+
+fn show(t: &Tok) -> String {
+    match t {
+        Tok::Num(v) => v.to_string(),
+        Tok::Name(n) => n.clone(),
+        Tok::Sym(s) => s.to_string(),
+    }
+}
+
+/// The `&'static` spelling of a symbol (symbols are compared as `Tok::Sym`).
+fn leak(sym: &str) -> &'static str {
+    SYMBOLS.iter().find(|s| **s == sym).copied().unwrap_or("")
+}
+
+impl Expr {
+    /// Compiles `text` over the columns `names` (a row gives their values in this order). The
+    /// result must have type `want`. Errors name the token, its column and the allowed names.
+    pub fn compile(text: &str, names: &[String], want: Type) -> Result<Expr, String> {
+        let toks = lex(text).map_err(|m| format!("\"{text}\": {m}"))?;
+        let mut p = Parser {
+            text,
+            toks,
+            pos: 0,
+            names,
+            ops: Vec::new(),
+        };
+        let ty = p.or().map_err(|m| format!("\"{text}\": {m}"))?;
+        if p.pos < p.toks.len() {
+            return Err(format!(
+                "\"{text}\": unexpected {} after a complete expression",
+                p.at()
+            ));
+        }
+        if ty != want {
+            return Err(format!(
+                "\"{text}\" is {ty}, but {want} is needed here{}",
+                if want == Type::Bool {
+                    " (a condition such as `lift_mean > 1e-5`)"
+                } else {
+                    " (a quantity such as `lift_mean / power_mean`)"
+                }
+            ));
+        }
+        // The stack depth the program needs, so that evaluation never grows it.
+        let (mut d, mut depth) = (0usize, 0usize);
+        for op in &p.ops {
+            match op {
+                Op::Const(_) | Op::Var(_) => d += 1,
+                Op::Neg | Op::Not | Op::Abs | Op::Sqrt => {}
+                _ => d -= 1,
+            }
+            depth = depth.max(d);
+        }
+        Ok(Expr {
+            text: text.to_string(),
+            ty,
+            ops: p.ops,
+            depth,
+        })
+    }
+
+    /// The value on a row (truth values as 1 and 0). Comparisons with NaN are false.
+    pub fn eval(&self, row: &[f64]) -> f64 {
+        let mut stack = [0.0f64; 64];
+        let mut heap;
+        let s: &mut [f64] = if self.depth <= stack.len() {
+            &mut stack
+        } else {
+            heap = vec![0.0; self.depth];
+            &mut heap
+        };
+        let mut n = 0;
+        let b = |x: bool| if x { 1.0 } else { 0.0 };
+        for op in &self.ops {
+            match *op {
+                Op::Const(v) => {
+                    s[n] = v;
+                    n += 1;
+                }
+                Op::Var(i) => {
+                    s[n] = row[i];
+                    n += 1;
+                }
+                Op::Neg => s[n - 1] = -s[n - 1],
+                Op::Not => s[n - 1] = b(s[n - 1] == 0.0),
+                Op::Abs => s[n - 1] = s[n - 1].abs(),
+                Op::Sqrt => s[n - 1] = s[n - 1].sqrt(),
+                op => {
+                    let (x, y) = (s[n - 2], s[n - 1]);
+                    n -= 1;
+                    s[n - 1] = match op {
+                        Op::Add => x + y,
+                        Op::Sub => x - y,
+                        Op::Mul => x * y,
+                        Op::Div => x / y,
+                        Op::Lt => b(x < y),
+                        Op::Le => b(x <= y),
+                        Op::Gt => b(x > y),
+                        Op::Ge => b(x >= y),
+                        Op::Eq => b(x == y),
+                        Op::Ne => b(x != y),
+                        Op::And => b(x != 0.0 && y != 0.0),
+                        Op::Or => b(x != 0.0 || y != 0.0),
+                        // NaN propagates (f64::min would drop it).
+                        Op::Min => {
+                            if x.is_nan() || y.is_nan() {
+                                f64::NAN
+                            } else {
+                                x.min(y)
+                            }
+                        }
+                        Op::Max => {
+                            if x.is_nan() || y.is_nan() {
+                                f64::NAN
+                            } else {
+                                x.max(y)
+                            }
+                        }
+                        _ => unreachable!(),
+                    };
+                }
+            }
+        }
+        s[0]
+    }
+
+    /// True where a condition holds (a NaN result is false).
+    pub fn holds(&self, row: &[f64]) -> bool {
+        self.eval(row) == 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names() -> Vec<String> {
+        ["index", "a", "b", "lift_mean"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    }
+
+    fn num(text: &str, row: &[f64]) -> f64 {
+        Expr::compile(text, &names(), Type::Number)
+            .unwrap()
+            .eval(row)
+    }
+
+    #[test]
+    fn precedence_and_functions() {
+        let r = [7.0, 2.0, -3.0, 1.5e-5];
+        assert_eq!(num("1 + 2 * 3", &r), 7.0);
+        assert_eq!(num("(1 + 2) * 3", &r), 9.0);
+        assert_eq!(num("a - b - 1", &r), 4.0);
+        assert_eq!(num("8 / a / 2", &r), 2.0);
+        assert_eq!(num("-a * b", &r), 6.0);
+        assert_eq!(num("abs(b) + sqrt(4) + min(a, b) + max(a, b)", &r), 4.0);
+        assert_eq!(num("lift_mean * 1e5", &r), 1.5e-5 * 1e5);
+        assert_eq!(num(".5e1 + index", &r), 12.0);
+    }
+
+    #[test]
+    fn logic() {
+        let names = names();
+        let c = |t: &str| Expr::compile(t, &names, Type::Bool).unwrap();
+        let r = [0.0, 2.0, -3.0, 1.5e-5];
+        assert!(c("a > 1 && b < 0").holds(&r));
+        assert!(!c("a > 1 && !(b < 0)").holds(&r));
+        assert!(c("a > 5 || b <= -3").holds(&r));
+        assert!(c("!(a == 2) || b != 0").holds(&r));
+        assert!(c("a >= 2 && a <= 2 && lift_mean > 2e-5 || a == 2").holds(&r));
+        // NaN compares false either way, and sqrt of a negative is NaN.
+        assert!(!c("sqrt(b) > 0").holds(&r));
+        assert!(!c("sqrt(b) <= 0").holds(&r));
+        assert!(!c("max(sqrt(b), 1) > 0").holds(&r));
+    }
+
+    #[test]
+    fn errors_name_the_token() {
+        let names = names();
+        let e = Expr::compile("lift_man > 1", &names, Type::Bool).unwrap_err();
+        assert!(
+            e.contains("unknown name `lift_man` at column 1") && e.contains("lift_mean"),
+            "{e}"
+        );
+        let e = Expr::compile("a + (b > 1)", &names, Type::Bool).unwrap_err();
+        assert!(e.contains("`+` at column 3 needs a number"), "{e}");
+        let e = Expr::compile("a && b", &names, Type::Bool).unwrap_err();
+        assert!(e.contains("`&&` at column 3 needs a truth value"), "{e}");
+        let e = Expr::compile("a + b", &names, Type::Bool).unwrap_err();
+        assert!(e.contains("is a number, but a truth value is needed"), "{e}");
+        let e = Expr::compile("a > 1", &names, Type::Number).unwrap_err();
+        assert!(e.contains("is a truth value, but a number is needed"), "{e}");
+        let e = Expr::compile("a = 1", &names, Type::Bool).unwrap_err();
+        assert!(e.contains("write `==`"), "{e}");
+        let e = Expr::compile("1 < a < 3", &names, Type::Bool).unwrap_err();
+        assert!(e.contains("do not chain"), "{e}");
+        let e = Expr::compile("min(a)", &names, Type::Number).unwrap_err();
+        assert!(e.contains("takes 2 arguments, not 1"), "{e}");
+        let e = Expr::compile("a $ b", &names, Type::Number).unwrap_err();
+        assert!(e.contains("`$` at column 3"), "{e}");
+        let e = Expr::compile("a b", &names, Type::Number).unwrap_err();
+        assert!(e.contains("unexpected `b` at column 3"), "{e}");
+        let e = Expr::compile("(a + 1", &names, Type::Number).unwrap_err();
+        assert!(e.contains("expected `)` but found the end"), "{e}");
+    }
+
+    #[test]
+    fn deep_expressions_run_past_the_fixed_stack() {
+        let names = names();
+        let text = format!("{}a{}", "(1 + ".repeat(100), ")".repeat(100));
+        let e = Expr::compile(&text, &names, Type::Number).unwrap();
+        assert_eq!(e.eval(&[0.0, 2.0, 0.0, 0.0]), 102.0);
+    }
+}

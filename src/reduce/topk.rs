@@ -1,0 +1,138 @@
+//! `--top K --by EXPR [--min]`: the K best rows by an objective, ties broken by the lower
+//! index, so the answer is one whatever the chunking. A bounded heap whose top is the worst row
+//! kept; two heaps merge by pushing one's rows into the other, so the top K of a union is the
+//! top K of the parts' top K.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// A row kept: its objective, its combination index and its columns.
+#[derive(Clone, Debug)]
+pub struct Ranked {
+    pub key: f64,
+    pub index: u64,
+    pub row: Vec<f64>,
+    /// `--min`: smaller keys rank higher.
+    minimize: bool,
+}
+
+impl Ranked {
+    /// Better rows compare *less*: the heap's greatest element is the worst kept.
+    fn rank(&self, other: &Self) -> Ordering {
+        let by_key = if self.minimize {
+            self.key.total_cmp(&other.key)
+        } else {
+            other.key.total_cmp(&self.key)
+        };
+        by_key.then(self.index.cmp(&other.index))
+    }
+}
+
+impl PartialEq for Ranked {
+    fn eq(&self, other: &Self) -> bool {
+        self.rank(other) == Ordering::Equal
+    }
+}
+impl Eq for Ranked {}
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Ranked {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.rank(other)
+    }
+}
+
+/// The best `k` rows seen so far.
+#[derive(Clone, Debug)]
+pub struct TopK {
+    pub k: usize,
+    pub minimize: bool,
+    heap: BinaryHeap<Ranked>,
+}
+
+impl TopK {
+    pub fn new(k: usize, minimize: bool) -> TopK {
+        TopK {
+            k,
+            minimize,
+            heap: BinaryHeap::with_capacity(k + 1),
+        }
+    }
+
+    /// Would a row with this key and index enter? (Checked before its columns are copied.) A NaN
+    /// or infinite key never does.
+    pub fn admits(&self, key: f64, index: u64) -> bool {
+        if !key.is_finite() || self.k == 0 {
+            return false;
+        }
+        match self.heap.peek() {
+            Some(worst) if self.heap.len() >= self.k => {
+                let probe = Ranked {
+                    key,
+                    index,
+                    row: Vec::new(),
+                    minimize: self.minimize,
+                };
+                probe < *worst
+            }
+            _ => true,
+        }
+    }
+
+    /// Offers a row (ignored unless [`TopK::admits`] it).
+    pub fn offer(&mut self, key: f64, index: u64, row: &[f64]) {
+        if !self.admits(key, index) {
+            return;
+        }
+        self.heap.push(Ranked {
+            key,
+            index,
+            row: row.to_vec(),
+            minimize: self.minimize,
+        });
+        if self.heap.len() > self.k {
+            self.heap.pop();
+        }
+    }
+
+    /// Takes in another part's rows (of disjoint combinations).
+    pub fn merge(&mut self, other: TopK) {
+        for r in other.heap.into_vec() {
+            self.offer(r.key, r.index, &r.row);
+        }
+    }
+
+    /// The rows kept, best first.
+    pub fn sorted(&self) -> Vec<Ranked> {
+        let mut v = self.heap.clone().into_vec();
+        v.sort();
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ties_go_to_the_lower_index_and_nan_never_enters() {
+        let mut t = TopK::new(3, false);
+        for (i, k) in [1.0, 5.0, f64::NAN, 5.0, 2.0, 5.0, f64::INFINITY]
+            .iter()
+            .enumerate()
+        {
+            t.offer(*k, i as u64, &[*k]);
+        }
+        let idx: Vec<u64> = t.sorted().iter().map(|r| r.index).collect();
+        assert_eq!(idx, [1, 3, 5]);
+        let mut t = TopK::new(2, true);
+        for (i, k) in [3.0, 1.0, f64::NAN, 1.0, 0.5].iter().enumerate() {
+            t.offer(*k, i as u64, &[]);
+        }
+        let idx: Vec<u64> = t.sorted().iter().map(|r| r.index).collect();
+        assert_eq!(idx, [4, 1]);
+    }
+}
