@@ -231,10 +231,10 @@ fn run_reduced(
     if a.chunk_rows == Some(0) {
         return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
     }
-    sweep::reduced::check_folder(&out, a.force)?;
     if a.resume {
         return Err(sweep::reduced::RESUME_REFUSED.into());
     }
+    sweep::reduced::check_folder(&out, a.force)?;
     sweep::stop::install()?;
     let (mut engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
     if !a.quiet {
