@@ -27,6 +27,8 @@ enum Command {
     Trace(cli::trace::TraceArgs),
     /// Sweep a spec's grid or sample and write a force map (NPY + JSON sidecar, or CSV).
     Sweep(cli::sweep::SweepArgs),
+    /// Sobol' sensitivity indices (S1, ST, optionally S2) of a spec's swept parameters.
+    Sensitivity(cli::sensitivity::SensitivityArgs),
     /// Check the GPU (or CPU f32) path against the f64 reference on a sample of a spec.
     Validate(cli::validate::ValidateArgs),
     /// List the GPU adapters wgpu finds, per backend.
@@ -49,6 +51,7 @@ impl Command {
             Command::Wing(a) => cli::wing::run(a),
             Command::Trace(a) => cli::trace::run(a),
             Command::Sweep(a) => cli::sweep::run(a),
+            Command::Sensitivity(a) => cli::sensitivity::run(a),
             Command::Validate(a) => cli::validate::run(a),
             Command::Adapters(a) => cli::adapters::run(a),
             Command::Params(a) => cli::params::run(a),

@@ -1,6 +1,7 @@
 //! Reductions of a sweep's row stream, so that a question about a design space needs no dense
 //! map on disk: `--keep EXPR` (a filter, [`expr`]), `--top K --by EXPR` ([`topk`]), `--pareto`
-//! ([`pareto`]) and `--summary` ([`summary`]).
+//! ([`pareto`]) and `--summary` ([`summary`]); and Sobol' sensitivity indices accumulated
+//! in-stream over Saltelli's design ([`sensitivity`]).
 //!
 //! A [`Reducer`] is fed chunk after chunk (`feed`, in index order or not) and holds only bounded
 //! state: the K best rows, the current front, fixed-size sums. Every part merges exactly with
@@ -10,6 +11,7 @@
 
 pub mod expr;
 pub mod pareto;
+pub mod sensitivity;
 pub mod summary;
 pub mod topk;
 

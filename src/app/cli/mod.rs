@@ -5,6 +5,7 @@
 
 pub mod adapters;
 pub mod params;
+pub mod sensitivity;
 pub mod sweep;
 pub mod trace;
 pub mod validate;

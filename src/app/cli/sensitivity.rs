@@ -1,0 +1,148 @@
+//! `flapsweep sensitivity`: Sobol' indices of a spec's swept parameters
+//! ([`crate::reduce::sensitivity`]), printed as a table or written as JSON.
+
+use crate::backend::{BackendKind, Engine};
+use crate::core::model::QUANTITIES;
+use crate::reduce::sensitivity::{self, Design};
+use crate::spec::Spec;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args)]
+#[command(after_help = "Examples:\n  \
+flapsweep sensitivity examples/design-space.toml --outputs lift_mean,power_mean --n 2^12\n  \
+flapsweep sensitivity my.toml --outputs lift_mean --n 4096 --second-order --json\n\n\
+Each swept parameter is taken as uniform over its range (in the log for a log axis; a list \
+axis picks one of its values). Saltelli's design costs N(D+2) evaluations, N(2D+2) with \
+--second-order, for D parameters (at most 8). S1 (Saltelli 2010) is the share of the output's \
+variance that one parameter explains alone; ST (Jansen) adds its interactions, so ST − S1 is \
+what it explains only together with others and ST ≈ 0 means it does not matter. The 95 % \
+intervals come from --batches independent batches of the N base points (batch means).")]
+pub struct SensitivityArgs {
+    /// The spec (TOML): its swept parameters are the inputs.
+    pub spec: PathBuf,
+    /// The outputs, comma-separated (names as in `QUANTITIES`: lift_mean, power_mean, …).
+    #[arg(long, value_delimiter = ',', default_value = "lift_mean,power_mean")]
+    pub outputs: Vec<String>,
+    /// Base points N: a power of two, as 4096 or 2^12.
+    #[arg(long, default_value = "2^12")]
+    pub n: String,
+    /// Also second-order indices S_ij (N(2D+2) evaluations).
+    #[arg(long)]
+    pub second_order: bool,
+    /// Batches of base points for the confidence intervals (2 to N).
+    #[arg(long, default_value_t = 16)]
+    pub batches: usize,
+    /// Write JSON to stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// cpu (f32) or reference (f64); the GPU kernel does not decode Saltelli's design.
+    #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
+    pub backend: BackendKind,
+}
+
+/// Parses `4096` or `2^12` as a power of two ≥ 2.
+pub fn parse_n(s: &str) -> Result<u64, String> {
+    let bad = || format!("--n {s}: must be a power of two from 2 to 2^30, as 4096 or 2^12");
+    let n = match s.split_once('^') {
+        Some((b, k)) if b.trim() == "2" => {
+            let k: u32 = k.trim().parse().map_err(|_| bad())?;
+            if !(1..=30).contains(&k) {
+                return Err(bad());
+            }
+            1u64 << k
+        }
+        Some(_) => return Err(bad()),
+        None => s.trim().parse().map_err(|_| bad())?,
+    };
+    if n < 2 || !n.is_power_of_two() || n > 1 << 30 {
+        return Err(bad());
+    }
+    Ok(n)
+}
+
+pub fn run(a: SensitivityArgs) -> Result<(), String> {
+    let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
+    let n = parse_n(&a.n)?;
+    let outputs: Vec<usize> = a
+        .outputs
+        .iter()
+        .map(|o| {
+            QUANTITIES.iter().position(|q| q.name == o.trim()).ok_or_else(|| {
+                format!(
+                    "--outputs: unknown output `{o}`; allowed are {}",
+                    QUANTITIES.iter().map(|q| q.name).collect::<Vec<_>>().join(", ")
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    if a.batches < 2 || a.batches as u64 > n {
+        return Err(format!(
+            "--batches {}: must be from 2 to N = {n}",
+            a.batches
+        ));
+    }
+    let (engine, _) = Engine::open(a.backend, None)?;
+    let t0 = std::time::Instant::now();
+    let acc = sensitivity::run(&spec, &engine, &outputs, n, a.second_order, a.batches)?;
+    let design = Design {
+        d: spec.axes.len(),
+        second_order: a.second_order,
+    };
+    let evaluations = n * design.per_base() as u64;
+    let names: Vec<&str> = spec.axes.iter().map(|x| x.name()).collect();
+    let mut js = serde_json::Map::new();
+    let mut text = format!(
+        "{} parameters, N = {n}: {evaluations} evaluations in {:.1} s on {}{}\n",
+        names.len(),
+        t0.elapsed().as_secs_f64(),
+        engine.short_name(),
+        if acc.skipped > 0 {
+            format!(" ({} base points skipped: an invalid evaluation)", acc.skipped)
+        } else {
+            String::new()
+        }
+    );
+    for (k, &o) in outputs.iter().enumerate() {
+        let (first, total, second) = acc.estimates(k);
+        let q = QUANTITIES[o].name;
+        text.push_str(&format!(
+            "\n{q}\n  {:<24} {:>22} {:>22}\n",
+            "parameter", "S1 (95 % interval)", "ST (95 % interval)"
+        ));
+        for (i, name) in names.iter().enumerate() {
+            let (s, t) = (&first[i], &total[i]);
+            text.push_str(&format!(
+                "  {name:<24} {:>6.3} [{:>6.3}, {:>6.3}] {:>6.3} [{:>6.3}, {:>6.3}]\n",
+                s.value, s.low, s.high, t.value, t.low, t.high
+            ));
+        }
+        if let Some(s2) = &second {
+            for i in 0..names.len() {
+                for j in i + 1..names.len() {
+                    text.push_str(&format!("  S2 {} × {}: {:.3}\n", names[i], names[j], s2[i][j]));
+                }
+            }
+        }
+        js.insert(
+            q.into(),
+            serde_json::json!({"first": first, "total": total, "second": second}),
+        );
+    }
+    if a.json {
+        let out = serde_json::json!({
+            "spec": a.spec.display().to_string(),
+            "parameters": names,
+            "n": n,
+            "evaluations": evaluations,
+            "batches": a.batches,
+            "skipped_base_points": acc.skipped,
+            "backend": engine.describe(),
+            "indices": js,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).unwrap());
+    } else {
+        print!("{text}");
+    }
+    Ok(())
+}
