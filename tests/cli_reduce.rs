@@ -45,32 +45,71 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
 
 fn ok(dir: &TempDir, args: &[&str]) {
     let o = run_in(dir.path(), args, &[]);
-    assert!(o.status.success(), "flapsweep {}: {}", args.join(" "), stderr(&o));
+    assert!(
+        o.status.success(),
+        "flapsweep {}: {}",
+        args.join(" "),
+        stderr(&o)
+    );
 }
 
 #[test]
 fn reduced_folder_matches_the_dense_map() {
     let d = TempDir::new("cli-reduce");
     std::fs::write(d.join("s.toml"), SPEC).unwrap();
-    ok(&d, &["sweep", "s.toml", "--backend", "cpu", "-q", "--out", "map.csv"]);
+    ok(
+        &d,
+        &[
+            "sweep",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "-q",
+            "--out",
+            "map.csv",
+        ],
+    );
     let (mhead, map) = read_csv(&d.join("map.csv"));
-    let col = |n: &str| mhead.iter().position(|h| h.split(' ').next() == Some(n)).unwrap();
+    let col = |n: &str| {
+        mhead
+            .iter()
+            .position(|h| h.split(' ').next() == Some(n))
+            .unwrap()
+    };
     let f = |r: &Vec<String>, n: &str| r[col(n)].parse::<f64>().unwrap();
     for chunk in ["1", "5"] {
         let out = format!("red{chunk}");
         ok(
             &d,
             &[
-                "sweep", "s.toml", "--backend", "cpu", "-q", "--chunk-rows", chunk, "--out", &out,
-                "--keep", "lift_mean > 0 && alpha_mid_deg <= 30",
-                "--top", "3", "--by", "lift_mean / power_mean",
-                "--pareto", "max:lift_mean,min:power_mean", "--summary",
+                "sweep",
+                "s.toml",
+                "--backend",
+                "cpu",
+                "-q",
+                "--chunk-rows",
+                chunk,
+                "--out",
+                &out,
+                "--keep",
+                "lift_mean > 0 && alpha_mid_deg <= 30",
+                "--top",
+                "3",
+                "--by",
+                "lift_mean / power_mean",
+                "--pareto",
+                "max:lift_mean,min:power_mean",
+                "--summary",
             ],
         );
         // kept.csv: the map's rows where the condition holds, each with its index first.
         let (khead, kept) = read_csv(&d.join(&format!("{out}/kept.csv")));
         assert_eq!(khead[0], "index");
-        assert_eq!(&khead[1..], &mhead[..], "kept.csv has every column of the map");
+        assert_eq!(
+            &khead[1..],
+            &mhead[..],
+            "kept.csv has every column of the map"
+        );
         let want: Vec<usize> = (0..map.len())
             .filter(|&i| f(&map[i], "lift_mean") > 0.0 && f(&map[i], "alpha_mid_deg") <= 30.0)
             .collect();
@@ -78,7 +117,11 @@ fn reduced_folder_matches_the_dense_map() {
         let got: Vec<usize> = kept.iter().map(|r| r[0].parse().unwrap()).collect();
         assert_eq!(got, want, "chunks of {chunk}");
         for r in &kept {
-            assert_eq!(&r[1..], &map[r[0].parse::<usize>().unwrap()][..], "same text as the map");
+            assert_eq!(
+                &r[1..],
+                &map[r[0].parse::<usize>().unwrap()][..],
+                "same text as the map"
+            );
         }
         // top.csv: rank, index, the objective, the row.
         let (_, top) = read_csv(&d.join(&format!("{out}/top.csv")));
@@ -93,22 +136,40 @@ fn reduced_folder_matches_the_dense_map() {
         // The objectives are f32 values of the CPU backend (written in full as f64).
         let pts: Vec<(f32, f32)> = front
             .iter()
-            .map(|r| (r[1].parse::<f64>().unwrap() as f32, r[2].parse::<f64>().unwrap() as f32))
+            .map(|r| {
+                (
+                    r[1].parse::<f64>().unwrap() as f32,
+                    r[2].parse::<f64>().unwrap() as f32,
+                )
+            })
             .collect();
         assert!(pts.len() >= 2);
         for i in 0..map.len() {
-            let (l, p) = (f(&map[i], "lift_mean") as f32, f(&map[i], "power_mean") as f32);
-            assert!(pts.iter().any(|q| q.0 >= l && q.1 <= p), "row {i} is covered");
+            let (l, p) = (
+                f(&map[i], "lift_mean") as f32,
+                f(&map[i], "power_mean") as f32,
+            );
+            assert!(
+                pts.iter().any(|q| q.0 >= l && q.1 <= p),
+                "row {i} is covered"
+            );
         }
         for a in &pts {
-            assert!(!pts.iter().any(|b| b != a && b.0 >= a.0 && b.1 <= a.1), "{a:?} dominated");
+            assert!(
+                !pts.iter().any(|b| b != a && b.0 >= a.0 && b.1 <= a.1),
+                "{a:?} dominated"
+            );
         }
-        let js: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join(&format!("{out}/summary.json"))).unwrap())
-                .unwrap();
+        let js: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(&format!("{out}/summary.json"))).unwrap(),
+        )
+        .unwrap();
         let lift: Vec<f64> = map.iter().map(|r| f(r, "lift_mean")).collect();
         let max = lift.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        assert_eq!(js["outputs"]["lift_mean"]["max"].as_f64().unwrap() as f32, max as f32);
+        assert_eq!(
+            js["outputs"]["lift_mean"]["max"].as_f64().unwrap() as f32,
+            max as f32
+        );
         assert_eq!(
             js["outputs"]["lift_mean"]["index_of_max"],
             lift.iter().position(|x| *x == max).unwrap() as u64
@@ -124,37 +185,92 @@ fn the_output_table_of_the_spec_and_the_refusals() {
     std::fs::write(d.join("s.toml"), &spec).unwrap();
     ok(&d, &["sweep", "s.toml", "--backend", "cpu", "-q"]);
     let (_, top) = read_csv(&d.join("s.reduced/top.csv"));
-    assert_eq!(top.len(), 2, "the spec's top = 2, into the default folder s.reduced");
+    assert_eq!(
+        top.len(),
+        2,
+        "the spec's top = 2, into the default folder s.reduced"
+    );
     assert!(!d.join("s.reduced/summary.json").exists());
     // A flag overrides the table's key.
-    ok(&d, &["sweep", "s.toml", "--backend", "cpu", "-q", "--force", "--top", "4"]);
+    ok(
+        &d,
+        &[
+            "sweep",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "-q",
+            "--force",
+            "--top",
+            "4",
+        ],
+    );
     let (_, top) = read_csv(&d.join("s.reduced/top.csv"));
     assert_eq!(top.len(), 4);
 
     std::fs::write(d.join("bad.toml"), format!("{SPEC}\n[output]\ntop = 0\n")).unwrap();
     let o = run_in(d.path(), &["sweep", "bad.toml", "--backend", "cpu"], &[]);
-    assert!(stderr(&o).contains("bad.toml:") && stderr(&o).contains("output.top must be a whole number ≥ 1"), "{}", stderr(&o));
-    std::fs::write(d.join("bad.toml"), format!("{SPEC}\n[output]\nkeeep = \"x\"\n")).unwrap();
+    assert!(
+        stderr(&o).contains("bad.toml:")
+            && stderr(&o).contains("output.top must be a whole number ≥ 1"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(
+        d.join("bad.toml"),
+        format!("{SPEC}\n[output]\nkeeep = \"x\"\n"),
+    )
+    .unwrap();
     let o = run_in(d.path(), &["sweep", "bad.toml", "--backend", "cpu"], &[]);
-    assert!(stderr(&o).contains("unknown key `output.keeep`") && stderr(&o).contains("keep"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("unknown key `output.keeep`") && stderr(&o).contains("keep"),
+        "{}",
+        stderr(&o)
+    );
 
     // Refused before any work: nothing is made.
     std::fs::write(d.join("p.toml"), SPEC).unwrap();
-    ok(&d, &["sweep", "p.toml", "--backend", "cpu", "-q", "--summary"]);
+    ok(
+        &d,
+        &["sweep", "p.toml", "--backend", "cpu", "-q", "--summary"],
+    );
     let before = d.listing();
     for (args, says) in [
-        (vec!["--keep", "lift_mean > 1 &&"], "ends where a value was expected"),
-        (vec!["--keep", "lift > 1"], "unknown name `lift` at column 1; allowed are index, stroke_amplitude_deg"),
+        (
+            vec!["--keep", "lift_mean > 1 &&"],
+            "ends where a value was expected",
+        ),
+        (
+            vec!["--keep", "lift > 1"],
+            "unknown name `lift` at column 1; allowed are index, stroke_amplitude_deg",
+        ),
         (vec!["--top", "3"], "--top needs --by"),
-        (vec!["--summary", "--out", "x.npy"], "the output is a folder"),
-        (vec!["--summary", "--resume"], "--resume cannot continue a sweep with --keep"),
-        (vec!["--summary"], "holds p.reduced/summary.json of an earlier run"),
+        (
+            vec!["--summary", "--out", "x.npy"],
+            "the output is a folder",
+        ),
+        (
+            vec!["--summary", "--resume"],
+            "--resume cannot continue a sweep with --keep",
+        ),
+        (
+            vec!["--summary"],
+            "holds p.reduced/summary.json of an earlier run",
+        ),
     ] {
         let mut a = vec!["sweep", "p.toml", "--backend", "cpu"];
         a.extend(args);
         let o = run_in(d.path(), &a, &[]);
-        assert!(!o.status.success() && stderr(&o).contains(says), "{a:?}: {}", stderr(&o));
-        assert!(!stderr(&o).contains("combinations ×"), "refused before the sweep: {}", stderr(&o));
+        assert!(
+            !o.status.success() && stderr(&o).contains(says),
+            "{a:?}: {}",
+            stderr(&o)
+        );
+        assert!(
+            !stderr(&o).contains("combinations ×"),
+            "refused before the sweep: {}",
+            stderr(&o)
+        );
     }
     assert_eq!(d.listing(), before, "nothing made or changed");
 }

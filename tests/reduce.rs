@@ -139,7 +139,13 @@ fn brute_front(m: &Map, obj: impl Fn(usize) -> Vec<f64>) -> Vec<u64> {
 }
 
 fn top_indices(r: &Reducer) -> Vec<u64> {
-    r.top.as_ref().unwrap().sorted().iter().map(|t| t.index).collect()
+    r.top
+        .as_ref()
+        .unwrap()
+        .sorted()
+        .iter()
+        .map(|t| t.index)
+        .collect()
 }
 fn front_indices(r: &Reducer) -> Vec<u64> {
     r.front_points().iter().map(|p| p.index).collect()
@@ -152,7 +158,11 @@ fn check(m: &Map, which: usize, r: &Reducer, kept: &[f64], what: &str) {
     let a = |i| m.get(i, "alpha_mid_deg");
     let amp = |i| m.get(i, "stroke_amplitude_deg");
     assert_eq!(r.rows, m.n() as u64, "{what}");
-    assert_eq!(r.invalid, (0..m.n()).filter(|&i| !m.valid(i)).count() as u64, "{what}");
+    assert_eq!(
+        r.invalid,
+        (0..m.n()).filter(|&i| !m.valid(i)).count() as u64,
+        "{what}"
+    );
     if which == 0 {
         let want: Vec<u64> = (0..m.n())
             .filter(|&i| m.valid(i) && ((l(i) > 0.02 && p(i) / l(i) < 0.3) || a(i) == 30.0))
@@ -161,12 +171,19 @@ fn check(m: &Map, which: usize, r: &Reducer, kept: &[f64], what: &str) {
         let w = m.width + 1;
         let got: Vec<u64> = kept.chunks_exact(w).map(|r| r[0] as u64).collect();
         assert_eq!(got, want, "{what}: --keep");
-        assert!(!want.is_empty() && want.len() < m.n(), "the filter selects some rows");
+        assert!(
+            !want.is_empty() && want.len() < m.n(),
+            "the filter selects some rows"
+        );
         // A kept row is its index then the whole row.
         for k in kept.chunks_exact(w) {
             assert_eq!(&k[1..], m.row(k[0] as usize), "{what}: kept row");
         }
-        assert_eq!(top_indices(r), brute_top(m, 5, false, |i| l(i) / p(i)), "{what}: --top");
+        assert_eq!(
+            top_indices(r),
+            brute_top(m, 5, false, |i| l(i) / p(i)),
+            "{what}: --top"
+        );
         let front = brute_front(m, |i| vec![-l(i), p(i)]);
         assert!(front.len() >= 2, "a front of several points: {front:?}");
         assert_eq!(front_indices(r), front, "{what}: --pareto");
@@ -185,7 +202,11 @@ fn check(m: &Map, which: usize, r: &Reducer, kept: &[f64], what: &str) {
             (0..m.n()).any(|i| m.valid(i) && l(i) < 0.0),
             "some rows have a NaN objective"
         );
-        assert_eq!(front_indices(r), front, "{what}: 3-objective --pareto with ties and NaN");
+        assert_eq!(
+            front_indices(r),
+            front,
+            "{what}: 3-objective --pareto with ties and NaN"
+        );
     }
 }
 
@@ -208,9 +229,17 @@ fn summary(m: &Map, r: &Reducer, what: &str) {
         assert_eq!(o["index_of_min"], imin, "{what}: {}", q.name);
         assert_eq!(o["index_of_max"], imax, "{what}: {}", q.name);
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300) + 1e-300;
-        assert!(close(o["mean"].as_f64().unwrap(), mean), "{what}: {} mean", q.name);
+        assert!(
+            close(o["mean"].as_f64().unwrap(), mean),
+            "{what}: {} mean",
+            q.name
+        );
         let sd = o["std"].as_f64().unwrap();
-        assert!((sd - var.sqrt()).abs() <= 1e-9 * var.sqrt() + 1e-300, "{what}: {} std", q.name);
+        assert!(
+            (sd - var.sqrt()).abs() <= 1e-9 * var.sqrt() + 1e-300,
+            "{what}: {} std",
+            q.name
+        );
         // Marginals: per value of each axis, over the valid rows with that value.
         for a in &m.spec.axes {
             let mg = &js["marginals"][a.name()][q.name];
@@ -222,8 +251,19 @@ fn summary(m: &Map, r: &Reducer, what: &str) {
                     .collect();
                 let mean = sel.iter().sum::<f64>() / sel.len() as f64;
                 let max = sel.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                assert!(close(mg["mean"][j].as_f64().unwrap(), mean), "{what}: {} at {}={v}", q.name, a.name());
-                assert_eq!(mg["max"][j].as_f64().unwrap(), max, "{what}: {} at {}={v}", q.name, a.name());
+                assert!(
+                    close(mg["mean"][j].as_f64().unwrap(), mean),
+                    "{what}: {} at {}={v}",
+                    q.name,
+                    a.name()
+                );
+                assert_eq!(
+                    mg["max"][j].as_f64().unwrap(),
+                    max,
+                    "{what}: {} at {}={v}",
+                    q.name,
+                    a.name()
+                );
             }
         }
     }
@@ -243,7 +283,13 @@ fn every_reduction_matches_brute_force_over_any_chunking() {
                 kept.extend(r.take_kept());
                 s = e;
             }
-            check(&m, which, &r, &kept, &format!("request {which}, chunks of {chunk}"));
+            check(
+                &m,
+                which,
+                &r,
+                &kept,
+                &format!("request {which}, chunks of {chunk}"),
+            );
         }
     }
 }
@@ -261,9 +307,17 @@ fn shard_merges_equal_the_whole() {
             let mut kept = a.take_kept();
             kept.extend(b.take_kept());
             a.merge(b);
-            check(&m, which, &a, &kept, &format!("request {which}, shards split at {split}"));
+            check(
+                &m,
+                which,
+                &a,
+                &kept,
+                &format!("request {which}, shards split at {split}"),
+            );
         }
-        let mut parts: Vec<Reducer> = (0..3).map(|_| Reducer::new(&m.spec, req).unwrap()).collect();
+        let mut parts: Vec<Reducer> = (0..3)
+            .map(|_| Reducer::new(&m.spec, req).unwrap())
+            .collect();
         for (c, s) in (0..m.n()).step_by(5).enumerate() {
             m.feed(&mut parts[c % 3], s, (s + 5).min(m.n()), 5);
         }
@@ -274,9 +328,18 @@ fn shard_merges_equal_the_whole() {
         }
         // Kept rows are streamed per shard: in index order after sorting by index.
         let w = m.width + 1;
-        let mut rows: Vec<Vec<f64>> = kept.iter_mut().flat_map(|k| k.chunks_exact(w).map(<[f64]>::to_vec).collect::<Vec<_>>()).collect();
+        let mut rows: Vec<Vec<f64>> = kept
+            .iter_mut()
+            .flat_map(|k| k.chunks_exact(w).map(<[f64]>::to_vec).collect::<Vec<_>>())
+            .collect();
         rows.sort_by(|x, y| x[0].total_cmp(&y[0]));
-        check(&m, which, &whole, &rows.concat(), &format!("request {which}, 3 interleaved shards"));
+        check(
+            &m,
+            which,
+            &whole,
+            &rows.concat(),
+            &format!("request {which}, 3 interleaved shards"),
+        );
     }
 }
 
@@ -284,21 +347,54 @@ fn shard_merges_equal_the_whole() {
 fn bad_requests_are_refused_before_any_row() {
     let m = Map::new();
     let bad = |r: Request| Reducer::new(&m.spec, &r).unwrap_err();
-    let e = bad(Request { keep: Some("lift > 1".into()), ..Default::default() });
-    assert!(e.contains("--keep") && e.contains("unknown name `lift`") && e.contains("lift_mean, thrust_mean"), "{e}");
-    let e = bad(Request { top: Some(3), ..Default::default() });
+    let e = bad(Request {
+        keep: Some("lift > 1".into()),
+        ..Default::default()
+    });
+    assert!(
+        e.contains("--keep")
+            && e.contains("unknown name `lift`")
+            && e.contains("lift_mean, thrust_mean"),
+        "{e}"
+    );
+    let e = bad(Request {
+        top: Some(3),
+        ..Default::default()
+    });
     assert!(e.contains("--top needs --by"), "{e}");
-    let e = bad(Request { by: Some("lift_mean".into()), ..Default::default() });
+    let e = bad(Request {
+        by: Some("lift_mean".into()),
+        ..Default::default()
+    });
     assert!(e.contains("give --top"), "{e}");
-    let e = bad(Request { top: Some(3), by: Some("lift_mean > 0".into()), ..Default::default() });
-    assert!(e.contains("--by") && e.contains("a number is needed"), "{e}");
-    let e = bad(Request { pareto: Some("max:lift_mean".into()), ..Default::default() });
+    let e = bad(Request {
+        top: Some(3),
+        by: Some("lift_mean > 0".into()),
+        ..Default::default()
+    });
+    assert!(
+        e.contains("--by") && e.contains("a number is needed"),
+        "{e}"
+    );
+    let e = bad(Request {
+        pareto: Some("max:lift_mean".into()),
+        ..Default::default()
+    });
     assert!(e.contains("1 objective given, 2–4 allowed"), "{e}");
-    let e = bad(Request { pareto: Some("max:lift_mean,least:power_mean".into()), ..Default::default() });
+    let e = bad(Request {
+        pareto: Some("max:lift_mean,least:power_mean".into()),
+        ..Default::default()
+    });
     assert!(e.contains("must start with `max:` or `min:`"), "{e}");
-    let e = bad(Request { pareto: Some("max:a,min:b,min:c,min:d,min:e".into()), ..Default::default() });
+    let e = bad(Request {
+        pareto: Some("max:a,min:b,min:c,min:d,min:e".into()),
+        ..Default::default()
+    });
     assert!(e.contains("5 objectives given"), "{e}");
     // Commas inside a function call do not split objectives.
-    let ok = Request { pareto: Some("max:min(lift_mean, 1),min:power_mean".into()), ..Default::default() };
+    let ok = Request {
+        pareto: Some("max:min(lift_mean, 1),min:power_mean".into()),
+        ..Default::default()
+    };
     assert_eq!(Reducer::new(&m.spec, &ok).unwrap().objectives.len(), 2);
 }

@@ -70,7 +70,13 @@ fn first_order_indices_match_a_dense_grid() {
             let means: Vec<f64> = (0..m)
                 .map(|a| {
                     (0..m)
-                        .map(|b| if axis == 0 { yk[a * m + b] } else { yk[b * m + a] })
+                        .map(|b| {
+                            if axis == 0 {
+                                yk[a * m + b]
+                            } else {
+                                yk[b * m + a]
+                            }
+                        })
                         .sum::<f64>()
                         / m as f64
                 })
@@ -81,8 +87,14 @@ fn first_order_indices_match_a_dense_grid() {
         for axis in 0..2 {
             let s1 = cond(axis);
             let e = &first[axis];
-            eprintln!("output {k} axis {axis}: S1 brute {s1:.4}, Saltelli {e:?}, ST {:?}", total[axis]);
-            assert!((e.value - s1).abs() < 0.03, "output {k}, axis {axis}: {e:?} vs {s1}");
+            eprintln!(
+                "output {k} axis {axis}: S1 brute {s1:.4}, Saltelli {e:?}, ST {:?}",
+                total[axis]
+            );
+            assert!(
+                (e.value - s1).abs() < 0.01,
+                "output {k}, axis {axis}: {e:?} vs {s1}"
+            );
             assert!(total[axis].value >= s1 - 0.03, "ST ≥ S1");
         }
     }
@@ -92,7 +104,18 @@ fn first_order_indices_match_a_dense_grid() {
 fn the_command_prints_a_table_and_json_and_refuses_bad_input() {
     let d = TempDir::new("sensitivity");
     std::fs::write(d.join("s.toml"), SPEC).unwrap();
-    let o = run_in(d.path(), &["sensitivity", "s.toml", "--n", "2^8", "--json", "--second-order"], &[]);
+    let o = run_in(
+        d.path(),
+        &[
+            "sensitivity",
+            "s.toml",
+            "--n",
+            "2^8",
+            "--json",
+            "--second-order",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let js: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(js["evaluations"], 256 * 6);
@@ -102,15 +125,25 @@ fn the_command_prints_a_table_and_json_and_refuses_bad_input() {
     assert!(js["indices"]["power_mean"]["second"][0][1].is_number());
     let o = run_in(d.path(), &["sensitivity", "s.toml", "--n", "256"], &[]);
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("stroke_amplitude_deg") && out.contains("S1 (95 % interval)"), "{out}");
+    assert!(
+        out.contains("stroke_amplitude_deg") && out.contains("S1 (95 % interval)"),
+        "{out}"
+    );
     for (args, says) in [
         (vec!["--n", "1000"], "--n 1000: must be a power of two"),
-        (vec!["--outputs", "lift"], "unknown output `lift`; allowed are lift_mean"),
+        (
+            vec!["--outputs", "lift"],
+            "unknown output `lift`; allowed are lift_mean",
+        ),
         (vec!["--batches", "1"], "--batches 1: must be from 2"),
     ] {
         let mut a = vec!["sensitivity", "s.toml"];
         a.extend(args);
         let o = run_in(d.path(), &a, &[]);
-        assert!(!o.status.success() && stderr(&o).contains(says), "{a:?}: {}", stderr(&o));
+        assert!(
+            !o.status.success() && stderr(&o).contains(says),
+            "{a:?}: {}",
+            stderr(&o)
+        );
     }
 }

@@ -115,10 +115,7 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, String> {
             out.push((Tok::Name(text[s..i].to_string()), s));
         } else if let Some(sym) = SYMBOLS.iter().find(|s| text[i..].starts_with(**s)) {
             if *sym == "=" {
-                return Err(format!(
-                    "`=` at column {}: write `==` to compare",
-                    i + 1
-                ));
+                return Err(format!("`=` at column {}: write `==` to compare", i + 1));
             }
             out.push((Tok::Sym(sym), i));
             i += sym.len();
@@ -534,9 +531,15 @@ mod tests {
         let e = Expr::compile("a && b", &names, Type::Bool).unwrap_err();
         assert!(e.contains("`&&` at column 3 needs a truth value"), "{e}");
         let e = Expr::compile("a + b", &names, Type::Bool).unwrap_err();
-        assert!(e.contains("is a number, but a truth value is needed"), "{e}");
+        assert!(
+            e.contains("is a number, but a truth value is needed"),
+            "{e}"
+        );
         let e = Expr::compile("a > 1", &names, Type::Number).unwrap_err();
-        assert!(e.contains("is a truth value, but a number is needed"), "{e}");
+        assert!(
+            e.contains("is a truth value, but a number is needed"),
+            "{e}"
+        );
         let e = Expr::compile("a = 1", &names, Type::Bool).unwrap_err();
         assert!(e.contains("write `==`"), "{e}");
         let e = Expr::compile("1 < a < 3", &names, Type::Bool).unwrap_err();

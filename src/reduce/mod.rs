@@ -331,7 +331,8 @@ impl Reducer {
                         .iter()
                         .map(|c| num(c[qi].sum.value() / c[qi].count as f64))
                         .collect();
-                    let max: Vec<serde_json::Value> = cells.iter().map(|c| num(c[qi].max)).collect();
+                    let max: Vec<serde_json::Value> =
+                        cells.iter().map(|c| num(c[qi].max)).collect();
                     let imax: Vec<serde_json::Value> = cells
                         .iter()
                         .map(|c| match c[qi].count {
@@ -346,7 +347,10 @@ impl Reducer {
                 }
                 per.insert(
                     "valid_rows".into(),
-                    serde_json::json!(cells.iter().map(|c| c.first().map_or(0, |c| c.count)).collect::<Vec<_>>()),
+                    serde_json::json!(cells
+                        .iter()
+                        .map(|c| c.first().map_or(0, |c| c.count))
+                        .collect::<Vec<_>>()),
                 );
                 m.insert(a.name().into(), serde_json::Value::Object(per));
             }

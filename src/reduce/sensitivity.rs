@@ -286,9 +286,11 @@ pub fn run(
         Engine::Cpu => true,
         Engine::Reference => false,
         Engine::Gpu(_) => {
-            return Err("sensitivity runs on --backend cpu or --backend reference: the GPU kernel \
+            return Err(
+                "sensitivity runs on --backend cpu or --backend reference: the GPU kernel \
                         decodes only grid, random and Sobol' indices, not Saltelli's design"
-                .into())
+                    .into(),
+            )
         }
     };
     let design = Design { d, second_order };
@@ -372,10 +374,26 @@ mod tests {
         }
         let (first, total, second) = acc.estimates(0);
         for i in 0..3 {
-            assert!((first[i].value - s1[i]).abs() < 0.02, "S{}: {:?} vs {}", i + 1, first[i], s1[i]);
-            assert!((total[i].value - st[i]).abs() < 0.02, "ST{}: {:?} vs {}", i + 1, total[i], st[i]);
+            assert!(
+                (first[i].value - s1[i]).abs() < 0.02,
+                "S{}: {:?} vs {}",
+                i + 1,
+                first[i],
+                s1[i]
+            );
+            assert!(
+                (total[i].value - st[i]).abs() < 0.02,
+                "ST{}: {:?} vs {}",
+                i + 1,
+                total[i],
+                st[i]
+            );
             // The intervals are honest: they contain the truth, and are narrow.
-            assert!(first[i].low - 0.01 <= s1[i] && s1[i] <= first[i].high + 0.01, "{:?}", first[i]);
+            assert!(
+                first[i].low - 0.01 <= s1[i] && s1[i] <= first[i].high + 0.01,
+                "{:?}",
+                first[i]
+            );
             assert!(first[i].high - first[i].low < 0.1);
         }
         let s2 = second.unwrap();

@@ -230,8 +230,14 @@ mod tests {
             assert!((s.std() - var.sqrt()).abs() <= 1e-9 * var.sqrt());
             assert_eq!((s.min, s.max), (1e3 - 0.05, 1e3 + 0.05));
             // Ties (the value repeats every 101): the lowest index.
-            assert_eq!(s.index_of_min, xs.iter().position(|x| *x == s.min).unwrap() as u64);
-            assert_eq!(s.index_of_max, xs.iter().position(|x| *x == s.max).unwrap() as u64);
+            assert_eq!(
+                s.index_of_min,
+                xs.iter().position(|x| *x == s.min).unwrap() as u64
+            );
+            assert_eq!(
+                s.index_of_max,
+                xs.iter().position(|x| *x == s.max).unwrap() as u64
+            );
         }
     }
 

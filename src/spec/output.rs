@@ -36,7 +36,10 @@ pub(super) fn parse_output(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Output
             item.as_str().map(str::to_string).ok_or_else(|| {
                 cx.err(
                     span.clone(),
-                    format!("output.{key} must be a string (an expression), not {}", show(item)),
+                    format!(
+                        "output.{key} must be a string (an expression), not {}",
+                        show(item)
+                    ),
                 )
             })
         };

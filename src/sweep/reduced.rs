@@ -112,21 +112,23 @@ pub fn run_reduced(
         let mut n = sizer.next().min(total - start);
         let tc = Instant::now();
         let rows = match (&*engine, on_cpu) {
-            (Engine::Gpu(g), false) => match g.run_chunk(spec, prepared.as_ref().unwrap(), start, n) {
-                Ok(r) => Rows::F32(r),
-                Err(e) if opts.on_device_error == OnDeviceError::Cpu => {
-                    bar.println(format!(
+            (Engine::Gpu(g), false) => {
+                match g.run_chunk(spec, prepared.as_ref().unwrap(), start, n) {
+                    Ok(r) => Rows::F32(r),
+                    Err(e) if opts.on_device_error == OnDeviceError::Cpu => {
+                        bar.println(format!(
                         "{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)"
                     ));
-                    report.fallback_reason = Some(e.to_string());
-                    on_cpu = true;
-                    continue;
+                        report.fallback_reason = Some(e.to_string());
+                        on_cpu = true;
+                        continue;
+                    }
+                    Err(e) => {
+                        bar.abandon();
+                        return fail(kept, format!("{e}; no reductions were written"));
+                    }
                 }
-                Err(e) => {
-                    bar.abandon();
-                    return fail(kept, format!("{e}; no reductions were written"));
-                }
-            },
+            }
             (e, _) => {
                 let (rows, done) = cpu_chunk(spec, &elements, e, start, n, &sizer);
                 n = done;

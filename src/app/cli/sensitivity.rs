@@ -68,12 +68,19 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
         .outputs
         .iter()
         .map(|o| {
-            QUANTITIES.iter().position(|q| q.name == o.trim()).ok_or_else(|| {
-                format!(
-                    "--outputs: unknown output `{o}`; allowed are {}",
-                    QUANTITIES.iter().map(|q| q.name).collect::<Vec<_>>().join(", ")
-                )
-            })
+            QUANTITIES
+                .iter()
+                .position(|q| q.name == o.trim())
+                .ok_or_else(|| {
+                    format!(
+                        "--outputs: unknown output `{o}`; allowed are {}",
+                        QUANTITIES
+                            .iter()
+                            .map(|q| q.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })
         })
         .collect::<Result<_, _>>()?;
     if a.batches < 2 || a.batches as u64 > n {
@@ -98,7 +105,10 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
         t0.elapsed().as_secs_f64(),
         engine.short_name(),
         if acc.skipped > 0 {
-            format!(" ({} base points skipped: an invalid evaluation)", acc.skipped)
+            format!(
+                " ({} base points skipped: an invalid evaluation)",
+                acc.skipped
+            )
         } else {
             String::new()
         }
@@ -120,7 +130,10 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
         if let Some(s2) = &second {
             for i in 0..names.len() {
                 for j in i + 1..names.len() {
-                    text.push_str(&format!("  S2 {} × {}: {:.3}\n", names[i], names[j], s2[i][j]));
+                    text.push_str(&format!(
+                        "  S2 {} × {}: {:.3}\n",
+                        names[i], names[j], s2[i][j]
+                    ));
                 }
             }
         }

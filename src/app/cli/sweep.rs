@@ -270,10 +270,10 @@ fn run_reduced(
                 .keep
                 .as_ref()
                 .map_or(String::new(), |_| format!(", {} kept", reducer.kept_rows)),
-            reducer
-                .front
-                .as_ref()
-                .map_or(String::new(), |f| format!(", {} on the Pareto front", f.points.len())),
+            reducer.front.as_ref().map_or(String::new(), |f| format!(
+                ", {} on the Pareto front",
+                f.points.len()
+            )),
         );
         for f in &r.files {
             eprintln!("  wrote {}", f.display());
