@@ -126,7 +126,11 @@ fn reduced_folder_matches_the_dense_map() {
         // top.csv: rank, index, the objective, the row.
         let (_, top) = read_csv(&d.join(&format!("{out}/top.csv")));
         let mut order: Vec<usize> = (0..map.len()).collect();
-        let key = |i: usize| f(&map[i], "lift_mean") / f(&map[i], "power_mean");
+        // Ranked among the kept rows only.
+        let key = |i: usize| match want.contains(&i) {
+            true => f(&map[i], "lift_mean") / f(&map[i], "power_mean"),
+            false => f64::NEG_INFINITY,
+        };
         order.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
         let got: Vec<usize> = top.iter().map(|r| r[1].parse().unwrap()).collect();
         assert_eq!(got, order[..3], "chunks of {chunk}");

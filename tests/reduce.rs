@@ -179,12 +179,18 @@ fn check(m: &Map, which: usize, r: &Reducer, kept: &[f64], what: &str) {
         for k in kept.chunks_exact(w) {
             assert_eq!(&k[1..], m.row(k[0] as usize), "{what}: kept row");
         }
-        assert_eq!(
-            top_indices(r),
-            brute_top(m, 5, false, |i| l(i) / p(i)),
-            "{what}: --top"
-        );
-        let front = brute_front(m, |i| vec![-l(i), p(i)]);
+        // --keep restricts --top and --pareto to the kept rows: outside them, NaN.
+        let kept_only = |i: usize, v: f64| {
+            if want.contains(&(i as u64)) {
+                v
+            } else {
+                f64::NAN
+            }
+        };
+        let top = brute_top(m, 5, false, |i| kept_only(i, l(i) / p(i)));
+        assert_eq!(top_indices(r), top, "{what}: --top");
+        let front = brute_front(m, |i| vec![kept_only(i, -l(i)), p(i)]);
+        assert_ne!(front, brute_front(m, |i| vec![-l(i), p(i)]), "the filter matters");
         assert!(front.len() >= 2, "a front of several points: {front:?}");
         assert_eq!(front_indices(r), front, "{what}: --pareto");
         // The front's rows are the map's rows.
@@ -398,3 +404,4 @@ fn bad_requests_are_refused_before_any_row() {
     };
     assert_eq!(Reducer::new(&m.spec, &ok).unwrap().objectives.len(), 2);
 }
+

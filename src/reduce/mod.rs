@@ -6,7 +6,8 @@
 //! A [`Reducer`] is fed chunk after chunk (`feed`, in index order or not) and holds only bounded
 //! state: the K best rows, the current front, fixed-size sums. Every part merges exactly with
 //! another part of disjoint combinations ([`Reducer::merge`]), so a sweep split into shards
-//! reduces to the same answer. Rows never enter a front or a top K, and are never kept, when
+//! reduces to the same answer. With `--keep`, the top K and the front are of the kept rows;
+//! the summary describes every row. Rows never enter a front or a top K, and are never kept, when
 //! their `valid` flag is 0 or their objective is not finite.
 
 pub mod expr;
@@ -236,11 +237,13 @@ impl Reducer {
             self.ext[0] = index as f64;
             self.ext[1..].copy_from_slice(row);
             let ext = &self.ext;
+            // --keep also restricts the ranking and the front to the rows it keeps.
             if let Some(k) = &self.keep {
-                if k.holds(ext) {
-                    self.kept.extend_from_slice(ext);
-                    self.kept_rows += 1;
+                if !k.holds(ext) {
+                    continue;
                 }
+                self.kept.extend_from_slice(ext);
+                self.kept_rows += 1;
             }
             if let (Some(by), Some(top)) = (&self.by, &mut self.top) {
                 let key = by.eval(ext);

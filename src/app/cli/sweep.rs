@@ -68,7 +68,8 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
     pub on_device_error: OnDeviceError,
     /// Reduce as the sweep streams (no dense map; `--out` is then a folder): write only the rows
-    /// where this condition on outputs and swept parameters holds, to kept.csv. Arithmetic,
+    /// where this condition on outputs and swept parameters holds, to kept.csv (--top and
+    /// --pareto then rank only these rows; --summary describes all). Arithmetic,
     /// comparisons, `&& || !`, abs sqrt min max: "lift_mean > 2e-5 && power_mean / lift_mean < 0.3".
     #[arg(long, value_name = "EXPR", help_heading = "Reductions")]
     pub keep: Option<String>,
