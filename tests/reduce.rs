@@ -190,7 +190,11 @@ fn check(m: &Map, which: usize, r: &Reducer, kept: &[f64], what: &str) {
         let top = brute_top(m, 5, false, |i| kept_only(i, l(i) / p(i)));
         assert_eq!(top_indices(r), top, "{what}: --top");
         let front = brute_front(m, |i| vec![kept_only(i, -l(i)), p(i)]);
-        assert_ne!(front, brute_front(m, |i| vec![-l(i), p(i)]), "the filter matters");
+        assert_ne!(
+            front,
+            brute_front(m, |i| vec![-l(i), p(i)]),
+            "the filter matters"
+        );
         assert!(front.len() >= 2, "a front of several points: {front:?}");
         assert_eq!(front_indices(r), front, "{what}: --pareto");
         // The front's rows are the map's rows.
@@ -404,4 +408,3 @@ fn bad_requests_are_refused_before_any_row() {
     };
     assert_eq!(Reducer::new(&m.spec, &ok).unwrap().objectives.len(), 2);
 }
-

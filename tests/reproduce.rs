@@ -201,3 +201,18 @@ fn cheng2010_damping() {
         assert!(c.abs() < 1e-6 * zz[0], "{c}");
     }
 }
+
+#[test]
+fn design_space() {
+    let tmp = regenerate("design-space");
+    // The front and the top 20 are of the kept designs (lift above 12 µN, positive power).
+    let lift = column(&tmp.path().join("pareto.csv"), "lift_mean [N]");
+    let power = column(&tmp.path().join("pareto.csv"), "power_mean [W]");
+    assert!(lift.len() >= 3 && lift.iter().all(|l| *l > 1.2e-5));
+    assert!(power.iter().all(|p| *p > 0.0));
+    let top = column(&tmp.path().join("top.csv"), "max lift_mean / power_mean");
+    assert_eq!(top.len(), 20);
+    assert!(top.windows(2).all(|w| w[0] >= w[1]), "best first");
+    let readme = std::fs::read_to_string(tmp.path().join("README.md")).unwrap();
+    assert!(readme.contains("matter most"), "{readme}");
+}

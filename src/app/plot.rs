@@ -726,6 +726,83 @@ pub fn lines(l: &Lines, out: &Path) -> Result<(), String> {
     })
 }
 
+/// A 2-objective Pareto front (red, joined) over the whole sample (grey), as (x, y) points.
+pub struct Front<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub front: &'a [(f64, f64)],
+    pub sample: &'a [(f64, f64)],
+}
+
+fn draw_front<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Front) -> Result<(), String> {
+    root.fill(&WHITE).map_err(err)?;
+    let all = f.sample.iter().chain(f.front);
+    let (mut xlo, mut xhi, mut ylo, mut yhi) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (x, y) in all {
+        xlo = xlo.min(*x);
+        xhi = xhi.max(*x);
+        ylo = ylo.min(*y);
+        yhi = yhi.max(*y);
+    }
+    let px = 0.03 * (xhi - xlo).max(1e-300);
+    let py = 0.05 * (yhi - ylo).max(1e-300);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(f.title, ("sans-serif", 20))
+        .margin(14)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(xlo - px..xhi + px, ylo - py..yhi + py)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_desc(f.x_label)
+        .y_desc(f.y_label)
+        .draw()
+        .map_err(err)?;
+    let grey = RGBColor(175, 175, 175);
+    chart
+        .draw_series(f.sample.iter().map(|p| Circle::new(*p, 2, grey.filled())))
+        .map_err(err)?
+        .label("every design")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+    let red = RGBColor(200, 30, 30);
+    let mut line = f.front.to_vec();
+    line.sort_by(|a, b| a.0.total_cmp(&b.0));
+    chart
+        .draw_series(LineSeries::new(line, red.stroke_width(2)))
+        .map_err(err)?;
+    chart
+        .draw_series(f.front.iter().map(|p| Circle::new(*p, 4, red.filled())))
+        .map_err(err)?
+        .label("Pareto front")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 4, red.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Draws a Pareto front over its sample to `out` (.png or .svg).
+pub fn front(f: &Front, out: &Path) -> Result<(), String> {
+    render(out, (900, 620), &|root| draw_front(root, f), &|root| {
+        draw_front(root, f)
+    })
+}
+
 // ---------------------------------------------------------------------------------------------
 // The `flapsweep plot` command.
 

@@ -8,6 +8,7 @@
 
 mod cheng2010_damping;
 mod common;
+mod design_space;
 mod mfi_force_map;
 mod sd2002_revised;
 mod sd2002_rotational;
@@ -48,6 +49,11 @@ pub const PAPERS: &[Paper] = &[
         name: "cheng2010-damping",
         what: "CH10 Table 2, Fig. 7: damping coefficients for kinematics A–G, linearity",
         write: cheng2010_damping::run,
+    },
+    Paper {
+        name: "design-space",
+        what: "issue 13's worked example: a Drosophila-sized wing in hover reduced in-stream to its lift–power Pareto front, top 20 by lift per power, summary, Sobol' indices",
+        write: design_space::run,
     },
 ];
 

@@ -1,0 +1,152 @@
+//! The worked example of a design-space exploration (`examples/design-space.toml`): a
+//! Drosophila-sized wing in hover, reduced as it streams to the lift–power Pareto front, the 20
+//! designs of most lift per power and a summary, with the Sobol' indices of mean lift and power.
+
+use super::Out;
+use crate::app::plot;
+use crate::backend::{cpu_rows, BackendKind, Engine};
+use crate::core::model::QUANTITIES;
+use crate::reduce::{sensitivity, Reducer};
+use crate::spec::Spec;
+use crate::sweep::{self, OnDeviceError};
+
+const SPEC: &str = include_str!("../../../examples/design-space.toml");
+/// Base points of the Sobol' indices.
+const SOBOL_N: u64 = 1 << 11;
+
+pub(super) fn run(out: &mut Out) -> Result<(), String> {
+    out.text("design-space.toml", SPEC)?;
+    let spec = Spec::parse(SPEC, "design-space.toml", &out.dir).map_err(|e| e.to_string())?;
+    let mut reducer = Reducer::new(&spec, &spec.output)?;
+    let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
+    let opts = sweep::Options {
+        out: out.dir.clone(),
+        force: true,
+        resume: false,
+        quiet: true,
+        chunk_rows: None,
+        on_device_error: OnDeviceError::Fail,
+    };
+    let r = sweep::reduced::run_reduced(
+        &spec,
+        &mut engine,
+        &opts,
+        &mut reducer,
+        serde_json::Value::Null,
+    )?;
+    out.files.extend(r.files);
+
+    // The figure: the front over every design (the map is small enough to hold here).
+    let n = spec.combinations();
+    let rows = cpu_rows::<f64>(&spec, &spec.elements(), 0, n);
+    let w = crate::backend::row_width(spec.axes.len());
+    let col =
+        |name: &str| spec.axes.len() + QUANTITIES.iter().position(|q| q.name == name).unwrap();
+    let (lc, pc) = (col("lift_mean"), col("power_mean"));
+    let sample: Vec<(f64, f64)> = rows
+        .chunks_exact(w)
+        .filter(|r| r[w - 1] == 1.0)
+        .map(|r| (r[pc] * 1e6, r[lc] * 1e6))
+        .collect();
+    let front: Vec<(f64, f64)> = reducer
+        .front_points()
+        .iter()
+        .map(|p| (p.row[pc] * 1e6, p.row[lc] * 1e6))
+        .collect();
+    let fig = out.path("pareto.png");
+    plot::front(
+        &plot::Front {
+            title: "Drosophila-sized wing in hover: lift against power",
+            x_label: "mean aerodynamic power [µW]",
+            y_label: "mean lift [µN]",
+            front: &front,
+            sample: &sample,
+        },
+        &fig,
+    )?;
+
+    // Sobol' indices of mean lift and mean power.
+    let outs = [
+        col("lift_mean") - spec.axes.len(),
+        col("power_mean") - spec.axes.len(),
+    ];
+    let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16)?;
+    let mut table = Vec::new();
+    let mut sentences = Vec::new();
+    for (k, name) in ["lift_mean", "power_mean"].iter().enumerate() {
+        let (first, total, _) = acc.estimates(k);
+        let mut order: Vec<usize> = (0..spec.axes.len()).collect();
+        order.sort_by(|a, b| total[*b].value.total_cmp(&total[*a].value));
+        for (i, a) in spec.axes.iter().enumerate() {
+            let f = |x: f64| format!("{x:.4}");
+            table.push(vec![
+                name.to_string(),
+                a.name().to_string(),
+                f(first[i].value),
+                f(first[i].low),
+                f(first[i].high),
+                f(total[i].value),
+                f(total[i].low),
+                f(total[i].high),
+            ]);
+        }
+        let top = spec.axes[order[0]].name();
+        let second = spec.axes[order[1]].name();
+        let small: Vec<&str> = order
+            .iter()
+            .filter(|&&i| total[i].high < 0.05)
+            .map(|&i| spec.axes[i].name())
+            .collect();
+        let inter: f64 = (0..spec.axes.len())
+            .map(|i| total[i].value - first[i].value)
+            .sum();
+        sentences.push(format!(
+            "- `{name}`: `{top}` (ST = {:.2}) and `{second}` (ST = {:.2}) matter most; {}; Σ(ST − S1) = {inter:.2} is the part of the variance due to parameters acting together (counted once per parameter involved).",
+            total[order[0]].value,
+            total[order[1]].value,
+            if small.is_empty() {
+                "every parameter has ST ≥ 0.05".to_string()
+            } else {
+                format!("`{}` hardly matter{} (ST < 0.05 at the 95 % bound)", small.join("`, `"), if small.len() == 1 { "s" } else { "" })
+            },
+        ));
+    }
+    out.csv(
+        "sobol.csv",
+        &[
+            "output",
+            "parameter",
+            "S1",
+            "S1_low",
+            "S1_high",
+            "ST",
+            "ST_low",
+            "ST_high",
+        ],
+        &table,
+    )?;
+    let hover = reducer.kept_rows;
+    out.text(
+        "README.md",
+        &format!(
+            "# Exploring a design space: a Drosophila-sized wing in hover\n\n\
+Regenerate with `flapsweep reproduce design-space` (the f64 reference backend).\n\n\
+`design-space.toml` sweeps {n} designs of a Drosophila-sized wing (R = 2.5 mm) in air at 218 Hz \
+over stroke amplitude, α at mid-stroke, rotation phase, K, C_η and the rotation axis. Its \
+`[output]` table reduces the sweep as it streams (no dense map is written):\n\n\
+- `kept.csv`: the {hover} designs with mean lift above 12 µN (about 1 mg with a margin) and \
+positive power (`keep`);\n\
+- `pareto.csv`, `pareto.png`: the exact lift–power Pareto front of those designs ({} points), over \
+every design in grey;\n\
+- `top.csv`: the 20 designs of most lift per power among them;\n\
+- `summary.json`: each output's range, mean and std, and its marginal mean and max per axis value;\n\
+- `sobol.csv`: Sobol' indices of mean lift and mean power over the swept ranges (N = {SOBOL_N}, \
+{} evaluations; 95 % intervals from 16 batches).\n\n\
+What the Sobol' indices say:\n\n{}\n",
+            reducer.front.as_ref().map_or(0, |f| f.points.len()),
+            SOBOL_N * (spec.axes.len() as u64 + 2),
+            sentences.join("\n")
+        ),
+    )?;
+    Ok(())
+}
