@@ -134,7 +134,7 @@ fn reduced_folder_matches_the_dense_map() {
         order.sort_by(|&a, &b| key(b).total_cmp(&key(a)).then(a.cmp(&b)));
         let got: Vec<usize> = top.iter().map(|r| r[1].parse().unwrap()).collect();
         assert_eq!(got, order[..3], "chunks of {chunk}");
-        // pareto.csv: no listed point dominates another, and every map row is dominated by or
+        // pareto.csv: no listed point dominates another, and every kept row is dominated by or
         // equal to one listed.
         let (_, front) = read_csv(&d.join(&format!("{out}/pareto.csv")));
         // The objectives are f32 values of the CPU backend (written in full as f64).
@@ -148,7 +148,10 @@ fn reduced_folder_matches_the_dense_map() {
             })
             .collect();
         assert!(pts.len() >= 2);
-        for i in 0..map.len() {
+        for r in &front {
+            assert!(want.contains(&r[0].parse().unwrap()), "front rows are kept rows");
+        }
+        for &i in &want {
             let (l, p) = (
                 f(&map[i], "lift_mean") as f32,
                 f(&map[i], "power_mean") as f32,
