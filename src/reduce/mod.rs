@@ -264,11 +264,15 @@ impl Reducer {
                         }
                     })
                     .collect();
-                front.offer(obj, index, row);
+                // The row is copied only if the point survives the chunk's front.
+                front.offer(obj, index, &[]);
             }
         }
         if let Some(front) = &mut self.front {
-            front.flush();
+            front.flush_with(|index| {
+                let i = (index - start) as usize;
+                Some(rows[i * w..(i + 1) * w].to_vec())
+            });
         }
     }
 

@@ -85,11 +85,23 @@ impl Archive {
 
     /// Merges the points offered since the last flush into the front (after each chunk).
     pub fn flush(&mut self) {
+        self.flush_with(|_| None);
+    }
+
+    /// [`Archive::flush`], filling in the row of each point that survives the chunk's own
+    /// front from `row(index)` (so that a chunk's rows are copied only for its front).
+    pub fn flush_with(&mut self, row: impl Fn(u64) -> Option<Vec<f64>>) {
         if self.pending.is_empty() {
             return;
         }
+        let mut chunk = front(std::mem::take(&mut self.pending));
+        for p in &mut chunk {
+            if let Some(r) = row(p.index) {
+                p.row = r;
+            }
+        }
         let mut all = std::mem::take(&mut self.points);
-        all.append(&mut front(std::mem::take(&mut self.pending)));
+        all.append(&mut chunk);
         self.points = front(all);
     }
 
