@@ -37,7 +37,8 @@ pub struct SweepArgs {
     /// The spec (TOML). Without one, the built-in hover map of examples/hover-map.toml.
     pub spec: Option<PathBuf>,
     /// Output: .npy (with a .json sidecar) or .csv. Default: hover-map.npy for the built-in
-    /// spec, else the spec's name with .npy.
+    /// spec, else the spec's name with .npy. With a reduction (--keep, --top, --pareto,
+    /// --summary) a folder for its files, default the spec's name with .reduced.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Where the model runs: a GPU through wgpu (auto, or one API), the CPU in f32, or the f64
