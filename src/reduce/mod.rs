@@ -276,10 +276,16 @@ impl Reducer {
         }
     }
 
-    /// [`Reducer::feed`] for f32 rows.
+    /// [`Reducer::feed`] for f32 rows, converted a slice at a time (no f64 copy of the chunk).
     pub fn feed_f32(&mut self, start: u64, rows: &[f32]) {
-        let v: Vec<f64> = rows.iter().map(|x| *x as f64).collect();
-        self.feed(start, &v);
+        const SLICE: usize = 4096;
+        let w = self.columns.row_width();
+        let mut v = Vec::with_capacity(SLICE * w);
+        for (k, part) in rows.chunks(SLICE * w).enumerate() {
+            v.clear();
+            v.extend(part.iter().map(|x| *x as f64));
+            self.feed(start + (k * SLICE) as u64, &v);
+        }
     }
 
     /// The rows kept since the last call (each `index` then the row), for streaming out.
