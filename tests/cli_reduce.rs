@@ -149,7 +149,10 @@ fn reduced_folder_matches_the_dense_map() {
             .collect();
         assert!(pts.len() >= 2);
         for r in &front {
-            assert!(want.contains(&r[0].parse().unwrap()), "front rows are kept rows");
+            assert!(
+                want.contains(&r[0].parse().unwrap()),
+                "front rows are kept rows"
+            );
         }
         for &i in &want {
             let (l, p) = (
