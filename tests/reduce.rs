@@ -408,3 +408,51 @@ fn bad_requests_are_refused_before_any_row() {
     };
     assert_eq!(Reducer::new(&m.spec, &ok).unwrap().objectives.len(), 2);
 }
+
+/// `feed_f32` converts a big chunk a slice at a time: the same answers (indices included) as
+/// feeding the same values in f64 one row at a time.
+#[test]
+fn f32_chunks_larger_than_a_slice_reduce_the_same() {
+    let m = Map::new();
+    let n = 10_000;
+    let w = m.width;
+    let mut rows32 = Vec::with_capacity(n * w);
+    for i in 0..n {
+        let r = m.row(i % m.n());
+        rows32.extend(
+            r.iter()
+                .map(|v| (*v * (1.0 + (i % 13) as f64 * 1e-3)) as f32),
+        );
+        let last = rows32.len() - 1;
+        rows32[last] = r[w - 1] as f32;
+    }
+    let rows64: Vec<f64> = rows32.iter().map(|v| *v as f64).collect();
+    let req = &requests()[0];
+    let mut a = Reducer::new(&m.spec, req).unwrap();
+    a.feed_f32(0, &rows32);
+    let mut b = Reducer::new(&m.spec, req).unwrap();
+    for i in 0..n {
+        b.feed(i as u64, &rows64[i * w..(i + 1) * w]);
+    }
+    assert_eq!(top_indices(&a), top_indices(&b));
+    assert_eq!(front_indices(&a), front_indices(&b));
+    assert!(
+        top_indices(&a).iter().any(|&i| i >= 4096),
+        "{:?}",
+        top_indices(&a)
+    );
+    assert_eq!(a.take_kept(), b.take_kept());
+    let (sa, sb) = (
+        a.summary_json(&m.spec).unwrap(),
+        b.summary_json(&m.spec).unwrap(),
+    );
+    for q in QUANTITIES {
+        for k in ["min", "max", "index_of_min", "index_of_max", "count"] {
+            assert_eq!(
+                sa["outputs"][q.name][k], sb["outputs"][q.name][k],
+                "{} {k}",
+                q.name
+            );
+        }
+    }
+}
