@@ -10,6 +10,7 @@
 //! * [`spec`]: the TOML spec, parsed and checked;
 //! * [`io`]: NPY and CSV reading and writing, atomic files;
 //! * [`backend`]: the f64 reference, the CPU fast path and the GPU kernel, and their validation;
+//! * [`reduce`]: reductions of the row stream — filters, top K, Pareto fronts, summaries;
 //! * [`sweep`]: a whole sweep — chunks, manifest, resume, sidecar;
 //! * [`table`]: force-map lookup and inversion;
 //! * [`fit`]: coefficients fitted to measured forces, and the residual (wake capture);
@@ -20,6 +21,7 @@ pub mod backend;
 pub mod core;
 pub mod fit;
 pub mod io;
+pub mod reduce;
 pub mod sampling;
 pub mod spec;
 pub mod sweep;

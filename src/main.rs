@@ -32,6 +32,8 @@ enum Command {
     /// Write (and with --submit, submit) a SLURM job array that runs a sweep's shards, and the
     /// merge job after it.
     Slurm(cli::slurm::SlurmArgs),
+    /// Sobol' sensitivity indices (S1, ST, optionally S2) of a spec's swept parameters.
+    Sensitivity(cli::sensitivity::SensitivityArgs),
     /// Check the GPU (or CPU f32) path against the f64 reference on a sample of a spec.
     Validate(cli::validate::ValidateArgs),
     /// List the GPU adapters wgpu finds, per backend.
@@ -58,6 +60,7 @@ impl Command {
             Command::Sweep(a) => cli::sweep::run(a),
             Command::Merge(a) => cli::merge::run(a),
             Command::Slurm(a) => cli::slurm::run(a),
+            Command::Sensitivity(a) => cli::sensitivity::run(a),
             Command::Validate(a) => cli::validate::run(a),
             Command::Adapters(a) => cli::adapters::run(a),
             Command::Params(a) => cli::params::run(a),

@@ -16,6 +16,7 @@ pub mod faults;
 pub mod manifest;
 pub mod merge;
 pub mod shard;
+pub mod reduced;
 pub mod sidecar;
 pub mod stop;
 

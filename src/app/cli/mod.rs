@@ -7,6 +7,7 @@ pub mod adapters;
 pub mod fit;
 pub mod merge;
 pub mod params;
+pub mod sensitivity;
 pub mod slurm;
 pub mod sweep;
 pub mod trace;
