@@ -15,8 +15,8 @@ pub mod chunks;
 pub mod faults;
 pub mod manifest;
 pub mod merge;
-pub mod shard;
 pub mod reduced;
+pub mod shard;
 pub mod sidecar;
 pub mod stop;
 

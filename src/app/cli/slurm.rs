@@ -75,7 +75,7 @@ fn slurm_config(name: &str) -> Option<u64> {
     String::from_utf8_lossy(&o.stdout).lines().find_map(|l| {
         let (k, v) = l.split_once('=')?;
         (k.trim() == name)
-            .then(|| v.trim().split_whitespace().next()?.parse().ok())
+            .then(|| v.split_whitespace().next()?.parse().ok())
             .flatten()
     })
 }

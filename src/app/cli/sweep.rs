@@ -130,9 +130,11 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     };
     if request.any() {
         if a.shard.is_some() {
-            return Err("--shard with --keep, --top, --pareto or --summary: a reduced sweep runs \
+            return Err(
+                "--shard with --keep, --top, --pareto or --summary: a reduced sweep runs \
                         in one process for now; shard the plain sweep (and merge it) instead"
-                .into());
+                    .into(),
+            );
         }
         return run_reduced(&a, &spec, &source, &default_out, &request);
     }
