@@ -147,3 +147,52 @@ fn the_command_prints_a_table_and_json_and_refuses_bad_input() {
         );
     }
 }
+
+#[test]
+fn plot_draws_s1_and_st_bars_as_png_and_svg_and_refuses_other_names() {
+    let d = TempDir::new("sensitivity-plot");
+    std::fs::write(d.join("s.toml"), SPEC).unwrap();
+    for fig in ["sobol.png", "sobol.svg"] {
+        let o = run_in(
+            d.path(),
+            &[
+                "sensitivity",
+                "s.toml",
+                "--n",
+                "2^6",
+                "--json",
+                "--plot",
+                fig,
+            ],
+            &[],
+        );
+        assert!(o.status.success(), "{fig}: {}", stderr(&o));
+        // stdout stays the JSON alone.
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap();
+        assert!(
+            std::fs::metadata(d.join(fig)).unwrap().len() > 1000,
+            "{fig}"
+        );
+    }
+    let svg = std::fs::read_to_string(d.join("sobol.svg")).unwrap();
+    for name in [
+        "stroke_amplitude_deg",
+        "alpha_mid_deg",
+        "lift_mean",
+        "power_mean",
+    ] {
+        assert!(svg.contains(name), "the SVG lacks `{name}`");
+    }
+    let o = run_in(
+        d.path(),
+        &["sensitivity", "s.toml", "--n", "2^6", "--plot", "sobol.jpg"],
+        &[],
+    );
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("--plot sobol.jpg: the figure's name must end in .png or .svg"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.join("sobol.jpg").exists());
+}

@@ -10,6 +10,7 @@
 //! and the contours are those `table query` answers), linear in both axes; contour lines are
 //! marching squares on that raster at eight equally spaced levels, which the colour bar marks.
 
+use crate::reduce::sensitivity::Estimate;
 use crate::table::ForceMap;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -343,6 +344,11 @@ fn draw_heatmap<DB: DrawingBackend>(
 
 /// Image kind by extension.
 fn kind(out: &Path) -> Result<&'static str, String> {
+    figure_kind("--out", out)
+}
+
+/// Image kind by extension; a refusal names `flag`, the option that gave the figure's name.
+pub fn figure_kind(flag: &str, out: &Path) -> Result<&'static str, String> {
     match out
         .extension()
         .and_then(|e| e.to_str())
@@ -352,7 +358,7 @@ fn kind(out: &Path) -> Result<&'static str, String> {
         Some("png") => Ok("png"),
         Some("svg") => Ok("svg"),
         _ => Err(format!(
-            "--out {}: the figure's name must end in .png or .svg",
+            "{flag} {}: the figure's name must end in .png or .svg",
             out.display()
         )),
     }
@@ -821,6 +827,151 @@ fn draw_front<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Front) -> Re
 pub fn front(f: &Front, out: &Path) -> Result<(), String> {
     render(out, (900, 620), &|root| draw_front(root, f), &|root| {
         draw_front(root, f)
+    })
+}
+
+/// Sobol' indices of one output: S1 and ST per parameter, each with its 95 % interval
+/// ([`crate::reduce::sensitivity::Accumulator::estimates`]).
+pub struct SobolPanel<'a> {
+    pub output: &'a str,
+    pub first: &'a [Estimate],
+    pub total: &'a [Estimate],
+}
+
+/// A bar chart of Sobol' indices: one panel per output, S1 and ST side by side per parameter.
+pub struct SobolBars<'a> {
+    pub title: &'a str,
+    pub parameters: &'a [&'a str],
+    pub panels: &'a [SobolPanel<'a>],
+}
+
+/// Colours of S1 and ST.
+const S1_COLOUR: RGBColor = RGBColor(40, 100, 180);
+const ST_COLOUR: RGBColor = RGBColor(230, 140, 40);
+
+/// An x axis of `n` unit slots `[i, i + 1)`, ticked at their centres (one per parameter).
+struct Slots(plotters::coord::types::RangedCoordf64, usize);
+
+impl plotters::coord::ranged1d::Ranged for Slots {
+    type FormatOption = plotters::coord::ranged1d::NoDefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        self.0.map(v, limit)
+    }
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, _: H) -> Vec<f64> {
+        (0..self.1).map(|i| i as f64 + 0.5).collect()
+    }
+    fn range(&self) -> std::ops::Range<f64> {
+        self.0.range()
+    }
+}
+
+impl plotters::coord::ranged1d::ValueFormatter<f64> for Slots {
+    fn format(v: &f64) -> String {
+        tick(*v)
+    }
+}
+
+fn draw_sobol<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    b: &SobolBars,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(b.title, ("sans-serif", 20)).map_err(err)?;
+    let d = b.parameters.len();
+    let areas = root.split_evenly((b.panels.len(), 1));
+    for (area, p) in areas.iter().zip(b.panels) {
+        let finite = |e: &Estimate| e.low.is_finite() && e.high.is_finite();
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for e in p.first.iter().chain(p.total) {
+            lo = lo.min(e.value);
+            hi = hi.max(e.value);
+            if finite(e) {
+                lo = lo.min(e.low);
+                hi = hi.max(e.high);
+            }
+        }
+        let pad = 0.05 * (hi - lo);
+        let mut chart = ChartBuilder::on(area)
+            .caption(p.output, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(34)
+            .y_label_area_size(60)
+            .build_cartesian_2d(Slots((0.0..d as f64).into(), d), lo - pad..hi + pad)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .light_line_style(RGBColor(240, 240, 240))
+            .bold_line_style(RGBColor(225, 225, 225))
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                b.parameters.get(i).map_or(String::new(), |n| n.to_string())
+            })
+            .x_label_style(("sans-serif", 12))
+            .y_desc("Sobol' index")
+            .draw()
+            .map_err(err)?;
+        for (k, (est, colour, name)) in [(p.first, S1_COLOUR, "S1"), (p.total, ST_COLOUR, "ST")]
+            .into_iter()
+            .enumerate()
+        {
+            // S1 on the left half of a parameter's slot, ST on the right.
+            let x0 = |i: usize| i as f64 + 0.12 + 0.38 * k as f64;
+            let x1 = |i: usize| x0(i) + 0.36;
+            chart
+                .draw_series(est.iter().enumerate().map(|(i, e)| {
+                    Rectangle::new([(x0(i), 0.0), (x1(i), e.value)], colour.filled())
+                }))
+                .map_err(err)?
+                .label(name)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
+                });
+            chart
+                .draw_series(
+                    est.iter()
+                        .enumerate()
+                        .filter(|(_, e)| finite(e))
+                        .flat_map(|(i, e)| {
+                            // The 95 % interval: a vertical line with caps.
+                            let (xm, w) = (0.5 * (x0(i) + x1(i)), 0.08);
+                            [
+                                vec![(xm, e.low), (xm, e.high)],
+                                vec![(xm - w, e.low), (xm + w, e.low)],
+                                vec![(xm - w, e.high), (xm + w, e.high)],
+                            ]
+                        })
+                        .map(|pts| PathElement::new(pts, BLACK.stroke_width(1))),
+                )
+                .map_err(err)?;
+        }
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, 0.0), (d as f64, 0.0)],
+                BLACK.mix(0.6),
+            )))
+            .map_err(err)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Draws Sobol' indices as bars with their 95 % intervals to `out` (.png or .svg); `flag` names
+/// the option that gave `out`, for a refused name.
+pub fn sobol(b: &SobolBars, out: &Path, flag: &str) -> Result<(), String> {
+    figure_kind(flag, out)?;
+    let height = 70 + 300 * b.panels.len().max(1) as u32;
+    render(out, (900, height), &|root| draw_sobol(root, b), &|root| {
+        draw_sobol(root, b)
     })
 }
 

@@ -1,6 +1,7 @@
 //! `flapsweep sensitivity`: Sobol' indices of a spec's swept parameters
 //! ([`crate::reduce::sensitivity`]), printed as a table or written as JSON.
 
+use crate::app::plot::{self, SobolBars, SobolPanel};
 use crate::backend::{BackendKind, Engine};
 use crate::core::model::QUANTITIES;
 use crate::reduce::sensitivity::{self, Design};
@@ -11,13 +12,16 @@ use std::path::PathBuf;
 #[derive(Args)]
 #[command(after_help = "Examples:\n  \
 flapsweep sensitivity examples/design-space.toml --outputs lift_mean,power_mean --n 2^12\n  \
-flapsweep sensitivity my.toml --outputs lift_mean --n 4096 --second-order --json\n\n\
+flapsweep sensitivity my.toml --outputs lift_mean --n 4096 --second-order --json\n  \
+flapsweep sensitivity examples/design-space.toml --n 2^10 --plot sobol.png\n\n\
 Each swept parameter is taken as uniform over its range (in the log for a log axis; a list \
 axis picks one of its values). Saltelli's design costs N(D+2) evaluations, N(2D+2) with \
 --second-order, for D parameters (at most 8). S1 (Saltelli 2010) is the share of the output's \
 variance that one parameter explains alone; ST (Jansen) adds its interactions, so ST − S1 is \
 what it explains only together with others and ST ≈ 0 means it does not matter. The 95 % \
-intervals come from --batches independent batches of the N base points (batch means).")]
+intervals come from --batches independent batches of the N base points (batch means). --plot \
+draws S1 and ST of each parameter as bars with those intervals as error bars, one panel per \
+output.")]
 pub struct SensitivityArgs {
     /// The spec (TOML): its swept parameters are the inputs.
     pub spec: PathBuf,
@@ -36,6 +40,9 @@ pub struct SensitivityArgs {
     /// Write JSON to stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Also draw S1 and ST per parameter as a bar chart with 95 % error bars: .png or .svg.
+    #[arg(long, value_name = "FIG.png|svg")]
+    pub plot: Option<PathBuf>,
     /// cpu (f32) or reference (f64); the GPU kernel does not decode Saltelli's design.
     #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
     pub backend: BackendKind,
@@ -89,6 +96,9 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
             a.batches
         ));
     }
+    if let Some(p) = &a.plot {
+        plot::figure_kind("--plot", p)?;
+    }
     let (engine, _) = Engine::open(a.backend, None)?;
     let t0 = std::time::Instant::now();
     let acc = sensitivity::run(&spec, &engine, &outputs, n, a.second_order, a.batches)?;
@@ -99,6 +109,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
     let evaluations = n * design.per_base() as u64;
     let names: Vec<&str> = spec.axes.iter().map(|x| x.name()).collect();
     let mut js = serde_json::Map::new();
+    let mut drawn = Vec::new();
     let mut text = format!(
         "{} parameters, N = {n}: {evaluations} evaluations in {:.1} s on {}{}\n",
         names.len(),
@@ -141,6 +152,35 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
             q.into(),
             serde_json::json!({"first": first, "total": total, "second": second}),
         );
+        drawn.push((q, first, total));
+    }
+    if let Some(p) = &a.plot {
+        let panels: Vec<SobolPanel> = drawn
+            .iter()
+            .map(|(q, first, total)| SobolPanel {
+                output: q,
+                first,
+                total,
+            })
+            .collect();
+        let title = format!(
+            "Sobol' indices of {} (N = {n}, 95 % intervals)",
+            a.spec.file_name().map_or_else(
+                || a.spec.display().to_string(),
+                |f| f.to_string_lossy().to_string()
+            )
+        );
+        plot::sobol(
+            &SobolBars {
+                title: &title,
+                parameters: &names,
+                panels: &panels,
+            },
+            p,
+            "--plot",
+        )?;
+        // With --json, stdout holds only the JSON.
+        eprintln!("wrote {}", p.display());
     }
     if a.json {
         let out = serde_json::json!({
