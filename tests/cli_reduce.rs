@@ -284,3 +284,123 @@ fn the_output_table_of_the_spec_and_the_refusals() {
     }
     assert_eq!(d.listing(), before, "nothing made or changed");
 }
+
+/// `<circle` elements in an SVG: plotters draws each point as one.
+fn circles(svg: &str) -> usize {
+    svg.matches("<circle").count()
+}
+
+#[test]
+fn plot_draws_a_front_over_the_kept_rows_or_alone() {
+    let d = TempDir::new("cli-reduce-plot");
+    std::fs::write(d.join("s.toml"), SPEC).unwrap();
+    let pareto = "max:lift_mean,min:power_mean";
+    ok(
+        &d,
+        &[
+            "sweep",
+            "s.toml",
+            "-q",
+            "--keep",
+            "lift_mean > 0",
+            "--pareto",
+            pareto,
+            "--out",
+            "kept",
+        ],
+    );
+    let rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("kept/reductions.json")).unwrap())
+            .unwrap();
+    let (kept, points) = (
+        rec["kept_rows"].as_u64().unwrap() as usize,
+        rec["pareto_points"].as_u64().unwrap() as usize,
+    );
+    assert!(kept > points && points >= 2, "{rec}");
+    for fig in ["front.png", "front.svg"] {
+        let o = run_in(
+            d.path(),
+            &[
+                "plot",
+                "kept/pareto.csv",
+                "--x",
+                "min:power_mean",
+                "--y",
+                "lift_mean",
+                "--out",
+                fig,
+            ],
+            &[],
+        );
+        assert!(o.status.success(), "{fig}: {}", stderr(&o));
+        let said = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            said.contains(&format!("over all {kept} kept rows")),
+            "{said}"
+        );
+        assert!(
+            std::fs::metadata(d.join(fig)).unwrap().len() > 1000,
+            "{fig}"
+        );
+    }
+    let svg = std::fs::read_to_string(d.join("front.svg")).unwrap();
+    assert!(svg.contains("kept designs") && svg.contains("Pareto front"));
+    // Every kept row in grey, every front point in red, and one marker each in the legend.
+    assert_eq!(circles(&svg), kept + points + 2);
+
+    // Without --keep no dominated rows are stored: the front alone, and it says so.
+    ok(
+        &d,
+        &[
+            "sweep", "s.toml", "-q", "--pareto", pareto, "--out", "alone",
+        ],
+    );
+    let o = run_in(
+        d.path(),
+        &["plot", "alone/pareto.csv", "--out", "alone.svg"],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("the front alone"));
+    let svg = std::fs::read_to_string(d.join("alone.svg")).unwrap();
+    assert!(!svg.contains("kept designs"));
+    assert_eq!(circles(&svg), points + 1);
+
+    // Refusals name the flag or the file and what is allowed.
+    ok(
+        &d,
+        &[
+            "sweep",
+            "s.toml",
+            "-q",
+            "--pareto",
+            "max:lift_mean,min:power_mean,max:thrust_mean",
+            "--out",
+            "three",
+        ],
+    );
+    for (args, says) in [
+        (
+            vec!["kept/pareto.csv", "--x", "thrust_mean", "--out", "f.png"],
+            "--x thrust_mean: not an objective of kept/pareto.csv; its objectives are max:lift_mean, min:power_mean",
+        ),
+        (
+            vec!["kept/pareto.csv", "--out", "f.jpg"],
+            "--out f.jpg: the figure's name must end in .png or .svg",
+        ),
+        (
+            vec!["three/pareto.csv", "--out", "f.png"],
+            "a front of 3 objectives",
+        ),
+    ] {
+        let mut a = vec!["plot"];
+        a.extend(args);
+        let o = run_in(d.path(), &a, &[]);
+        assert!(
+            !o.status.success() && stderr(&o).contains(says),
+            "{a:?}: {}",
+            stderr(&o)
+        );
+        assert!(!d.join("f.png").exists() && !d.join("f.jpg").exists());
+    }
+}

@@ -62,6 +62,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
             y_label: "mean lift [µN]",
             front: &front,
             sample: &sample,
+            sample_label: "every design",
         },
         &fig,
     )?;
