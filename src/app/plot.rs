@@ -1,5 +1,6 @@
-//! Figures: heat maps of force maps with contour lines and a colour bar, and force traces over
-//! the wingbeat by component (SD02 Fig. 3), as PNG or SVG through the `plotters` crate.
+//! Figures: heat maps of force maps with contour lines and a colour bar, force traces over the
+//! wingbeat by component (SD02 Fig. 3), a reduced sweep's Pareto front and Sobol' indices as
+//! bars, as PNG or SVG through the `plotters` crate.
 //!
 //! Text is drawn with a TrueType font loaded at run time: `$FLAPSWEEP_FONT`, else DejaVu Sans
 //! from Debian's `fonts-dejavu-core` (`/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf`), else
@@ -987,10 +988,11 @@ pub fn sobol(b: &SobolBars, out: &Path, flag: &str) -> Result<(), String> {
 /// At most this many kept rows are drawn under a front (every k-th row beyond it).
 const MAX_SAMPLE: usize = 20_000;
 
-/// The header of a CSV, names without their ` [unit]`, and the labels as written.
-fn csv_header(
-    path: &Path,
-) -> Result<(csv::Reader<std::fs::File>, Vec<String>, Vec<String>), String> {
+/// A CSV opened past its header, the header's names without their ` [unit]`, and its labels.
+type CsvHead = (csv::Reader<std::fs::File>, Vec<String>, Vec<String>);
+
+/// Opens a CSV and reads its header.
+fn csv_header(path: &Path) -> Result<CsvHead, String> {
     let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let labels: Vec<String> = rdr
         .headers()
