@@ -1,5 +1,6 @@
-//! Figures: heat maps of force maps with contour lines and a colour bar, and force traces over
-//! the wingbeat by component (SD02 Fig. 3), as PNG or SVG through the `plotters` crate.
+//! Figures: heat maps of force maps with contour lines and a colour bar, force traces over the
+//! wingbeat by component (SD02 Fig. 3), a reduced sweep's Pareto front and Sobol' indices as
+//! bars, as PNG or SVG through the `plotters` crate.
 //!
 //! Text is drawn with a TrueType font loaded at run time: `$FLAPSWEEP_FONT`, else DejaVu Sans
 //! from Debian's `fonts-dejavu-core` (`/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf`), else
@@ -10,6 +11,7 @@
 //! and the contours are those `table query` answers), linear in both axes; contour lines are
 //! marching squares on that raster at eight equally spaced levels, which the colour bar marks.
 
+use crate::reduce::sensitivity::Estimate;
 use crate::table::ForceMap;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -343,6 +345,11 @@ fn draw_heatmap<DB: DrawingBackend>(
 
 /// Image kind by extension.
 fn kind(out: &Path) -> Result<&'static str, String> {
+    figure_kind("--out", out)
+}
+
+/// Image kind by extension; a refusal names `flag`, the option that gave the figure's name.
+pub fn figure_kind(flag: &str, out: &Path) -> Result<&'static str, String> {
     match out
         .extension()
         .and_then(|e| e.to_str())
@@ -352,7 +359,7 @@ fn kind(out: &Path) -> Result<&'static str, String> {
         Some("png") => Ok("png"),
         Some("svg") => Ok("svg"),
         _ => Err(format!(
-            "--out {}: the figure's name must end in .png or .svg",
+            "{flag} {}: the figure's name must end in .png or .svg",
             out.display()
         )),
     }
@@ -747,13 +754,15 @@ pub fn lines(l: &Lines, out: &Path) -> Result<(), String> {
     })
 }
 
-/// A 2-objective Pareto front (red, joined) over the whole sample (grey), as (x, y) points.
+/// A 2-objective Pareto front (red, joined) over the sample it was chosen from (grey, in the
+/// legend as `sample_label`; none drawn when empty), as (x, y) points.
 pub struct Front<'a> {
     pub title: &'a str,
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub front: &'a [(f64, f64)],
     pub sample: &'a [(f64, f64)],
+    pub sample_label: &'a str,
 }
 
 fn draw_front<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Front) -> Result<(), String> {
@@ -786,14 +795,18 @@ fn draw_front<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Front) -> Re
         .bold_line_style(RGBColor(225, 225, 225))
         .x_desc(f.x_label)
         .y_desc(f.y_label)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .draw()
         .map_err(err)?;
     let grey = RGBColor(175, 175, 175);
-    chart
-        .draw_series(f.sample.iter().map(|p| Circle::new(*p, 2, grey.filled())))
-        .map_err(err)?
-        .label("every design")
-        .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+    if !f.sample.is_empty() {
+        chart
+            .draw_series(f.sample.iter().map(|p| Circle::new(*p, 2, grey.filled())))
+            .map_err(err)?
+            .label(f.sample_label)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+    }
     let red = RGBColor(200, 30, 30);
     let mut line = f.front.to_vec();
     line.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -824,19 +837,387 @@ pub fn front(f: &Front, out: &Path) -> Result<(), String> {
     })
 }
 
+/// Sobol' indices of one output: S1 and ST per parameter, each with its 95 % interval
+/// ([`crate::reduce::sensitivity::Accumulator::estimates`]).
+pub struct SobolPanel<'a> {
+    pub output: &'a str,
+    pub first: &'a [Estimate],
+    pub total: &'a [Estimate],
+}
+
+/// A bar chart of Sobol' indices: one panel per output, S1 and ST side by side per parameter.
+pub struct SobolBars<'a> {
+    pub title: &'a str,
+    pub parameters: &'a [&'a str],
+    pub panels: &'a [SobolPanel<'a>],
+}
+
+/// Colours of S1 and ST.
+const S1_COLOUR: RGBColor = RGBColor(40, 100, 180);
+const ST_COLOUR: RGBColor = RGBColor(230, 140, 40);
+
+/// An x axis of `n` unit slots `[i, i + 1)`, ticked at their centres (one per parameter).
+struct Slots(plotters::coord::types::RangedCoordf64, usize);
+
+impl plotters::coord::ranged1d::Ranged for Slots {
+    type FormatOption = plotters::coord::ranged1d::NoDefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        self.0.map(v, limit)
+    }
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, _: H) -> Vec<f64> {
+        (0..self.1).map(|i| i as f64 + 0.5).collect()
+    }
+    fn range(&self) -> std::ops::Range<f64> {
+        self.0.range()
+    }
+}
+
+impl plotters::coord::ranged1d::ValueFormatter<f64> for Slots {
+    fn format(v: &f64) -> String {
+        tick(*v)
+    }
+}
+
+fn draw_sobol<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    b: &SobolBars,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(b.title, ("sans-serif", 20)).map_err(err)?;
+    let d = b.parameters.len();
+    let areas = root.split_evenly((b.panels.len(), 1));
+    for (area, p) in areas.iter().zip(b.panels) {
+        let finite = |e: &Estimate| e.low.is_finite() && e.high.is_finite();
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for e in p.first.iter().chain(p.total) {
+            lo = lo.min(e.value);
+            hi = hi.max(e.value);
+            if finite(e) {
+                lo = lo.min(e.low);
+                hi = hi.max(e.high);
+            }
+        }
+        let pad = 0.05 * (hi - lo);
+        let mut chart = ChartBuilder::on(area)
+            .caption(p.output, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(34)
+            .y_label_area_size(60)
+            .build_cartesian_2d(Slots((0.0..d as f64).into(), d), lo - pad..hi + pad)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .light_line_style(RGBColor(240, 240, 240))
+            .bold_line_style(RGBColor(225, 225, 225))
+            .x_label_formatter(&|x| {
+                let i = x.floor() as usize;
+                b.parameters.get(i).map_or(String::new(), |n| n.to_string())
+            })
+            .x_label_style(("sans-serif", 12))
+            .y_desc("Sobol' index")
+            .draw()
+            .map_err(err)?;
+        for (k, (est, colour, name)) in [(p.first, S1_COLOUR, "S1"), (p.total, ST_COLOUR, "ST")]
+            .into_iter()
+            .enumerate()
+        {
+            // S1 on the left half of a parameter's slot, ST on the right.
+            let x0 = |i: usize| i as f64 + 0.12 + 0.38 * k as f64;
+            let x1 = |i: usize| x0(i) + 0.36;
+            chart
+                .draw_series(est.iter().enumerate().map(|(i, e)| {
+                    Rectangle::new([(x0(i), 0.0), (x1(i), e.value)], colour.filled())
+                }))
+                .map_err(err)?
+                .label(name)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
+                });
+            chart
+                .draw_series(
+                    est.iter()
+                        .enumerate()
+                        .filter(|(_, e)| finite(e))
+                        .flat_map(|(i, e)| {
+                            // The 95 % interval: a vertical line with caps.
+                            let (xm, w) = (0.5 * (x0(i) + x1(i)), 0.08);
+                            [
+                                vec![(xm, e.low), (xm, e.high)],
+                                vec![(xm - w, e.low), (xm + w, e.low)],
+                                vec![(xm - w, e.high), (xm + w, e.high)],
+                            ]
+                        })
+                        .map(|pts| PathElement::new(pts, BLACK.stroke_width(1))),
+                )
+                .map_err(err)?;
+        }
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, 0.0), (d as f64, 0.0)],
+                BLACK.mix(0.6),
+            )))
+            .map_err(err)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// Draws Sobol' indices as bars with their 95 % intervals to `out` (.png or .svg); `flag` names
+/// the option that gave `out`, for a refused name.
+pub fn sobol(b: &SobolBars, out: &Path, flag: &str) -> Result<(), String> {
+    figure_kind(flag, out)?;
+    let height = 70 + 300 * b.panels.len().max(1) as u32;
+    render(out, (900, height), &|root| draw_sobol(root, b), &|root| {
+        draw_sobol(root, b)
+    })
+}
+
 // ---------------------------------------------------------------------------------------------
 // The `flapsweep plot` command.
 
+/// At most this many kept rows are drawn under a front (every k-th row beyond it).
+const MAX_SAMPLE: usize = 20_000;
+
+/// A CSV opened past its header, the header's names without their ` [unit]`, and its labels.
+type CsvHead = (csv::Reader<std::fs::File>, Vec<String>, Vec<String>);
+
+/// Opens a CSV and reads its header.
+fn csv_header(path: &Path) -> Result<CsvHead, String> {
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let labels: Vec<String> = rdr
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let names = labels
+        .iter()
+        .map(|h| h.split(" [").next().unwrap_or(h).trim().to_string())
+        .collect();
+    Ok((rdr, names, labels))
+}
+
+/// Whether a CSV is a reduced sweep's `pareto.csv`: it has `max:`/`min:` objective columns.
+fn is_front_csv(path: &Path) -> bool {
+    csv_header(path).is_ok_and(|(_, names, _)| names.iter().any(|n| objective(n).is_some()))
+}
+
+/// `max:EXPR` / `min:EXPR` as (maximize, EXPR).
+fn objective(column: &str) -> Option<(bool, &str)> {
+    column
+        .strip_prefix("max:")
+        .map(|e| (true, e))
+        .or_else(|| column.strip_prefix("min:").map(|e| (false, e)))
+}
+
+/// The rows of a CSV as numbers, each line's error naming the file and line.
+fn csv_rows(
+    mut rdr: csv::Reader<std::fs::File>,
+    path: &Path,
+    mut each: impl FnMut(&[f64]),
+) -> Result<(), String> {
+    let mut row = Vec::new();
+    for (line, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        row.clear();
+        for (c, f) in rec.iter().enumerate() {
+            row.push(f.trim().parse::<f64>().map_err(|_| {
+                format!(
+                    "{} line {}, column {}: `{f}` is not a number",
+                    path.display(),
+                    line + 2,
+                    c + 1
+                )
+            })?);
+        }
+        each(&row);
+    }
+    Ok(())
+}
+
+/// `flapsweep plot pareto.csv`: the 2-objective front of a reduced sweep, over the kept rows it
+/// was chosen from when the sweep had `--keep` (`kept.csv`, beside it), else alone.
+fn plot_front(a: &PlotArgs) -> Result<(), String> {
+    let path = &a.input[0];
+    if a.input.len() != 1 || a.z.is_some() || !a.at.is_empty() {
+        return Err(format!(
+            "{}: a front takes one pareto.csv and --x/--y (its objectives); --z and --at are for a heat map",
+            path.display()
+        ));
+    }
+    let (rdr, names, labels) = csv_header(path)?;
+    let objectives: Vec<usize> = (0..names.len())
+        .filter(|&c| objective(&names[c]).is_some())
+        .collect();
+    let listed = || {
+        objectives
+            .iter()
+            .map(|&c| names[c].as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if objectives.len() != 2 {
+        return Err(format!(
+            "{}: a front of {} objectives ({}); plot draws 2-objective fronts (sweep with --pareto \"max:a,min:b\")",
+            path.display(),
+            objectives.len(),
+            listed()
+        ));
+    }
+    // --x/--y: an objective as in the header (`max:lift_mean`) or its expression (`lift_mean`).
+    let pick = |flag: &str, given: &Option<String>, default: usize| -> Result<usize, String> {
+        let Some(g) = given else {
+            return Ok(objectives[default]);
+        };
+        objectives
+            .iter()
+            .copied()
+            .find(|&c| names[c] == g.trim() || objective(&names[c]).unwrap().1 == g.trim())
+            .ok_or_else(|| {
+                format!(
+                    "{flag} {g}: not an objective of {}; its objectives are {}",
+                    path.display(),
+                    listed()
+                )
+            })
+    };
+    let (xc, yc) = (pick("--x", &a.x, 0)?, pick("--y", &a.y, 1)?);
+    if xc == yc {
+        return Err(format!(
+            "--x and --y both name {}; give the two objectives",
+            names[xc]
+        ));
+    }
+    // An axis label: a column's label with its unit when the objective is one column.
+    let axis = |c: usize| {
+        let (max, e) = objective(&names[c]).unwrap();
+        let base = names
+            .iter()
+            .position(|n| n == e)
+            .map_or(e.to_string(), |k| {
+                let unit = labels[k]
+                    .split_once(" [")
+                    .map_or("", |(_, u)| u.trim_end_matches(']'));
+                label(e, unit)
+            });
+        format!("{base}, {}", if max { "maximized" } else { "minimized" })
+    };
+    let mut front = Vec::new();
+    csv_rows(rdr, path, |r| front.push((r[xc], r[yc])))?;
+    if front.is_empty() {
+        return Err(format!("{}: the front has no points", path.display()));
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let (sample, note) = kept_sample(
+        dir,
+        &[
+            objective(&names[xc]).unwrap().1,
+            objective(&names[yc]).unwrap().1,
+        ],
+    )?;
+    let sample_label = format!("kept designs ({note})");
+    let title = a.title.clone().unwrap_or_else(|| {
+        format!(
+            "Pareto front: {} against {} ({} points)",
+            names[yc],
+            names[xc],
+            front.len()
+        )
+    });
+    self::front(
+        &Front {
+            title: &title,
+            x_label: &axis(xc),
+            y_label: &axis(yc),
+            front: &front,
+            sample: &sample,
+            sample_label: &sample_label,
+        },
+        &a.out,
+    )?;
+    if sample.is_empty() {
+        println!("the front alone: {note}");
+    } else {
+        println!("over {note} of {}", dir.join("kept.csv").display());
+    }
+    Ok(())
+}
+
+/// The objectives `exprs` on the kept rows of the reduced sweep in `dir`, at most
+/// [`MAX_SAMPLE`] of them, and a note saying what was drawn. Empty, with the reason, when the
+/// sweep had no `--keep` (then no rows but the front's are stored).
+fn kept_sample(dir: &Path, exprs: &[&str]) -> Result<(Vec<(f64, f64)>, String), String> {
+    let kept = dir.join("kept.csv");
+    let record = dir.join("reductions.json");
+    let keep: Option<serde_json::Value> = std::fs::read_to_string(&record)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .map(|js| js["request"]["keep"].clone())
+        .filter(|k| !k.is_null());
+    let (Some(_), true) = (&keep, kept.is_file()) else {
+        return Ok((
+            vec![],
+            format!(
+                "{} holds no kept rows from this run (kept.csv and reductions.json with a --keep); a sweep stores the rows a front is chosen from only with --keep",
+                dir.display()
+            ),
+        ));
+    };
+    let (rdr, names, _) = csv_header(&kept)?;
+    let compiled = exprs
+        .iter()
+        .map(|e| {
+            crate::reduce::expr::Expr::compile(e, &names, crate::reduce::expr::Type::Number)
+                .map_err(|m| format!("{}: objective `{e}`: {m}", kept.display()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut all = Vec::new();
+    csv_rows(rdr, &kept, |r| {
+        let p = (compiled[0].eval(r), compiled[1].eval(r));
+        if p.0.is_finite() && p.1.is_finite() {
+            all.push(p);
+        }
+    })?;
+    let n = all.len();
+    let step = n.div_ceil(MAX_SAMPLE).max(1);
+    let sample: Vec<(f64, f64)> = all.into_iter().step_by(step).collect();
+    let note = if step > 1 {
+        format!("every {step}th of {n} kept rows")
+    } else {
+        format!("all {n} kept rows")
+    };
+    Ok((sample, note))
+}
+
 #[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+flapsweep plot map.npy --x stroke_amplitude_deg --y alpha_mid_deg --z lift_mean --out lift.png\n  \
+flapsweep plot hover.csv --out trace.svg\n  \
+flapsweep plot answers/pareto.csv --x min:power_mean --y max:lift_mean --out front.png\n\n\
+A pareto.csv (from `sweep --pareto` with two objectives) is drawn as the front in red over the \
+designs it was chosen from in grey. Only the kept rows are stored with the front: when the \
+sweep had --keep, its kept.csv beside pareto.csv is that sample (at most 20,000 of its rows are \
+drawn); without --keep no dominated designs are stored and the front is drawn alone.")]
 pub struct PlotArgs {
-    /// A force map (.npy + .json from `sweep`) for a heat map, or one or more traces (.csv from
-    /// `trace`) for force traces by component.
+    /// A force map (.npy + .json from `sweep`) for a heat map; one or more traces (.csv from
+    /// `trace`) for force traces by component; or a reduced sweep's pareto.csv for its front.
     #[arg(required = true)]
     pub input: Vec<PathBuf>,
-    /// Heat map: the axis along x.
+    /// Heat map: the axis along x. Front: the objective along x, as in pareto.csv's header
+    /// (`min:power_mean`) or without its `max:`/`min:` (default: the first objective).
     #[arg(long)]
     pub x: Option<String>,
-    /// Heat map: the axis along y.
+    /// Heat map: the axis along y. Front: the objective along y (default: the second).
     #[arg(long)]
     pub y: Option<String>,
     /// Heat map: the quantity shown in colour (e.g. lift_mean).
@@ -855,6 +1236,11 @@ pub struct PlotArgs {
 
 pub fn run(a: PlotArgs) -> Result<(), String> {
     kind(&a.out)?;
+    if is_front_csv(&a.input[0]) {
+        plot_front(&a)?;
+        println!("wrote {}", a.out.display());
+        return Ok(());
+    }
     let is_map = a.input[0]
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
