@@ -75,8 +75,10 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
     let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16)?;
     let mut table = Vec::new();
     let mut sentences = Vec::new();
+    let mut bars = Vec::new();
     for (k, name) in ["lift_mean", "power_mean"].iter().enumerate() {
         let (first, total, _) = acc.estimates(k);
+        bars.push((*name, first.clone(), total.clone()));
         let mut order: Vec<usize> = (0..spec.axes.len()).collect();
         order.sort_by(|a, b| total[*b].value.total_cmp(&total[*a].value));
         for (i, a) in spec.axes.iter().enumerate() {
@@ -127,6 +129,26 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         ],
         &table,
     )?;
+    let names: Vec<&str> = spec.axes.iter().map(|a| a.name()).collect();
+    let panels: Vec<plot::SobolPanel> = bars
+        .iter()
+        .map(|(output, first, total)| plot::SobolPanel {
+            output,
+            first,
+            total,
+        })
+        .collect();
+    let title = format!("Sobol' indices of the design space (N = {SOBOL_N}, 95 % intervals)");
+    let fig = out.path("sobol.png");
+    plot::sobol(
+        &plot::SobolBars {
+            title: &title,
+            parameters: &names,
+            panels: &panels,
+        },
+        &fig,
+        "sobol.png",
+    )?;
     let hover = reducer.kept_rows;
     out.text(
         "README.md",
@@ -142,8 +164,8 @@ positive power (`keep`);\n\
 every design in grey;\n\
 - `top.csv`: the 20 designs of most lift per power among them;\n\
 - `summary.json`: each output's range, mean and std, and its marginal mean and max per axis value;\n\
-- `sobol.csv`: Sobol' indices of mean lift and mean power over the swept ranges (N = {SOBOL_N}, \
-{} evaluations; 95 % intervals from 16 batches).\n\n\
+- `sobol.csv`, `sobol.png`: Sobol' indices of mean lift and mean power over the swept ranges \
+(N = {SOBOL_N}, {} evaluations; 95 % intervals from 16 batches).\n\n\
 What the Sobol' indices say:\n\n{}\n",
             reducer.front.as_ref().map_or(0, |f| f.points.len()),
             SOBOL_N * (spec.axes.len() as u64 + 2),
