@@ -325,6 +325,23 @@ fn gaps_overlaps_and_foreign_shards_are_refused_and_nothing_is_written() {
     let err = merge(&["whole.npy"]);
     assert!(err.contains("not a shard's output"), "{err}");
 
+    let err = run_err(
+        &d,
+        &[
+            "sweep",
+            "s.toml",
+            "--out",
+            "red",
+            "--shard",
+            "0/4",
+            "--summary",
+        ],
+    );
+    assert!(
+        err.contains("--shard with --keep, --top, --pareto or --summary"),
+        "{err}"
+    );
+    assert!(!d.join("red").exists(), "nothing written: {err}");
     let err = run_err(&d, &["sweep", "s.toml", "--out", "x.npy", "--shard", "4/4"]);
     assert!(err.contains("--shard 4/4 is out of range"), "{err}");
     let err = run_err(
