@@ -127,11 +127,11 @@ fn flight_velocity() -> vec3<f32> {
     return vec3(v * cos_rad(path), 0.0, v * sin_rad(path));
 }
 
-// Twin: model::lab_force — (horizontal, vertical) of a stroke-plane (F_x, F_z).
-fn lab_force(fx: f32, fz: f32) -> vec2<f32> {
-    let beta = rad(p[S_STROKE_PLANE_ANGLE]);
-    let s = sin_rad(beta);
-    let c = cos_rad(beta);
+// Twin: model::turn_xz — a stroke-plane (F_x, F_z) in axes turned by `deg` about y_s.
+fn turn_xz(fx: f32, fz: f32, deg: f32) -> vec2<f32> {
+    let a = rad(deg);
+    let s = sin_rad(a);
+    let c = cos_rad(a);
     return vec2(fx * c + fz * s, -fx * s + fz * c);
 }
 
@@ -438,8 +438,8 @@ fn evaluate() -> array<f32, N_QUANTITIES> {
     }
     let inv_n = 1.0 / f32(sweep.time_samples);
     let mean = force * inv_n;
-    let chi = rad(p[S_BODY_ANGLE]);
-    let lab = lab_force(mean.x, mean.z);
+    let body = turn_xz(mean.x, mean.z, p[S_BODY_ANGLE]);
+    let lab = turn_xz(mean.x, mean.z, p[S_STROKE_PLANE_ANGLE]);
     let u_tip_mean = u_tip_sum * inv_n;
     var omega_hat_peak = 0.0;
     if u_tip_mean > 0.0 {
@@ -449,8 +449,8 @@ fn evaluate() -> array<f32, N_QUANTITIES> {
         mean.z,
         mean.x,
         mean.y,
-        mean.x * cos_rad(chi) + mean.z * sin_rad(chi),
-        -mean.x * sin_rad(chi) + mean.z * cos_rad(chi),
+        body.x,
+        body.y,
         lab.y,
         lab.x,
         peak,

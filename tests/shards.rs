@@ -3,37 +3,25 @@
 //! of another sweep are refused, naming the shard and its combinations, with nothing written.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_flapsweep");
+mod common;
 
 /// 5,050 combinations: 5 blocks of 1,024 rows.
-const SPEC: &str = r#"[wing]
-preset = "robofly"
-[kinematics]
-family = "berman-wang"
-frequency_hz = 0.168
-stroke_amplitude_deg = { from = 60, to = 180, steps = 50 }
-alpha_mid_deg = { from = 10, to = 80, steps = 101 }
-[resolution]
-time_samples = 16
-blade_elements = 4
-"#;
+fn spec() -> String {
+    common::small_spec(50, 101)
+}
 
 fn workdir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("flapsweep-shards-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), SPEC).unwrap();
+    std::fs::write(d.join("s.toml"), spec()).unwrap();
     d
 }
 
 fn run(d: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(d)
-        .output()
-        .unwrap()
+    common::run_in(d, args, &[])
 }
 
 fn run_ok(d: &Path, args: &[&str]) -> String {
@@ -236,7 +224,7 @@ fn gaps_overlaps_and_foreign_shards_are_refused_and_nothing_is_written() {
 
     // A shard of the same spec on another backend.
     std::fs::create_dir(d.join("ref")).unwrap();
-    std::fs::write(d.join("ref/s.toml"), SPEC).unwrap();
+    std::fs::write(d.join("ref/s.toml"), spec()).unwrap();
     run_ok(
         &d.join("ref"),
         &[
@@ -265,11 +253,7 @@ fn gaps_overlaps_and_foreign_shards_are_refused_and_nothing_is_written() {
 
     // A shard of another spec.
     std::fs::create_dir(d.join("other")).unwrap();
-    std::fs::write(
-        d.join("other/s.toml"),
-        SPEC.replace("steps = 101", "steps = 100"),
-    )
-    .unwrap();
+    std::fs::write(d.join("other/s.toml"), common::small_spec(50, 100)).unwrap();
     run_ok(
         &d.join("other"),
         &[

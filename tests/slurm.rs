@@ -9,23 +9,10 @@ use std::process::{Command, Output};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_flapsweep");
+mod common;
 
 /// One SLURM at a time: both tests share the daemons' ports.
 static SERIAL: Mutex<()> = Mutex::new(());
-
-/// A cheap spec of 5,050 combinations: 5 blocks of 1,024 rows, so 4 shards all hold rows.
-const SPEC: &str = r#"[wing]
-preset = "robofly"
-[kinematics]
-family = "berman-wang"
-frequency_hz = 0.168
-stroke_amplitude_deg = { from = 60, to = 180, steps = 50 }
-alpha_mid_deg = { from = 10, to = 80, steps = 101 }
-[resolution]
-time_samples = 16
-blade_elements = 4
-"#;
 
 /// A single-node cluster in a folder of its own; stopped (by its own pids) when dropped.
 struct Cluster {
@@ -242,18 +229,13 @@ impl Drop for Cluster {
     }
 }
 
-fn run_ok(dir: &Path, args: &[&str], env: &[(&str, &Path)]) -> String {
-    let mut c = Command::new(BIN);
-    c.args(args).current_dir(dir);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    let o = sh(&mut c);
+fn run_ok(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> String {
+    let o = common::run_in(dir, args, env);
     assert!(
         o.status.success(),
         "flapsweep {} failed:\n{}",
         args.join(" "),
-        String::from_utf8_lossy(&o.stderr)
+        common::stderr(&o)
     );
     String::from_utf8_lossy(&o.stdout).to_string()
 }
@@ -272,7 +254,8 @@ fn workdir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("flapsweep-slurm-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), SPEC).unwrap();
+    // 5,050 combinations: 5 blocks of 1,024 rows, so 4 shards all hold rows.
+    std::fs::write(d.join("s.toml"), common::small_spec(50, 101)).unwrap();
     run_ok(
         &d,
         &[
@@ -300,6 +283,26 @@ fn assert_same_as_whole(d: &Path, merged: &str) {
     }
 }
 
+/// `flapsweep slurm s.toml --tasks 4 --out map.npy --backend cpu EXTRA… --submit` on `cluster`:
+/// the array's and the merge's job ids.
+fn submit(cluster: &Cluster, d: &Path, extra: &[&str]) -> (String, String) {
+    let conf = cluster.conf.display().to_string();
+    let mut args = vec![
+        "slurm",
+        "s.toml",
+        "--tasks",
+        "4",
+        "--out",
+        "map.npy",
+        "--backend",
+        "cpu",
+    ];
+    args.extend_from_slice(extra);
+    args.push("--submit");
+    let out = run_ok(d, &args, &[("SLURM_CONF", &conf)]);
+    (job_id(&out, "array job "), job_id(&out, "merge job "))
+}
+
 #[test]
 fn a_four_task_array_and_its_merge_job_give_the_unsharded_file() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -309,24 +312,7 @@ fn a_four_task_array_and_its_merge_job_give_the_unsharded_file() {
         return;
     };
     let d = workdir("array");
-    let conf = [("SLURM_CONF", cluster.conf.as_path())];
-    let out = run_ok(
-        &d,
-        &[
-            "slurm",
-            "s.toml",
-            "--tasks",
-            "4",
-            "--out",
-            "map.npy",
-            "--backend",
-            "cpu",
-            "--submit",
-        ],
-        &conf,
-    );
-    let array = job_id(&out, "array job ");
-    let merge = job_id(&out, "merge job ");
+    let (array, merge) = submit(&cluster, &d, &[]);
     let end = cluster.wait(&merge, Duration::from_secs(180));
     assert_eq!(end, "COMPLETED", "merge job {merge}\n{}", cluster.logs());
     for i in 0..4 {
@@ -350,29 +336,12 @@ fn a_task_cancelled_mid_run_and_resubmitted_still_gives_the_unsharded_file() {
         return;
     };
     let d = workdir("cancel");
-    let conf = [("SLURM_CONF", cluster.conf.as_path())];
     // Paced: chunks of 64 rows, 150 ms apart, so each task runs for seconds.
-    let out = run_ok(
+    let (array, merge) = submit(
+        &cluster,
         &d,
-        &[
-            "slurm",
-            "s.toml",
-            "--tasks",
-            "4",
-            "--out",
-            "map.npy",
-            "--backend",
-            "cpu",
-            "--chunk-rows",
-            "64",
-            "--test-faults",
-            "chunk-delay-ms=150",
-            "--submit",
-        ],
-        &conf,
+        &["--chunk-rows", "64", "--test-faults", "chunk-delay-ms=150"],
     );
-    let array = job_id(&out, "array job ");
-    let merge = job_id(&out, "merge job ");
     // Cancel task 1 once some of its rows are durable (its resume manifest exists).
     let manifest = d.join(".map.shard-1-of-4.npy.manifest.json");
     let t0 = Instant::now();

@@ -253,15 +253,7 @@ blade_elements = 6
     let out = dir.path().join("m.npy");
     let (mut engine, _) =
         flapsweep::backend::Engine::open(flapsweep::backend::BackendKind::Reference, None).unwrap();
-    let opts = flapsweep::sweep::Options {
-        out: out.clone(),
-        force: true,
-        resume: false,
-        quiet: true,
-        chunk_rows: None,
-        on_device_error: flapsweep::sweep::OnDeviceError::Fail,
-        shard: None,
-    };
+    let opts = flapsweep::sweep::Options::replacing(out.clone());
     flapsweep::sweep::run(&spec, &mut engine, &opts, serde_json::json!(null)).unwrap();
     let m = ForceMap::load(&out).unwrap();
     assert_eq!(m.axes.len(), 3);

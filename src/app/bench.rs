@@ -35,7 +35,7 @@ use crate::backend::{fastpath, validate};
 use crate::core::model::{self, Integration};
 use crate::core::params::Params;
 use crate::spec::Spec;
-use crate::sweep::{self, OnDeviceError};
+use crate::sweep;
 use clap::Args;
 use std::path::Path;
 use std::time::Instant;
@@ -305,13 +305,8 @@ fn end_to_end(
         label.replace([':', ' ', '/', '(', ')', ','], "_")
     ));
     let opts = sweep::Options {
-        out: out.clone(),
-        force: true,
-        resume: false,
-        quiet: true,
         chunk_rows: Some(chunk),
-        on_device_error: OnDeviceError::Fail,
-        shard: None,
+        ..sweep::Options::replacing(out.clone())
     };
     let reps = a.reps.clamp(1, 3);
     let (mut e2e, mut kern, mut comp, mut wr) = (vec![], vec![], vec![], vec![]);

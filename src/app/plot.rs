@@ -13,6 +13,7 @@
 
 use crate::reduce::sensitivity::Estimate;
 use crate::table::ForceMap;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -646,7 +647,14 @@ pub struct Lines<'a> {
     pub series: Vec<Series>,
 }
 
-fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Result<(), String> {
+/// The x–y chart of [`draw_lines`] and [`draw_front`]: title, labelled axes with [`tick`]
+/// labels, and ranges that hold `points` with a margin of `pad` (fractions of each span).
+fn xy_chart<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    (title, x_label, y_label): (&str, &str, &str),
+    points: impl Iterator<Item = (f64, f64)>,
+    (pad_x, pad_y): (f64, f64),
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
     root.fill(&WHITE).map_err(err)?;
     let (mut xlo, mut xhi, mut ylo, mut yhi) = (
         f64::INFINITY,
@@ -654,18 +662,16 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Re
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for (_, pts, _, _, _) in &l.series {
-        for (x, y) in pts {
-            xlo = xlo.min(*x);
-            xhi = xhi.max(*x);
-            ylo = ylo.min(*y);
-            yhi = yhi.max(*y);
-        }
+    for (x, y) in points {
+        xlo = xlo.min(x);
+        xhi = xhi.max(x);
+        ylo = ylo.min(y);
+        yhi = yhi.max(y);
     }
-    let py = 0.06 * (yhi - ylo).max(1e-300);
-    let px = 0.03 * (xhi - xlo).max(1e-300);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(l.title, ("sans-serif", 20))
+    let px = pad_x * (xhi - xlo).max(1e-300);
+    let py = pad_y * (yhi - ylo).max(1e-300);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
         .margin(14)
         .x_label_area_size(48)
         .y_label_area_size(78)
@@ -675,14 +681,20 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Re
         .configure_mesh()
         .light_line_style(RGBColor(240, 240, 240))
         .bold_line_style(RGBColor(225, 225, 225))
-        .x_desc(l.x_label)
-        .y_desc(l.y_label)
+        .x_desc(x_label)
+        .y_desc(y_label)
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
         .axis_desc_style(("sans-serif", 16))
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(err)?;
+    Ok(chart)
+}
+
+fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Result<(), String> {
+    let points = l.series.iter().flat_map(|(_, pts, ..)| pts.iter().copied());
+    let mut chart = xy_chart(&root, (l.title, l.x_label, l.y_label), points, (0.03, 0.06))?;
     for (name, pts, colour, dashed, markers) in &l.series {
         let colour = *colour;
         let s = if *markers {
@@ -726,25 +738,22 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Re
     Ok(())
 }
 
+fn draw_stacked<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    panels: &[Lines],
+) -> Result<(), String> {
+    for (area, l) in root.split_evenly((panels.len(), 1)).into_iter().zip(panels) {
+        draw_lines(area, l)?;
+    }
+    Ok(())
+}
+
 /// Draws line charts stacked top to bottom to `out` (the panels of `fit --plot`).
 pub fn stacked(panels: &[Lines], out: &Path) -> Result<(), String> {
     let size = (900, 300 * panels.len().max(1) as u32);
-    render(
-        out,
-        size,
-        &|root| {
-            for (area, l) in root.split_evenly((panels.len(), 1)).into_iter().zip(panels) {
-                draw_lines(area, l)?;
-            }
-            Ok(())
-        },
-        &|root| {
-            for (area, l) in root.split_evenly((panels.len(), 1)).into_iter().zip(panels) {
-                draw_lines(area, l)?;
-            }
-            Ok(())
-        },
-    )
+    render(out, size, &|root| draw_stacked(root, panels), &|root| {
+        draw_stacked(root, panels)
+    })
 }
 
 /// Draws a line chart to `out`.
@@ -766,39 +775,8 @@ pub struct Front<'a> {
 }
 
 fn draw_front<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Front) -> Result<(), String> {
-    root.fill(&WHITE).map_err(err)?;
-    let all = f.sample.iter().chain(f.front);
-    let (mut xlo, mut xhi, mut ylo, mut yhi) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for (x, y) in all {
-        xlo = xlo.min(*x);
-        xhi = xhi.max(*x);
-        ylo = ylo.min(*y);
-        yhi = yhi.max(*y);
-    }
-    let px = 0.03 * (xhi - xlo).max(1e-300);
-    let py = 0.05 * (yhi - ylo).max(1e-300);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(f.title, ("sans-serif", 20))
-        .margin(14)
-        .x_label_area_size(48)
-        .y_label_area_size(78)
-        .build_cartesian_2d(xlo - px..xhi + px, ylo - py..yhi + py)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .light_line_style(RGBColor(240, 240, 240))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .x_desc(f.x_label)
-        .y_desc(f.y_label)
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .draw()
-        .map_err(err)?;
+    let points = f.sample.iter().chain(f.front).copied();
+    let mut chart = xy_chart(&root, (f.title, f.x_label, f.y_label), points, (0.03, 0.05))?;
     let grey = RGBColor(175, 175, 175);
     if !f.sample.is_empty() {
         chart
@@ -857,7 +835,7 @@ const S1_COLOUR: RGBColor = RGBColor(40, 100, 180);
 const ST_COLOUR: RGBColor = RGBColor(230, 140, 40);
 
 /// An x axis of `n` unit slots `[i, i + 1)`, ticked at their centres (one per parameter).
-struct Slots(plotters::coord::types::RangedCoordf64, usize);
+struct Slots(RangedCoordf64, usize);
 
 impl plotters::coord::ranged1d::Ranged for Slots {
     type FormatOption = plotters::coord::ranged1d::NoDefaultFormatting;

@@ -250,6 +250,23 @@ pub struct Consts<T> {
 
 impl<T: Real> Consts<T> {
     pub fn new(p: &Params<T>) -> Self {
+        let (lift, drag) = if p.choice(Slot::Translational) == TRANS_DICKINSON_FORM {
+            (
+                [p[Slot::LiftCoefficient0], p[Slot::LiftCoefficient1]],
+                [p[Slot::DragCoefficient0], p[Slot::DragCoefficient1]],
+            )
+        } else {
+            (
+                [
+                    T::k(DICKINSON1999_LIFT_MEAN),
+                    T::k(DICKINSON1999_LIFT_AMPLITUDE),
+                ],
+                [
+                    T::k(DICKINSON1999_DRAG_MEAN),
+                    -T::k(DICKINSON1999_DRAG_AMPLITUDE),
+                ],
+            )
+        };
         Consts {
             rho: p[Slot::Density],
             length: p[Slot::WingLength],
@@ -263,22 +280,8 @@ impl<T: Real> Consts<T> {
             } else {
                 T::zero()
             },
-            lift: if p.choice(Slot::Translational) == TRANS_DICKINSON_FORM {
-                [p[Slot::LiftCoefficient0], p[Slot::LiftCoefficient1]]
-            } else {
-                [
-                    T::k(DICKINSON1999_LIFT_MEAN),
-                    T::k(DICKINSON1999_LIFT_AMPLITUDE),
-                ]
-            },
-            drag: if p.choice(Slot::Translational) == TRANS_DICKINSON_FORM {
-                [p[Slot::DragCoefficient0], p[Slot::DragCoefficient1]]
-            } else {
-                [
-                    T::k(DICKINSON1999_DRAG_MEAN),
-                    -T::k(DICKINSON1999_DRAG_AMPLITUDE),
-                ]
-            },
+            lift,
+            drag,
             centre_of_pressure: p.choice(Slot::Torque) == 1,
             spanwise_rate: p.choice(Slot::RotationRate) == 1,
             body_velocity: Vec3::new(
@@ -318,13 +321,14 @@ pub fn flight_velocity<T: Real>(p: &Params<T>) -> Vec3<T> {
     Vec3::new(v * cos_rad(path), T::zero(), v * sin_rad(path))
 }
 
-/// A stroke-plane force (x_s, z_s components) in the lab frame (docs/MODEL.md §2): (horizontal,
-/// positive in the direction of flight; vertical, positive up), for the stroke plane tilted by β:
-/// F_H = F_x cos β + F_z sin β, F_V = −F_x sin β + F_z cos β.
+/// A stroke-plane force (x_s, z_s components) in axes turned by `deg` about y_s from x_s towards
+/// z_s: (F_x cos + F_z sin, −F_x sin + F_z cos). By the body angle χ0 these are the body axes
+/// (x_b, z_b); by the stroke-plane angle β the lab frame (docs/MODEL.md §2): (horizontal, in the
+/// direction of flight; vertical, up).
 #[inline(always)]
-pub fn lab_force<T: Real>(p: &Params<T>, fx: T, fz: T) -> (T, T) {
-    let beta = rad(p[Slot::StrokePlaneAngle]);
-    let (s, c) = (sin_rad(beta), cos_rad(beta));
+pub fn turn_xz<T: Real>(fx: T, fz: T, deg: T) -> (T, T) {
+    let a = rad(deg);
+    let (s, c) = (sin_rad(a), cos_rad(a));
     (fx * c + fz * s, -fx * s + fz * c)
 }
 
@@ -878,7 +882,7 @@ pub struct Summary<T> {
     /// Mean force along the body axes x_b and z_b (pitched up by χ0 from the stroke plane).
     pub force_xb_mean: T,
     pub force_zb_mean: T,
-    /// Mean force in the lab frame ([`lab_force`]): up, and horizontal in the direction of flight.
+    /// Mean force in the lab frame ([`turn_xz`] by β): up, and horizontal in the direction of flight.
     pub vertical_force_mean: T,
     pub horizontal_force_mean: T,
     /// Largest |F| of both wings over the stroke.
@@ -1025,15 +1029,15 @@ impl<T: Real> Summary<T> {
         rate_peak: T,
         u_tip_mean: T,
     ) -> Self {
-        let chi = rad(p[Slot::BodyAngle]);
         let cbar = p[Slot::MeanChord];
-        let (horizontal, vertical) = lab_force(p, mean.x, mean.z);
+        let (force_xb, force_zb) = turn_xz(mean.x, mean.z, p[Slot::BodyAngle]);
+        let (horizontal, vertical) = turn_xz(mean.x, mean.z, p[Slot::StrokePlaneAngle]);
         Summary {
             lift_mean: mean.z,
             thrust_mean: mean.x,
             lateral_mean: mean.y,
-            force_xb_mean: mean.x * cos_rad(chi) + mean.z * sin_rad(chi),
-            force_zb_mean: -mean.x * sin_rad(chi) + mean.z * cos_rad(chi),
+            force_xb_mean: force_xb,
+            force_zb_mean: force_zb,
             vertical_force_mean: vertical,
             horizontal_force_mean: horizontal,
             force_peak: peak,

@@ -49,7 +49,6 @@ pub fn rows(
     let k = Consts::new(p);
     let period = kinematics::period(p);
     let r2 = r2_hat * p[Slot::WingLength];
-    let chi = p[Slot::BodyAngle].to_radians();
     (0..time_samples)
         .map(|i| {
             let t = model::sample_time(period, i, time_samples);
@@ -60,7 +59,8 @@ pub fn rows(
             let (aa, bb) = (s.a0 + r2 * s.a1, s.b0 + r2 * s.b1);
             let sum = |f: fn(&model::WingInstant<f64>) -> Vec3<f64>| f(&w[0]) + f(&w[1]);
             let fo = sum(|x| x.force);
-            let lab = model::lab_force(p, fo.x, fo.z);
+            let body = model::turn_xz(fo.x, fo.z, p[Slot::BodyAngle]);
+            let lab = model::turn_xz(fo.x, fo.z, p[Slot::StrokePlaneAngle]);
             let (tr, ro, ad, to) = (
                 sum(|x| x.trans),
                 sum(|x| x.rot),
@@ -92,8 +92,8 @@ pub fn rows(
                 to.z,
                 w[0].power + w[1].power,
                 // Body frame: x_b pitched up by χ0 from x_s (as in model::Summary).
-                fo.x * chi.cos() + fo.z * chi.sin(),
-                -fo.x * chi.sin() + fo.z * chi.cos(),
+                body.0,
+                body.1,
                 // Lab frame (as in model::Summary): up, and horizontal in the direction of flight.
                 lab.1,
                 lab.0,

@@ -12,7 +12,7 @@ pub mod npy;
 
 pub use atomic::{check_target, is_special, resolve, temp_path, write_atomic};
 pub use lock::OutputLock;
-pub use npy::{npy_header, read_npy};
+pub use npy::{npy_header, npy_len, read_npy};
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
@@ -31,6 +31,12 @@ impl Dtype {
             Dtype::F32 => "<f4",
             Dtype::F64 => "<f8",
         }
+    }
+    /// The element type an NPY `descr` (a sidecar's `dtype`) names.
+    pub fn from_descr(descr: &str) -> Option<Dtype> {
+        [Dtype::F32, Dtype::F64]
+            .into_iter()
+            .find(|d| d.descr() == descr)
     }
     pub fn size(self) -> usize {
         match self {
@@ -73,6 +79,15 @@ impl Format {
 /// The sidecar's path: `map.npy` → `map.json`.
 pub fn sidecar_path(path: &Path) -> PathBuf {
     path.with_extension("json")
+}
+
+/// Writes the sidecar of `table` (pretty-printed JSON, through a temporary file). One writer for
+/// every table, so that equal sidecars are equal bytes (`flapsweep merge` relies on it).
+pub fn write_sidecar(table: &Path, sidecar: &serde_json::Value) -> io::Result<()> {
+    write_atomic(
+        &sidecar_path(table),
+        serde_json::to_string_pretty(sidecar)?.as_bytes(),
+    )
 }
 
 /// A table being written: rows of `cols` numbers, streamed to a temporary file.
@@ -292,10 +307,7 @@ impl TableWriter {
         drop(self.out);
         // Through a symbolic link: replace the file it points to, keep the link.
         fs::rename(&self.temp, resolve(&self.path))?;
-        write_atomic(
-            &sidecar_path(&self.path),
-            serde_json::to_string_pretty(sidecar)?.as_bytes(),
-        )
+        write_sidecar(&self.path, sidecar)
     }
 
     /// Gives up: removes the temporary file (never the special file written straight to).

@@ -25,6 +25,11 @@ pub fn npy_header(dtype: Dtype, rows: u64, cols: usize) -> Vec<u8> {
     h
 }
 
+/// The size in bytes of the NPY file [`npy_header`] starts: header and rows.
+pub fn npy_len(dtype: Dtype, rows: u64, cols: usize) -> u64 {
+    npy_header(dtype, rows, cols).len() as u64 + rows * (cols * dtype.size()) as u64
+}
+
 /// Reads a 2-D little-endian f4/f8 C-order NPY file: (rows, cols, data as f64).
 pub fn read_npy(path: &Path) -> Result<(usize, usize, Vec<f64>), String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;

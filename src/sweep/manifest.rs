@@ -134,13 +134,9 @@ fn whole(out: &Path, side: &Sidecar) -> bool {
     if Format::from_path(out) != Ok(Format::Npy) {
         return true;
     }
-    let size = if side.dtype == io::Dtype::F64.descr() {
-        io::Dtype::F64
-    } else {
-        io::Dtype::F32
+    let Some(dtype) = io::Dtype::from_descr(&side.dtype) else {
+        return false;
     };
-    let cols = side.columns.len();
-    let expect = io::npy_header(size, side.rows, cols).len() as u64
-        + side.rows * (cols * size.size()) as u64;
+    let expect = io::npy_len(dtype, side.rows, side.columns.len());
     std::fs::metadata(out).is_ok_and(|m| m.len() == expect)
 }

@@ -10,7 +10,7 @@ use super::shard::{Shard, ShardRecord};
 use super::sidecar::{Fallback, Sidecar};
 use crate::io::{self, Dtype};
 use std::fs::{File, OpenOptions};
-use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// What a merge did.
@@ -30,16 +30,13 @@ struct Part {
 }
 
 fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, String> {
-    [Dtype::F32, Dtype::F64]
-        .into_iter()
-        .find(|d| d.descr() == side.dtype)
-        .ok_or_else(|| {
-            format!(
-                "{}: unknown dtype {:?} in its sidecar",
-                path.display(),
-                side.dtype
-            )
-        })
+    Dtype::from_descr(&side.dtype).ok_or_else(|| {
+        format!(
+            "{}: unknown dtype {:?} in its sidecar",
+            path.display(),
+            side.dtype
+        )
+    })
 }
 
 /// Reads and checks one shard's output: a sidecar with a shard record, and an NPY file of
@@ -63,7 +60,7 @@ fn part(path: &Path) -> Result<Part, String> {
         .metadata()
         .map_err(|e| format!("{}: {e}", path.display()))?
         .len();
-    let expect = header.len() as u64 + side.rows * (cols * dtype.size()) as u64;
+    let expect = io::npy_len(dtype, side.rows, cols);
     if len != expect || f.read_exact(&mut head).is_err() || head != header {
         return Err(format!(
             "{}: shard {} of {} (combinations {}..{}) is not a complete NPY file of {} rows × {cols} columns ({len} bytes, {expect} expected); run it again with `--resume`",
@@ -176,13 +173,13 @@ fn merged_sidecar(parts: &[Part]) -> Sidecar {
     side
 }
 
-/// Merges the shard outputs `inputs` into `out`; `force` replaces an existing `out`;
-/// `progress(bytes)` is told the bytes copied so far.
+/// Merges the shard outputs `inputs` into `out`; `force` replaces an existing `out`; a
+/// progress bar of the bytes written unless `quiet`.
 pub fn merge(
     out: &Path,
     inputs: &[PathBuf],
     force: bool,
-    progress: impl Fn(u64),
+    quiet: bool,
 ) -> Result<MergeReport, String> {
     if inputs.is_empty() {
         return Err("merge: no shard files given".into());
@@ -215,6 +212,9 @@ pub fn merge(
 
     let _lock = io::OutputLock::acquire(out)?;
     io::check_target(out, force)?;
+    let header = io::npy_header(dtype, side.rows, cols);
+    let expect = io::npy_len(dtype, side.rows, cols);
+    let bar = super::progress_bar(expect, quiet, super::BYTES);
     let temp = io::temp_path(&io::resolve(out));
     let fail = |e: std::io::Error| format!("writing {}: {e}", out.display());
     let result = (|| -> Result<u64, String> {
@@ -225,7 +225,6 @@ pub fn merge(
             .open(&temp)
             .map_err(fail)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
-        let header = io::npy_header(dtype, side.rows, cols);
         w.write_all(&header).map_err(fail)?;
         let mut copied = header.len() as u64;
         let mut buf = vec![0u8; 1 << 20];
@@ -233,9 +232,8 @@ pub fn merge(
             let mut f = File::open(&p.path).map_err(|e| format!("{}: {e}", p.path.display()))?;
             f.seek(SeekFrom::Start(p.header_len))
                 .map_err(|e| format!("{}: {e}", p.path.display()))?;
-            let mut r = BufReader::with_capacity(0, f);
             loop {
-                let k = r
+                let k = f
                     .read(&mut buf)
                     .map_err(|e| format!("{}: {e}", p.path.display()))?;
                 if k == 0 {
@@ -243,13 +241,14 @@ pub fn merge(
                 }
                 w.write_all(&buf[..k]).map_err(fail)?;
                 copied += k as u64;
-                progress(copied);
+                bar.set_position(copied);
             }
         }
         let file = w.into_inner().map_err(|e| fail(e.into_error()))?;
         file.sync_all().map_err(fail)?;
         Ok(copied)
     })();
+    bar.finish_and_clear();
     let bytes = match result {
         Ok(b) => b,
         Err(e) => {
@@ -257,8 +256,6 @@ pub fn merge(
             return Err(format!("{e}; nothing was written to {}", out.display()));
         }
     };
-    let expect = io::npy_header(dtype, side.rows, cols).len() as u64
-        + side.rows * (cols * dtype.size()) as u64;
     if bytes != expect {
         let _ = std::fs::remove_file(&temp);
         return Err(format!(
@@ -267,8 +264,7 @@ pub fn merge(
         ));
     }
     std::fs::rename(&temp, io::resolve(out)).map_err(fail)?;
-    let text = serde_json::to_string_pretty(&side.to_json()).expect("a sidecar is plain data");
-    io::write_atomic(&io::sidecar_path(out), text.as_bytes()).map_err(fail)?;
+    io::write_sidecar(out, &side.to_json()).map_err(fail)?;
     Ok(MergeReport {
         shards: parts.len(),
         rows: side.rows,

@@ -97,6 +97,22 @@ pub struct Options {
     pub shard: Option<Shard>,
 }
 
+impl Options {
+    /// A whole sweep into `out` that replaces it, quietly, stopping on a device error: what
+    /// `reproduce`, `bench` and library callers run (change fields with `..`).
+    pub fn replacing(out: PathBuf) -> Options {
+        Options {
+            out,
+            force: true,
+            resume: false,
+            quiet: true,
+            chunk_rows: None,
+            on_device_error: OnDeviceError::Fail,
+            shard: None,
+        }
+    }
+}
+
 /// Runs a whole sweep into `opts.out`; `tolerance` is `validate::Tolerance::describe`'s record
 /// (or null).
 pub fn run(
@@ -196,7 +212,7 @@ pub fn run_with_faults(
         _ => chunks::Sizer::new(1 << 20, opts.chunk_rows),
     };
 
-    let bar = progress_bar(total, opts.quiet);
+    let bar = progress_bar(total, opts.quiet, ROWS);
     bar.set_position(resumed_at);
     bar.reset_eta();
     let on_cpu_already = resumed_fallback.0.is_some();
@@ -359,7 +375,14 @@ fn cpu_chunk(
     (rows, done)
 }
 
-fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {
+/// The progress line of a sweep, in combinations.
+pub const ROWS: &str = "{bar:40} {pos}/{len} combinations  {per_sec}  ETA {eta}";
+/// The progress line of a merge, in bytes.
+pub const BYTES: &str = "{bar:40} {bytes}/{total_bytes}  {bytes_per_sec}  ETA {eta}";
+
+/// A progress bar on stderr of `total` units laid out by `template` ([`ROWS`], [`BYTES`]);
+/// hidden when `quiet`.
+pub fn progress_bar(total: u64, quiet: bool, template: &str) -> indicatif::ProgressBar {
     if quiet {
         return indicatif::ProgressBar::hidden();
     }
@@ -367,11 +390,6 @@ fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {
         Some(total),
         indicatif::ProgressDrawTarget::stderr_with_hz(4),
     );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} combinations  {per_sec}  ETA {eta}",
-        )
-        .unwrap(),
-    );
+    bar.set_style(indicatif::ProgressStyle::with_template(template).unwrap());
     bar
 }

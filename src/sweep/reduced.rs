@@ -93,7 +93,7 @@ pub fn run_reduced(
         Engine::Gpu(g) => chunks::Sizer::new(g.chunk_rows(width, 1 << 20), opts.chunk_rows),
         _ => chunks::Sizer::new(1 << 20, opts.chunk_rows),
     };
-    let bar = progress_bar(total, opts.quiet);
+    let bar = progress_bar(total, opts.quiet, super::ROWS);
     let mut report = ReducedReport::default();
     let t0 = Instant::now();
     let mut start = 0;

@@ -30,29 +30,7 @@ pub struct MergeArgs {
 
 pub fn run(a: MergeArgs) -> Result<(), String> {
     let t0 = Instant::now();
-    let bytes: u64 = a
-        .shards
-        .iter()
-        .filter_map(|p| std::fs::metadata(p).ok())
-        .map(|m| m.len())
-        .sum();
-    let bar = if a.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::with_draw_target(
-            Some(bytes),
-            indicatif::ProgressDrawTarget::stderr_with_hz(4),
-        )
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {bytes}/{total_bytes}  {bytes_per_sec}  ETA {eta}",
-        )
-        .unwrap(),
-    );
-    let r = merge::merge(&a.out, &a.shards, a.force, |b| bar.set_position(b));
-    bar.finish_and_clear();
-    let r = r?;
+    let r = merge::merge(&a.out, &a.shards, a.force, a.quiet)?;
     if !a.quiet {
         let secs = t0.elapsed().as_secs_f64();
         eprintln!(

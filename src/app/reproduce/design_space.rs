@@ -8,7 +8,7 @@ use crate::backend::{cpu_rows, BackendKind, Engine};
 use crate::core::model::QUANTITIES;
 use crate::reduce::{sensitivity, Reducer};
 use crate::spec::Spec;
-use crate::sweep::{self, OnDeviceError};
+use crate::sweep;
 
 const SPEC: &str = include_str!("../../../examples/design-space.toml");
 /// Base points of the Sobol' indices.
@@ -19,15 +19,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
     let spec = Spec::parse(SPEC, "design-space.toml", &out.dir).map_err(|e| e.to_string())?;
     let mut reducer = Reducer::new(&spec, &spec.output)?;
     let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
-    let opts = sweep::Options {
-        out: out.dir.clone(),
-        force: true,
-        resume: false,
-        quiet: true,
-        chunk_rows: None,
-        on_device_error: OnDeviceError::Fail,
-        shard: None,
-    };
+    let opts = sweep::Options::replacing(out.dir.clone());
     let r = sweep::reduced::run_reduced(
         &spec,
         &mut engine,

@@ -16,7 +16,7 @@ mod sd2002_rotational;
 use crate::backend::{BackendKind, Engine};
 use crate::io::{self, Dtype, TableWriter};
 use crate::spec::Spec;
-use crate::sweep::{self, OnDeviceError};
+use crate::sweep;
 use crate::table::ForceMap;
 use std::path::{Path, PathBuf};
 
@@ -109,15 +109,7 @@ impl Out {
         let npy = self.path(&format!("{stem}.npy"));
         self.files.push(io::sidecar_path(&npy));
         let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
-        let opts = sweep::Options {
-            out: npy.clone(),
-            force: true,
-            resume: false,
-            quiet: true,
-            chunk_rows: None,
-            on_device_error: OnDeviceError::Fail,
-            shard: None,
-        };
+        let opts = sweep::Options::replacing(npy.clone());
         sweep::run(&spec, &mut engine, &opts, serde_json::Value::Null)?;
         ForceMap::load(&npy)
     }
