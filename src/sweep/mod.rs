@@ -157,7 +157,6 @@ pub fn run_with_faults(
     let dtype = engine.dtype();
     let fingerprint = manifest::fingerprint(spec, engine, &opts.out);
     let manifest_file = manifest_path(&opts.out);
-    let elements = spec.elements();
     // One writer per output, before anything is read or written.
     let _lock = match io::is_special(&opts.out) {
         true => None,
@@ -190,10 +189,8 @@ pub fn run_with_faults(
         }
     }
     // Prepare the device before any file is made, so that a failed pipeline leaves nothing.
-    let prepared: Option<Prepared> = match engine {
-        Engine::Gpu(g) => Some(g.prepare(spec)?),
-        _ => None,
-    };
+    let on_cpu_already = resumed_fallback.0.is_some();
+    let mut producer = Producer::new(spec, engine, width, opts.chunk_rows, on_cpu_already)?;
     let mut writer = match writer {
         Some(w) => w,
         None => {
@@ -207,15 +204,10 @@ pub fn run_with_faults(
             w
         }
     };
-    let mut sizer = match engine {
-        Engine::Gpu(g) => chunks::Sizer::new(g.chunk_rows(width, 1 << 20), opts.chunk_rows),
-        _ => chunks::Sizer::new(1 << 20, opts.chunk_rows),
-    };
 
     let bar = progress_bar(total, opts.quiet, ROWS);
     bar.set_position(resumed_at);
     bar.reset_eta();
-    let on_cpu_already = resumed_fallback.0.is_some();
     let mut report = Report {
         resumed_at,
         fallback_reason: resumed_fallback.0,
@@ -224,56 +216,39 @@ pub fn run_with_faults(
     };
     let t0 = Instant::now();
     let mut start = range.start + resumed_at;
-    let mut ordinal = resumed_at / sizer.next();
-    let mut on_cpu = on_cpu_already;
+    let mut ordinal = resumed_at / producer.sizer.next();
     while start < range.end {
         if let Some(sig) = stop::requested() {
             report.stopped = Some(sig);
             break;
         }
-        let mut n = sizer.next().min(range.end - start);
         let tc = Instant::now();
-        let rows = match (&*engine, on_cpu) {
-            (Engine::Gpu(g), false) => {
-                let result = if faults.fail_chunk == Some(ordinal) {
-                    Err(GpuError {
-                        chunk_start: Some(start),
-                        message: "injected fault (--test-faults fail-chunk)".into(),
-                    })
-                } else {
-                    g.run_chunk(spec, prepared.as_ref().unwrap(), start, n)
-                };
-                match result {
-                    Ok(r) => Rows::F32(r),
-                    Err(e) if opts.on_device_error == OnDeviceError::Cpu => {
-                        bar.println(format!("{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)"));
-                        report.fallback_reason = Some(e.to_string());
-                        on_cpu = true;
-                        continue;
-                    }
-                    Err(e) => {
-                        bar.abandon();
-                        let saved = start - range.start;
-                        if saved == 0 || writer.is_direct() {
-                            // Nothing durable: leave nothing behind.
-                            writer.abandon();
-                            return Err(format!("{e}; no rows were saved"));
-                        }
-                        let _ = writer.sync();
-                        return Err(format!("{e}. {saved} of {total} rows are saved; `--resume` continues from there"));
-                    }
-                }
+        let injected = faults.fail_chunk == Some(ordinal);
+        let (rows, n) = match producer.next(start, range.end, opts.on_device_error, injected) {
+            Ok(Chunk::Rows(rows, n)) => (rows, n),
+            Ok(Chunk::FellBack(e)) => {
+                bar.println(fallback_notice(&e));
+                report.fallback_reason = Some(e.to_string());
+                continue;
             }
-            (e, _) => {
-                let (rows, done) = cpu_chunk(spec, &elements, e, start, n, &sizer);
-                n = done;
-                rows
+            Err(e) => {
+                bar.abandon();
+                let saved = start - range.start;
+                if saved == 0 || writer.is_direct() {
+                    // Nothing durable: leave nothing behind.
+                    writer.abandon();
+                    return Err(format!("{e}; no rows were saved"));
+                }
+                let _ = writer.sync();
+                return Err(format!(
+                    "{e}. {saved} of {total} rows are saved; `--resume` continues from there"
+                ));
             }
         };
         if n == 0 {
             continue; // stopped before the first slice
         }
-        if on_cpu {
+        if producer.on_cpu {
             report.fallback_chunks += 1;
         }
         report.compute += tc.elapsed();
@@ -303,7 +278,7 @@ pub fn run_with_faults(
             .map_err(io_err)?;
         }
         report.write += tw.elapsed();
-        sizer.observe(n, tc.elapsed());
+        producer.sizer.observe(n, tc.elapsed());
         if let Some(d) = faults.chunk_delay {
             std::thread::sleep(d);
         }
@@ -341,6 +316,94 @@ pub fn run_with_faults(
         let _ = std::fs::remove_file(&manifest_file);
     }
     Ok(report)
+}
+
+/// Where a sweep's rows come from, chunk by chunk (shared by [`run`] and
+/// [`reduced::run_reduced`]): the engine with its prepared pipeline, the time-based chunk
+/// [`chunks::Sizer`], and whether the device has failed over to the CPU path.
+pub(crate) struct Producer<'a> {
+    spec: &'a Spec,
+    engine: &'a Engine,
+    prepared: Option<Prepared>,
+    elements: Vec<Element>,
+    pub sizer: chunks::Sizer,
+    /// The remaining chunks run on the CPU path (`--on-device-error cpu` after a device error).
+    pub on_cpu: bool,
+}
+
+/// What [`Producer::next`] produced.
+pub(crate) enum Chunk {
+    /// `n` rows (fewer than asked when a stop came between CPU slices; 0: none).
+    Rows(Rows, u64),
+    /// The device failed and the remaining chunks go to the CPU path; nothing was produced.
+    FellBack(GpuError),
+}
+
+impl<'a> Producer<'a> {
+    /// Prepares the device (before any file is made, so that a failed pipeline leaves nothing)
+    /// and sizes chunks of `width` columns; `on_cpu`: a resumed run that had failed over.
+    pub fn new(
+        spec: &'a Spec,
+        engine: &'a Engine,
+        width: usize,
+        chunk_rows: Option<u64>,
+        on_cpu: bool,
+    ) -> Result<Producer<'a>, String> {
+        let (prepared, most) = match engine {
+            Engine::Gpu(g) => (Some(g.prepare(spec)?), g.chunk_rows(width, 1 << 20)),
+            _ => (None, 1 << 20),
+        };
+        Ok(Producer {
+            spec,
+            engine,
+            prepared,
+            elements: spec.elements(),
+            sizer: chunks::Sizer::new(most, chunk_rows),
+            on_cpu,
+        })
+    }
+
+    /// The next chunk from combination `start`, at most up to `end`. A device error is returned
+    /// unless `on_device_error` moves the run to the CPU path; `injected` fails the chunk as the
+    /// device would (tests only, [`FaultPlan`]).
+    pub fn next(
+        &mut self,
+        start: u64,
+        end: u64,
+        on_device_error: OnDeviceError,
+        injected: bool,
+    ) -> Result<Chunk, GpuError> {
+        let n = self.sizer.next().min(end - start);
+        match (self.engine, self.on_cpu) {
+            (Engine::Gpu(g), false) => {
+                let result = if injected {
+                    Err(GpuError {
+                        chunk_start: Some(start),
+                        message: "injected fault (--test-faults fail-chunk)".into(),
+                    })
+                } else {
+                    g.run_chunk(self.spec, self.prepared.as_ref().unwrap(), start, n)
+                };
+                match result {
+                    Ok(r) => Ok(Chunk::Rows(Rows::F32(r), n)),
+                    Err(e) if on_device_error == OnDeviceError::Cpu => {
+                        self.on_cpu = true;
+                        Ok(Chunk::FellBack(e))
+                    }
+                    Err(e) => Err(e),
+                }
+            }
+            (e, _) => {
+                let (rows, done) = cpu_chunk(self.spec, &self.elements, e, start, n, &self.sizer);
+                Ok(Chunk::Rows(rows, done))
+            }
+        }
+    }
+}
+
+/// The line printed when a device error moves the rest of a sweep to the CPU path.
+pub(crate) fn fallback_notice(e: &GpuError) -> String {
+    format!("{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)")
 }
 
 /// A chunk on a CPU path (the f64 reference, or the f32 fast path of `backend::fastpath`),

@@ -6,8 +6,7 @@
 //! A stop signal ends the run at the next chunk with nothing written (the folder is left as it
 //! was).
 
-use super::{chunks, cpu_chunk, progress_bar, stop, OnDeviceError, Options};
-use crate::backend::gpu::Prepared;
+use super::{fallback_notice, progress_bar, stop, Chunk, Options, Producer};
 use crate::backend::{Engine, Rows};
 use crate::io;
 use crate::reduce::{KeptWriter, Reducer};
@@ -80,24 +79,15 @@ pub fn run_reduced(
     reducer.single = engine.dtype() == io::Dtype::F32;
     let total = spec.combinations();
     let width = crate::backend::row_width(spec.axes.len());
-    let elements = spec.elements();
-    let prepared: Option<Prepared> = match engine {
-        Engine::Gpu(g) => Some(g.prepare(spec)?),
-        _ => None,
-    };
+    let mut producer = Producer::new(spec, engine, width, opts.chunk_rows, false)?;
     let mut kept = match reducer.keep {
         Some(_) => Some(KeptWriter::create(dir, &reducer.columns, reducer.single)?),
         None => None,
-    };
-    let mut sizer = match engine {
-        Engine::Gpu(g) => chunks::Sizer::new(g.chunk_rows(width, 1 << 20), opts.chunk_rows),
-        _ => chunks::Sizer::new(1 << 20, opts.chunk_rows),
     };
     let bar = progress_bar(total, opts.quiet, super::ROWS);
     let mut report = ReducedReport::default();
     let t0 = Instant::now();
     let mut start = 0;
-    let mut on_cpu = false;
     let fail = |kept: Option<KeptWriter>, e: String| {
         if let Some(k) = kept {
             k.abandon();
@@ -109,30 +99,17 @@ pub fn run_reduced(
             report.stopped = Some(sig);
             break;
         }
-        let mut n = sizer.next().min(total - start);
         let tc = Instant::now();
-        let rows = match (&*engine, on_cpu) {
-            (Engine::Gpu(g), false) => {
-                match g.run_chunk(spec, prepared.as_ref().unwrap(), start, n) {
-                    Ok(r) => Rows::F32(r),
-                    Err(e) if opts.on_device_error == OnDeviceError::Cpu => {
-                        bar.println(format!(
-                        "{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)"
-                    ));
-                        report.fallback_reason = Some(e.to_string());
-                        on_cpu = true;
-                        continue;
-                    }
-                    Err(e) => {
-                        bar.abandon();
-                        return fail(kept, format!("{e}; no reductions were written"));
-                    }
-                }
+        let (rows, n) = match producer.next(start, total, opts.on_device_error, false) {
+            Ok(Chunk::Rows(rows, n)) => (rows, n),
+            Ok(Chunk::FellBack(e)) => {
+                bar.println(fallback_notice(&e));
+                report.fallback_reason = Some(e.to_string());
+                continue;
             }
-            (e, _) => {
-                let (rows, done) = cpu_chunk(spec, &elements, e, start, n, &sizer);
-                n = done;
-                rows
+            Err(e) => {
+                bar.abandon();
+                return fail(kept, format!("{e}; no reductions were written"));
             }
         };
         if n == 0 {
@@ -148,7 +125,7 @@ pub fn run_reduced(
                 return fail(kept, e);
             }
         }
-        sizer.observe(n, tc.elapsed());
+        producer.sizer.observe(n, tc.elapsed());
         start += n;
         report.chunks += 1;
         bar.set_position(start);
