@@ -1,4 +1,4 @@
-//! `flapsweep fit` end to end, spec parsing included (issue #14): one wingbeat of 200
+//! `flapsweep fit` end to end, spec parsing included: one wingbeat of 200
 //! non-uniform samples of a model-generated forces CSV, every linear coefficient free (the
 //! Dickinson form's c0, c1, d0, d1, C_rot, the added-mass scale: 6). Run:
 //! `cargo bench --bench fit` (QSM-insects' L-BFGS-B, 14 coefficients: 0.7–0.9 s).

@@ -1,4 +1,4 @@
-//! The fitted-coefficient keys of issue #14 (docs/MODEL.md §6, §8): `translational =
+//! The fitted-coefficient keys (docs/MODEL.md §6, §8): `translational =
 //! "dickinson-form"` with its defaults is `dickinson1999` bit for bit on every path (f64
 //! reference, f32 mirror, fast path, GPU kernel), `added_mass_scale` scales SD02 eq. 3, and the
 //! vector keys parse unambiguously.

@@ -1,4 +1,4 @@
-//! Issue 6, "Determinism": the same spec gives byte-identical output (rows and sidecar) across
+//! Determinism: the same spec gives byte-identical output (rows and sidecar) across
 //! runs, across CPU thread counts (RAYON_NUM_THREADS = 1 and 2) and across chunk sizes, for
 //! each backend: cpu (f32), reference (f64) and the GPU.
 

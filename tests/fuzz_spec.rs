@@ -1,4 +1,4 @@
-//! Issue 6, "Hostile and random input": property tests (proptest) on the spec parser and on the
+//! Hostile and random input: property tests (proptest) on the spec parser and on the
 //! kinematics and model over random parameters.
 //!
 //! - Arbitrary text, TOML token soup and random edits of the example specs go into

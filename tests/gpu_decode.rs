@@ -1,5 +1,5 @@
-//! The kernel's decoding of a combination index (issue #3: "a combination index is decoded
-//! (mixed radix, or the sampler) on the device"): the axis columns of GPU rows are the values
+//! The kernel's decoding of a combination index (mixed radix, or the sampler, on the device):
+//! the axis columns of GPU rows are the values
 //! `Spec::params` gives on the CPU — exactly (as f32) for grids, across chunk boundaries that
 //! do not divide the count and beyond 2³² combinations; to f32 rounding for random and Sobol'
 //! sampling, whose continuous axes the kernel maps in f32 (`lo + (hi − lo)·u`).

@@ -620,7 +620,7 @@ fn rotation_rates_coincide_without_deviation_or_body_motion() {
 /// turning of the inflow in the section (a body velocity across the stroke plane turns it
 /// fastest around the reversals). The mean lift of the sinusoid with deviation, and of the
 /// sinusoid without deviation at an advance ratio of 0.3 with a stroke plane tilted 28° (the
-/// issue's bumblebee case), moves between the two by more than 1e-3 of the force scale (5e-2 and
+/// bumblebee case of docs/MODEL.md §7), moves between the two by more than 1e-3 of the force scale (5e-2 and
 /// 6e-3 here; 16 % and 1.6 % of the lift), where round-off would be 1e-16.
 #[test]
 fn rotation_rates_differ_with_deviation_or_forward_flight() {

@@ -1,6 +1,7 @@
 //! The repository stands alone: no source, test, benchmark, shader, example or document names a
 //! path into a folder beside the checkout; every `docs/MODEL.md §N` citation names a section
-//! that exists; every file `docs/ARCHITECTURE.md` names exists. (`.ci/run` runs the suite in a
+//! that exists; every file `docs/ARCHITECTURE.md` names exists; nothing cites an issue number
+//! of a tracker that is not in the repository. (`.ci/run` runs the suite in a
 //! fresh clone with nothing beside it, which catches a file that is only read, not named.)
 
 use std::path::{Path, PathBuf};
@@ -79,6 +80,44 @@ fn no_path_leads_outside_the_repository() {
         found.is_empty(),
         "paths outside the repository (a fresh clone has nothing beside it; commit what is \
          needed, e.g. under results/ or tests/data/):\n{}",
+        found.join("\n")
+    );
+}
+
+/// The word, a space or `#`, then a number: a citation of the project's tracker, which a clone
+/// lacks. (The examples below are split so that this file does not cite one itself.)
+fn cites_an_issue(line: &str) -> bool {
+    let lower = line.to_lowercase();
+    lower.match_indices("issue").any(|(i, m)| {
+        let word_start = !lower[..i].ends_with(|c: char| c.is_alphanumeric());
+        let rest = lower[i + m.len()..].trim_start_matches(' ');
+        let rest = rest.strip_prefix('#').unwrap_or(rest);
+        word_start && rest.starts_with(|c: char| c.is_ascii_digit())
+    })
+}
+
+#[test]
+fn no_text_cites_the_issue_tracker() {
+    assert!(cites_an_issue(concat!(
+        "/// The example of iss",
+        "ue #3: a hover map"
+    )));
+    assert!(cites_an_issue(concat!(
+        "//! Iss",
+        "ue 6, \"Determinism\": the same spec"
+    )));
+    assert!(!cites_an_issue("the issue's bumblebee case; tissue 3"));
+    let mut found = Vec::new();
+    for (path, text) in scanned(SCANNED_DIRS, SCANNED_FILES) {
+        for (i, line) in text.lines().enumerate() {
+            if cites_an_issue(line) {
+                found.push(format!("{path}:{}: {}", i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "issue numbers mean nothing in a clone; say what the text is about instead:\n{}",
         found.join("\n")
     );
 }

@@ -696,7 +696,7 @@ pub fn render_text(b: &Bench) -> String {
             let _ = writeln!(o, "  {:<44} {:<4} {:>8} rows  e2e {:>7.3} s  kernel {:>7.3} s  ratio {:>5.2}  write {:>7.3} s ({:.0} MB/s)", e.path, e.format, e.rows, e.end_to_end_s, e.kernel_s, e.ratio, e.write_s, e.write_mb_per_s);
         }
     }
-    let _ = writeln!(o, "\ntargets (issue 5):");
+    let _ = writeln!(o, "\ntargets:");
     for t in &b.targets {
         let _ = writeln!(o, "  [{}] {} — {}", yes(t.met), t.target, t.measured);
     }
@@ -711,7 +711,7 @@ pub fn render_markdown(b: &Bench) -> String {
     use std::fmt::Write;
     let mut o = String::new();
     let _ = writeln!(o, "# Benchmarks\n");
-    let _ = writeln!(o, "Regenerate with `cargo run --release -- bench --markdown > results/BENCHMARKS.md` (issue 5; this record: `{}`). The machine is shared and noisy: the ratios are what count.\n",
+    let _ = writeln!(o, "Regenerate with `cargo run --release -- bench --markdown > results/BENCHMARKS.md` (this record: `{}`). The machine is shared and noisy: the ratios are what count.\n",
         std::env::args().skip(1).collect::<Vec<_>>().join(" "));
     let _ = writeln!(o, "## Machine\n");
     let _ = writeln!(
@@ -800,7 +800,7 @@ pub fn render_markdown(b: &Bench) -> String {
             );
         }
     }
-    let _ = writeln!(o, "\n## Targets (issue 5)\n");
+    let _ = writeln!(o, "\n## Targets\n");
     let _ = writeln!(o, "| target | measured | |");
     let _ = writeln!(o, "|---|---|---|");
     for t in &b.targets {

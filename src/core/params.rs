@@ -216,7 +216,7 @@ slots! {
     StrokePlaneAngle = 42: "body", "stroke_plane_angle_deg", "deg", 0.0, range(-90.0, 90.0), "stroke plane tilt β from the horizontal, + = z_s tilted forward (lab frame, docs/MODEL.md §2)";
     FlightSpeed = 43: "fluid", "flight_speed_m_s", "m/s", 0.0, NONNEG, "flight speed through still air (lab frame; adds to the body velocity, docs/MODEL.md §10)";
     ClimbAngle = 44: "fluid", "climb_angle_deg", "deg", 0.0, range(-90.0, 90.0), "flight path above the horizontal, + = climbing (with flight_speed_m_s)";
-    // --- Fitted coefficients (issue #14; `flapsweep fit` solves for them). The `[i]` slots are
+    // --- Fitted coefficients (`flapsweep fit` solves for them). The `[i]` slots are
     // the components of the vector keys `lift_coefficients = [c0, c1]` and `drag_coefficients =
     // [d0, d1]` (docs/MODEL.md §6); the defaults are dickinson1999's (model::DICKINSON1999_*).
     LiftCoefficient0 = 45: "model", "lift_coefficients[0]", "", crate::core::model::DICKINSON1999_LIFT_MEAN, ANY, "dickinson-form C_L = c0 + c1 sin(2.13α − 7.20°): c0";

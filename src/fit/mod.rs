@@ -1,4 +1,4 @@
-//! Calibration (issue #14): the model's coefficients fitted to measured or CFD forces by linear
+//! Calibration: the model's coefficients fitted to measured or CFD forces by linear
 //! least squares, and the residual measured − model (SD02's wake-capture estimate, eq. 2 and
 //! Fig. 4).
 //!

@@ -18,7 +18,7 @@ use toml_edit::{ImDocument, Item, TableLike, Value};
 pub mod output;
 pub use output::Output;
 
-/// The example of issue #3: a 1,370,250-combination hover map of the robofly wing.
+/// The standard example: a 1,370,250-combination hover map of the robofly wing.
 pub const HOVER_MAP: &str = include_str!("../../examples/hover-map.toml");
 
 /// Upper bounds the engine accepts for the resolution.
@@ -197,7 +197,7 @@ impl Spec {
         Spec::parse(&text, &file, &dir)
     }
 
-    /// The built-in hover map of issue #3 (`examples/hover-map.toml`).
+    /// The built-in hover map (`examples/hover-map.toml`).
     pub fn hover_map() -> Spec {
         Spec::parse(HOVER_MAP, "<built-in hover-map>", Path::new("."))
             .expect("the built-in spec parses")

@@ -52,7 +52,7 @@ pub const PAPERS: &[Paper] = &[
     },
     Paper {
         name: "design-space",
-        what: "issue 13's worked example: a Drosophila-sized wing in hover reduced in-stream to its lift–power Pareto front, top 20 by lift per power, summary, Sobol' indices",
+        what: "the worked design-space example: a Drosophila-sized wing in hover reduced in-stream to its lift–power Pareto front, top 20 by lift per power, summary, Sobol' indices",
         write: design_space::run,
     },
 ];
