@@ -484,7 +484,11 @@ fn decode(gid: u32) {
     for (var s = 0u; s < N_SLOTS; s = s + 1u) {
         p[s] = base[s];
     }
-    if sweep.sampling == 3u {
+    if sweep.sampling == SAMPLING_POINTS {
+        decode_point(gid);
+        return;
+    }
+    if sweep.sampling == SAMPLING_PARAMS {
         // Explicit parameter vectors (validation samples), N_SLOTS floats each.
         for (var s = 0u; s < N_SLOTS; s = s + 1u) {
             p[s] = axis_values[gid * N_SLOTS + s];
@@ -493,7 +497,7 @@ fn decode(gid: u32) {
     }
     let index_lo = sweep.index_lo + gid;
     let index_hi = sweep.index_hi + select(0u, 1u, index_lo < sweep.index_lo);
-    if sweep.sampling == 0u {
+    if sweep.sampling == SAMPLING_GRID {
         // Mixed radix, last axis fastest: add gid to the chunk's first index digit by digit.
         var rest = gid;
         var carry = 0u;
@@ -509,7 +513,7 @@ fn decode(gid: u32) {
     for (var j = 0u; j < sweep.n_axes; j = j + 1u) {
         let ax = axes[j];
         var u: f32;
-        if sweep.sampling == 1u {
+        if sweep.sampling == SAMPLING_RANDOM {
             u = unit_hash(index_lo, index_hi, j);
         } else {
             u = sobol_point(index_lo, j, sweep.start_digits[j / 4u][j % 4u]);
@@ -527,6 +531,14 @@ fn decode(gid: u32) {
             let i = min(mul_shr24(u32(u * 16777216.0), ax.n), ax.n - 1u);
             p[ax.slot] = axis_values[ax.offset + i];
         }
+    }
+}
+
+// Sets the axes' slots of `p` (over the base) to row `gid`'s explicit point: `n_axes` values in
+// `axis_values`, computed on the host in f64 and rounded once. Twin: spec::Spec::params_of_point.
+fn decode_point(gid: u32) {
+    for (var j = 0u; j < sweep.n_axes; j = j + 1u) {
+        p[axes[j].slot] = axis_values[gid * sweep.n_axes + j];
     }
 }
 

@@ -2,7 +2,8 @@
 //! Mesa's lavapipe / llvmpipe where there is no GPU).
 //!
 //! One invocation evaluates one combination: it decodes its parameter vector from the
-//! combination index (mixed radix, or the random / Sobol' sampler), runs the model over the time
+//! combination index (mixed radix, or the random / Sobol' sampler) or takes it from uploaded
+//! values (whole vectors, or the axes' values of explicit points: [`SamplingMode`]), runs the model over the time
 //! samples and blade elements, and writes one output row. Sweeps are dispatched in chunks that
 //! fit the adapter's binding size and workgroup-count limits; every wait on the device has a
 //! timeout, and a lost device, a failed pipeline or a timeout is an error naming the chunk.
@@ -43,7 +44,7 @@ pub struct SweepUniforms {
     pub row_width: u32,
     /// Combinations in this chunk.
     pub count: u32,
-    /// 0 grid, 1 random, 2 Sobol', 3 explicit parameter vectors in `axis_values`.
+    /// How rows are decoded: a [`SamplingMode`] id.
     pub sampling: u32,
     pub seed_lo: u32,
     pub seed_hi: u32,
@@ -60,6 +61,44 @@ pub struct SweepUniforms {
 impl Default for SweepUniforms {
     fn default() -> Self {
         Zeroable::zeroed()
+    }
+}
+
+/// How the kernel decodes a row's parameters (`SweepUniforms.sampling`). WGSL twins: the
+/// generated constants `SAMPLING_GRID`, … (`wgsl::constants`), read by `decode`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum SamplingMode {
+    /// Mixed radix from the combination index (`Sampling::Grid`).
+    Grid,
+    /// Counter-based hash of the index (`Sampling::Random`).
+    Random,
+    /// Shifted Sobol' point of the index (`Sampling::Sobol`).
+    Sobol,
+    /// Whole parameter vectors uploaded in `axis_values`, `N_SLOTS` floats a row
+    /// ([`Gpu::run_params`]).
+    Params,
+    /// The values of the spec's axes uploaded in `axis_values`, `n_axes` floats a row
+    /// ([`Gpu::run_points`]; CPU twin: `Spec::params_of_point`).
+    Points,
+}
+
+impl SamplingMode {
+    pub const ALL: &'static [SamplingMode] = &[
+        SamplingMode::Grid,
+        SamplingMode::Random,
+        SamplingMode::Sobol,
+        SamplingMode::Params,
+        SamplingMode::Points,
+    ];
+
+    /// The mode that decodes a spec's combination indices.
+    pub fn of(sampling: &Sampling) -> SamplingMode {
+        match sampling {
+            Sampling::Grid => SamplingMode::Grid,
+            Sampling::Random { .. } => SamplingMode::Random,
+            Sampling::Sobol { .. } => SamplingMode::Sobol,
+        }
     }
 }
 
@@ -658,7 +697,75 @@ impl Gpu {
                     message,
                 })?;
             let rows = block.len() as u64;
-            out.extend(self.dispatch(spec, prep, &pipeline, start, rows, Some(&values))?);
+            out.extend(self.dispatch(
+                spec,
+                prep,
+                &pipeline,
+                start,
+                rows,
+                Some((SamplingMode::Params, &values)),
+            )?);
+        }
+        Ok(out)
+    }
+
+    /// Evaluates explicit points: the values of the spec's axes, `n_axes` f32 per row in axis
+    /// order (the kernel sets only those slots over the spec's base, as
+    /// `Spec::params_of_point`); rows `row_width` each. Split into dispatches within the
+    /// binding size, the workgroup count and `max_work_per_dispatch`, double-buffered as
+    /// [`Gpu::run_chunk`]; a failed dispatch names its first row.
+    pub fn run_points(
+        &self,
+        spec: &Spec,
+        prep: &Prepared,
+        values: &[f32],
+    ) -> Result<Vec<f32>, GpuError> {
+        use wgpu::util::DeviceExt;
+        let d = prep.n_axes;
+        if d == 0 || values.len() % d != 0 {
+            return Err(GpuError {
+                chunk_start: None,
+                message: format!(
+                    "points need {d} values a row (the spec's axes), and {} were given",
+                    values.len()
+                ),
+            });
+        }
+        let rows = (values.len() / d) as u64;
+        let width = row_width(d);
+        let step = self
+            .rows_per_dispatch(spec)
+            .min(self.chunk_rows(width, u64::MAX));
+        let mut out = Vec::with_capacity(rows as usize * width);
+        *self.last_kernel_s.lock().unwrap() = None;
+        let mut in_flight: Option<InFlight> = None;
+        let mut s = 0;
+        while s < rows {
+            let k = step.min(rows - s);
+            let block = &values[(s as usize * d)..((s + k) as usize * d)];
+            let buf = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("points"),
+                    contents: bytemuck::cast_slice(block),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+            // The buffer may be dropped once submitted: wgpu keeps it until the pass is done.
+            let next = self.submit(
+                spec,
+                prep,
+                &prep.pipeline,
+                s,
+                k,
+                Some((SamplingMode::Points, &buf)),
+            )?;
+            if let Some(done) = in_flight.replace(next) {
+                out.extend(self.finish(done)?);
+            }
+            s += k;
+        }
+        if let Some(done) = in_flight {
+            out.extend(self.finish(done)?);
         }
         Ok(out)
     }
@@ -671,7 +778,7 @@ impl Gpu {
         pipeline: &wgpu::ComputePipeline,
         start: u64,
         rows: u64,
-        explicit: Option<&wgpu::Buffer>,
+        explicit: Option<(SamplingMode, &wgpu::Buffer)>,
     ) -> Result<Vec<f32>, GpuError> {
         let pending = self.submit(spec, prep, pipeline, start, rows, explicit)?;
         self.finish(pending)
@@ -686,7 +793,7 @@ impl Gpu {
         pipeline: &wgpu::ComputePipeline,
         start: u64,
         rows: u64,
-        explicit: Option<&wgpu::Buffer>,
+        explicit: Option<(SamplingMode, &wgpu::Buffer)>,
     ) -> Result<InFlight, GpuError> {
         let fail = |message: String| GpuError {
             chunk_start: Some(start),
@@ -713,9 +820,10 @@ impl Gpu {
             fourier_terms: spec.fourier.terms as u32,
             ..Default::default()
         };
-        match spec.sampling {
-            _ if explicit.is_some() => u.sampling = 3,
-            Sampling::Grid => {
+        let mode = explicit.map_or(SamplingMode::of(&spec.sampling), |(m, _)| m);
+        u.sampling = mode as u32;
+        match (mode, spec.sampling) {
+            (SamplingMode::Grid, _) => {
                 let mut rest = start;
                 for (j, a) in spec.axes.iter().enumerate().rev() {
                     let n = a.values.len() as u64;
@@ -723,20 +831,18 @@ impl Gpu {
                     rest /= n;
                 }
             }
-            Sampling::Random { seed, .. } | Sampling::Sobol { seed, .. } => {
-                u.sampling = if matches!(spec.sampling, Sampling::Random { .. }) {
-                    1
-                } else {
-                    2
-                };
+            (SamplingMode::Random, Sampling::Random { seed, .. }) => {
                 u.seed_lo = seed as u32;
                 u.seed_hi = (seed >> 32) as u32;
-                if u.sampling == 2 {
-                    for j in 0..prep.n_axes {
-                        u.start_digits[j] = crate::sampling::sobol::shift(seed, j);
-                    }
+            }
+            (SamplingMode::Sobol, Sampling::Sobol { seed, .. }) => {
+                u.seed_lo = seed as u32;
+                u.seed_hi = (seed >> 32) as u32;
+                for j in 0..prep.n_axes {
+                    u.start_digits[j] = crate::sampling::sobol::shift(seed, j);
                 }
             }
+            _ => {}
         }
         use wgpu::util::DeviceExt;
         // Validation errors (e.g. a binding over the adapter's limits) would otherwise go to
@@ -780,7 +886,7 @@ impl Gpu {
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: explicit.unwrap_or(&prep.values).as_entire_binding(),
+                    resource: explicit.map_or(&prep.values, |(_, b)| b).as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
                     binding: 4,

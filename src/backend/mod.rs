@@ -123,6 +123,57 @@ impl Engine {
     }
 }
 
+/// Explicit points evaluated on any engine: the values of a spec's axes, `spec.axes.len()` a
+/// row (`Spec::params_of_point`), e.g. a Saltelli design. The GPU takes them in its points
+/// mode ([`gpu::Gpu::run_points`]: rounded once to f32 on upload), the CPU fast path and the
+/// reference as parameter vectors.
+pub struct Points<'a> {
+    engine: &'a Engine,
+    spec: &'a crate::spec::Spec,
+    elements: Vec<crate::core::wing::Element>,
+    prep: Option<gpu::Prepared>,
+}
+
+impl<'a> Points<'a> {
+    /// Prepares `engine` for points of `spec` (uploads the GPU's buffers once).
+    pub fn new(engine: &'a Engine, spec: &'a crate::spec::Spec) -> Result<Points<'a>, String> {
+        let prep = match engine {
+            Engine::Gpu(g) => Some(g.prepare(spec)?),
+            _ => None,
+        };
+        Ok(Points {
+            engine,
+            spec,
+            elements: spec.elements(),
+            prep,
+        })
+    }
+
+    /// The rows ([`row_width`] each, as f64) of `points` (f64, `spec.axes.len()` a row).
+    pub fn rows(&self, points: &[f64]) -> Result<Vec<f64>, String> {
+        let widen = |v: Vec<f32>| v.into_iter().map(f64::from).collect();
+        match (self.engine, &self.prep) {
+            (Engine::Gpu(g), Some(prep)) => {
+                let v: Vec<f32> = points.iter().map(|x| *x as f32).collect();
+                g.run_points(self.spec, prep, &v)
+                    .map(widen)
+                    .map_err(|e| e.to_string())
+            }
+            (Engine::Gpu(_), None) => unreachable!("Points::new prepares the GPU"),
+            (Engine::Cpu, _) => Ok(widen(fastpath::point_rows(
+                self.spec,
+                &self.elements,
+                points,
+            ))),
+            (Engine::Reference, _) => Ok(reference::point_rows::<f64>(
+                self.spec,
+                &self.elements,
+                points,
+            )),
+        }
+    }
+}
+
 /// A backend as the sidecar records it: `{"kind": "gpu", "adapter": {…}}`, `{"kind": "cpu",
 /// "precision": "f32"}` or `{"kind": "reference", "precision": "f64"}`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -39,6 +39,18 @@ pub fn cpu_rows<T: Real>(spec: &Spec, elements: &[Element], start: u64, count: u
     out
 }
 
+/// Rows of explicit points (`spec.axes.len()` values each, [`Spec::params_of_point`]) on the
+/// CPU (f32 mirror or f64 reference), all cores.
+pub fn point_rows<T: Real>(spec: &Spec, elements: &[Element], points: &[f64]) -> Vec<T> {
+    let d = spec.axes.len();
+    let width = row_width(d);
+    let mut out = vec![T::zero(); points.len() / d.max(1) * width];
+    out.par_chunks_mut(width)
+        .zip(points.par_chunks(d.max(1)))
+        .for_each(|(r, u)| row(spec, &spec.params_of_point(u), elements, r));
+    out
+}
+
 /// The time series of combination `index` of a spec ([`trace::rows`]).
 pub fn trace(spec: &Spec, index: u64) -> Vec<[f64; TRACE_COLUMNS.len()]> {
     let p = spec.params(index);

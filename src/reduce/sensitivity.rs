@@ -3,16 +3,22 @@
 //! Saltelli's design: base point j gives matrices A and B from dimensions 0..D and D..2D of our
 //! Sobol' sequence ([`crate::sampling::sobol`], point j + 1: the all-zero first point is
 //! skipped), and for each parameter i the point AB_i (A with coordinate i from B), plus BA_i (B
-//! with coordinate i from A) for second order: N(D + 2) or N(2D + 2) evaluations.
+//! with coordinate i from A) for second order: N(D + 2) or N(2D + 2) evaluations, in SALib's
+//! order (A, AB_1..AB_D, [BA_1..BA_D,] B), so that `--evaluations` is what its
+//! `sobol.analyze` reads.
 //!
 //! Estimators (Saltelli et al. 2010, Table 2): first order S_i = mean(f_B (f_ABi − f_A)) / V,
 //! total ST_i = mean((f_A − f_ABi)²) / (2V) (Jansen 1999); second order (Saltelli 2002)
-//! S_ij = mean(f_BAi f_ABj − f_A f_B) / V − S_i − S_j. V is the variance of f over A and B.
-//! Only sums are kept, per parameter and output, so memory does not grow with N. Confidence
-//! intervals come from batch means: the N base points are split into contiguous batches, each
-//! batch gives its own indices, and the interval is the mean ± t·s/√batches.
+//! S_ij = mean(f_BAi f_ABj − f_A f_B) / V − S_i − S_j. V is the variance of f over A and B (1/n,
+//! not 1/(n − 1)). As in SALib, f is first centred by its mean f̄ over every evaluation, which
+//! makes S_i and S_ij independent of a constant added to f (ST and V are anyway): the sums are
+//! kept uncentred together with Σ(f_ABi − f_A) and Σ(f_BAi + f_ABj − f_A − f_B), and centred
+//! exactly at the end. Only sums are kept, per parameter and output, so memory does not grow
+//! with N. Confidence intervals come from batch means: the N base points are split into
+//! contiguous batches, each batch gives its own indices (S1, ST and S2), and the interval is the
+//! mean ± t·s/√batches.
 
-use super::summary::Stats;
+use super::summary::{Stats, Sum};
 use crate::sampling::sobol;
 
 /// The most parameters: 2D Sobol' dimensions are needed.
@@ -35,14 +41,13 @@ impl Design {
         }
     }
 
-    /// The unit-cube points of base point `j`, in the order A, B, AB_0..AB_{D−1}[, BA_0..]:
-    /// `per_base()` rows of D coordinates appended to `out`.
+    /// The unit-cube points of base point `j`, in SALib's order A, AB_0..AB_{D−1}[, BA_0..],
+    /// B: `per_base()` rows of D coordinates appended to `out`.
     pub fn points(&self, j: u64, out: &mut Vec<f64>) {
         let d = self.d;
         let a: Vec<f64> = (0..d).map(|k| sobol::point(j + 1, k, 0)).collect();
         let b: Vec<f64> = (0..d).map(|k| sobol::point(j + 1, d + k, 0)).collect();
         out.extend(&a);
-        out.extend(&b);
         for i in 0..d {
             out.extend((0..d).map(|k| if k == i { b[k] } else { a[k] }));
         }
@@ -51,6 +56,7 @@ impl Design {
                 out.extend((0..d).map(|k| if k == i { a[k] } else { b[k] }));
             }
         }
+        out.extend(&b);
     }
 }
 
@@ -61,12 +67,17 @@ pub struct Sums {
     pub n: u64,
     /// f over A and B together (for V).
     var: Stats,
-    /// Σ f_B (f_ABi − f_A), per i.
+    /// Σ f over every evaluation (for the centring f̄), and how many.
+    all: Sum,
+    all_n: u64,
+    /// Σ f_B (f_ABi − f_A) and Σ (f_ABi − f_A), per i.
     first: Vec<f64>,
+    first_shift: Vec<f64>,
     /// Σ (f_A − f_ABi)², per i.
     total: Vec<f64>,
-    /// Σ (f_BAi f_ABj − f_A f_B), i < j, row-major.
+    /// Σ (f_BAi f_ABj − f_A f_B) and Σ (f_BAi + f_ABj − f_A − f_B), i < j, row-major.
     second: Vec<f64>,
+    second_shift: Vec<f64>,
 }
 
 /// Indices estimated from some sums.
@@ -81,36 +92,44 @@ pub struct Indices {
 impl Sums {
     pub fn new(design: &Design) -> Sums {
         let d = design.d;
+        let pairs = if design.second_order { d * d } else { 0 };
         Sums {
             d,
             n: 0,
             var: Stats::default(),
+            all: Sum::default(),
+            all_n: 0,
             first: vec![0.0; d],
+            first_shift: vec![0.0; d],
             total: vec![0.0; d],
-            second: if design.second_order {
-                vec![0.0; d * d]
-            } else {
-                Vec::new()
-            },
+            second: vec![0.0; pairs],
+            second_shift: vec![0.0; pairs],
         }
     }
 
     /// One base point's values of this output, in [`Design::points`] order.
     pub fn push(&mut self, f: &[f64]) {
         let d = self.d;
-        let (fa, fb) = (f[0], f[1]);
+        let (fa, fb) = (f[0], f[f.len() - 1]);
         self.n += 1;
         self.var.push(fa, 0);
         self.var.push(fb, 0);
+        for &x in f {
+            self.all.add(x);
+        }
+        self.all_n += f.len() as u64;
         for i in 0..d {
-            let fab = f[2 + i];
+            let fab = f[1 + i];
             self.first[i] += fb * (fab - fa);
+            self.first_shift[i] += fab - fa;
             self.total[i] += (fa - fab) * (fa - fab);
         }
         if !self.second.is_empty() {
             for i in 0..d {
                 for j in i + 1..d {
-                    self.second[i * d + j] += f[2 + d + i] * f[2 + j] - fa * fb;
+                    let (fba, fab) = (f[1 + d + i], f[1 + j]);
+                    self.second[i * d + j] += fba * fab - fa * fb;
+                    self.second_shift[i * d + j] += fba + fab - fa - fb;
                 }
             }
         }
@@ -120,14 +139,18 @@ impl Sums {
     pub fn merge(&mut self, o: &Sums) {
         self.n += o.n;
         self.var.merge(&o.var);
-        for (a, b) in self.first.iter_mut().zip(&o.first) {
-            *a += b;
-        }
-        for (a, b) in self.total.iter_mut().zip(&o.total) {
-            *a += b;
-        }
-        for (a, b) in self.second.iter_mut().zip(&o.second) {
-            *a += b;
+        self.all.merge(&o.all);
+        self.all_n += o.all_n;
+        for (mine, theirs) in [
+            (&mut self.first, &o.first),
+            (&mut self.first_shift, &o.first_shift),
+            (&mut self.total, &o.total),
+            (&mut self.second, &o.second),
+            (&mut self.second_shift, &o.second_shift),
+        ] {
+            for (a, b) in mine.iter_mut().zip(theirs) {
+                *a += b;
+            }
         }
     }
 
@@ -137,17 +160,28 @@ impl Sums {
         s * s
     }
 
+    /// The mean f̄ of the output over every evaluation (the centring).
+    pub fn mean(&self) -> f64 {
+        self.all.value() / self.all_n as f64
+    }
+
     pub fn indices(&self) -> Indices {
-        let (n, v, d) = (self.n as f64, self.variance(), self.d);
-        let first: Vec<f64> = self.first.iter().map(|s| s / n / v).collect();
+        let (n, v, d, m) = (self.n as f64, self.variance(), self.d, self.mean());
+        // Σ (f_B − f̄)(f_ABi − f_A) = Σ f_B (f_ABi − f_A) − f̄ Σ (f_ABi − f_A).
+        let first: Vec<f64> = (0..d)
+            .map(|i| (self.first[i] - m * self.first_shift[i]) / n / v)
+            .collect();
         let total = self.total.iter().map(|s| s / (2.0 * n) / v).collect();
         let second = (!self.second.is_empty()).then(|| {
             (0..d)
                 .map(|i| {
                     (0..d)
                         .map(|j| {
+                            let k = i * d + j;
                             if j > i {
-                                self.second[i * d + j] / n / v - first[i] - first[j]
+                                (self.second[k] - m * self.second_shift[k]) / n / v
+                                    - first[i]
+                                    - first[j]
                             } else {
                                 0.0
                             }
@@ -191,6 +225,15 @@ pub struct Estimate {
     pub high: f64,
 }
 
+/// The indices of one output with their intervals ([`Accumulator::estimates`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Estimates {
+    pub first: Vec<Estimate>,
+    pub total: Vec<Estimate>,
+    /// With second order: S_ij as `[i][j]` for i < j, `None` on and below the diagonal.
+    pub second: Option<Vec<Vec<Option<Estimate>>>>,
+}
+
 impl Accumulator {
     /// `n` base points in `batches` contiguous batches, for `outputs` outputs.
     pub fn new(design: Design, n: u64, batches: usize, outputs: usize) -> Accumulator {
@@ -226,9 +269,9 @@ impl Accumulator {
         w
     }
 
-    /// First- and total-order indices of output `o` with their intervals, and second order
-    /// (point estimates) when the design has it.
-    pub fn estimates(&self, o: usize) -> (Vec<Estimate>, Vec<Estimate>, Option<Vec<Vec<f64>>>) {
+    /// First-, total- and (when the design has it) second-order indices of output `o`, each
+    /// with its interval from the batches.
+    pub fn estimates(&self, o: usize) -> Estimates {
         let whole = self.whole()[o].indices();
         let per: Vec<Indices> = self.batches.iter().map(|b| b[o].indices()).collect();
         let r = per.len();
@@ -254,17 +297,41 @@ impl Accumulator {
         let total = (0..d)
             .map(|i| ci(whole.total[i], per.iter().map(|p| p.total[i]).collect()))
             .collect();
-        (first, total, whole.second)
+        let second = whole.second.as_ref().map(|s2| {
+            (0..d)
+                .map(|i| {
+                    (0..d)
+                        .map(|j| {
+                            (j > i).then(|| {
+                                let xs = per
+                                    .iter()
+                                    .map(|p| p.second.as_ref().map_or(f64::NAN, |b| b[i][j]))
+                                    .collect();
+                                ci(s2[i][j], xs)
+                            })
+                        })
+                        .collect()
+                })
+                .collect()
+        });
+        Estimates {
+            first,
+            total,
+            second,
+        }
     }
 }
 
-/// Base points evaluated together (one parallel batch of rows).
-const BASE_PER_CHUNK: u64 = 2048;
+/// Rows evaluated together (a whole number of base points): one parallel batch on the CPU,
+/// a few dispatches on a GPU.
+const ROWS_PER_CHUNK: u64 = 1 << 16;
 
 /// Runs the design of `spec`'s swept parameters (each over its range, uniform, in the log for
-/// log axes; list axes pick a listed value) on a CPU backend and accumulates outputs `outputs`
-/// (indices into `QUANTITIES`). The GPU kernel decodes grid, random and Sobol' indices only, so
-/// a GPU engine is refused.
+/// log axes; list axes pick a listed value) on any engine and accumulates outputs `outputs`
+/// (indices into `QUANTITIES`). The design streams through the engine in chunks of base
+/// points as explicit points ([`crate::backend::Points`]). With `evaluations`, every evaluated
+/// row is also written there in design order: the D parameter values, then the outputs (NaN
+/// where an evaluation was invalid).
 pub fn run(
     spec: &crate::spec::Spec,
     engine: &crate::backend::Engine,
@@ -272,9 +339,9 @@ pub fn run(
     n: u64,
     second_order: bool,
     batches: usize,
+    mut evaluations: Option<&mut crate::io::TableWriter>,
 ) -> Result<Accumulator, String> {
-    use crate::backend::{row, row_width, Engine};
-    use rayon::prelude::*;
+    use crate::backend::{row_width, Points};
     let d = spec.axes.len();
     if d == 0 || d > MAX_PARAMETERS {
         return Err(format!(
@@ -282,58 +349,47 @@ pub fn run(
             spec.source
         ));
     }
-    let single = match engine {
-        Engine::Cpu => true,
-        Engine::Reference => false,
-        Engine::Gpu(_) => {
-            return Err(
-                "sensitivity runs on --backend cpu or --backend reference: the GPU kernel \
-                        decodes only grid, random and Sobol' indices, not Saltelli's design"
-                    .into(),
-            )
-        }
-    };
     let design = Design { d, second_order };
     let per = design.per_base();
     let mut acc = Accumulator::new(design, n, batches, outputs.len());
-    let elements = spec.elements();
+    let points = Points::new(engine, spec)?;
     let width = row_width(d);
-    let q0 = d;
+    let base_per_chunk = (ROWS_PER_CHUNK / per as u64).max(1);
+    let (mut unit, mut values, mut written) = (Vec::new(), Vec::new(), Vec::new());
     let mut start = 0;
     while start < n {
-        let m = BASE_PER_CHUNK.min(n - start);
-        // Each base point: its rows of outputs, or None if one is invalid.
-        let vals: Vec<Option<Vec<Vec<f64>>>> = (start..start + m)
-            .into_par_iter()
-            .map(|j| {
-                let mut pts = Vec::with_capacity(per * d);
-                design.points(j, &mut pts);
-                let mut f = vec![vec![0.0; per]; outputs.len()];
-                let mut r64 = vec![0.0f64; width];
-                let mut r32 = vec![0.0f32; width];
-                for (k, u) in pts.chunks_exact(d).enumerate() {
-                    let mut p = spec.base;
-                    for (a, x) in spec.axes.iter().zip(u) {
-                        p[a.slot] = a.sample(*x);
-                    }
-                    if single {
-                        row::<f32>(spec, &p, &elements, &mut r32);
-                        r64.iter_mut().zip(&r32).for_each(|(a, b)| *a = *b as f64);
-                    } else {
-                        row::<f64>(spec, &p, &elements, &mut r64);
-                    }
-                    if r64[width - 1] == 0.0 {
-                        return None;
-                    }
-                    for (fo, &o) in f.iter_mut().zip(outputs) {
-                        fo[k] = r64[q0 + o];
-                    }
-                }
-                Some(f)
-            })
-            .collect();
-        for (i, v) in vals.iter().enumerate() {
-            acc.push(start + i as u64, v.as_deref());
+        let m = base_per_chunk.min(n - start);
+        unit.clear();
+        for j in start..start + m {
+            design.points(j, &mut unit);
+        }
+        values.clear();
+        values.extend(
+            unit.chunks_exact(d)
+                .flat_map(|u| spec.axes.iter().zip(u).map(|(a, x)| a.sample(*x))),
+        );
+        let rows = points.rows(&values)?;
+        for (i, base) in rows.chunks_exact(width * per).enumerate() {
+            let valid = base.chunks_exact(width).all(|r| r[width - 1] == 1.0);
+            let f: Vec<Vec<f64>> = outputs
+                .iter()
+                .map(|&o| base.chunks_exact(width).map(|r| r[d + o]).collect())
+                .collect();
+            acc.push(start + i as u64, valid.then_some(&f[..]));
+        }
+        if let Some(w) = evaluations.as_deref_mut() {
+            written.clear();
+            for (r, x) in rows.chunks_exact(width).zip(values.chunks_exact(d)) {
+                let ok = r[width - 1] == 1.0;
+                written.extend(x);
+                written.extend(
+                    outputs
+                        .iter()
+                        .map(|&o| if ok { r[d + o] } else { f64::NAN }),
+                );
+            }
+            w.write_f64(&written)
+                .map_err(|e| format!("writing the evaluations: {e}"))?;
         }
         start += m;
     }
@@ -372,7 +428,11 @@ mod tests {
             let y: Vec<f64> = pts.chunks_exact(3).map(f).collect();
             acc.push(j, Some(&[y]));
         }
-        let (first, total, second) = acc.estimates(0);
+        let Estimates {
+            first,
+            total,
+            second,
+        } = acc.estimates(0);
         for i in 0..3 {
             assert!(
                 (first[i].value - s1[i]).abs() < 0.02,
@@ -397,7 +457,18 @@ mod tests {
             assert!(first[i].high - first[i].low < 0.1);
         }
         let s2 = second.unwrap();
-        assert!((s2[0][2] - v13 / v).abs() < 0.03, "S13 = {}", s2[0][2]);
-        assert!(s2[0][1].abs() < 0.03 && s2[1][2].abs() < 0.03, "{s2:?}");
+        let s = |i: usize, j: usize| s2[i][j].clone().unwrap();
+        assert!((s(0, 2).value - v13 / v).abs() < 0.03, "S13 = {:?}", s(0, 2));
+        assert!(s(0, 1).value.abs() < 0.03 && s(1, 2).value.abs() < 0.03, "{s2:?}");
+        // S2 has intervals too, containing the truth, and none on or below the diagonal.
+        for (i, j, truth) in [(0, 1, 0.0), (0, 2, v13 / v), (1, 2, 0.0)] {
+            let e = s(i, j);
+            assert!(e.low < e.high && e.high - e.low < 0.1, "S{i}{j}: {e:?}");
+            assert!(
+                e.low - 0.01 <= truth && truth <= e.high + 0.01,
+                "S{i}{j}: {e:?} vs {truth}"
+            );
+        }
+        assert!(s2[1][0].is_none() && s2[1][1].is_none());
     }
 }

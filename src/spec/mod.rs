@@ -572,6 +572,18 @@ impl Spec {
         p
     }
 
+    /// The parameter vector of an explicit point: the base with each axis's slot set to the
+    /// point's value for that axis (`point[j]` for axis j), e.g. a Saltelli design point
+    /// already mapped by [`crate::sampling::Axis::sample`]. WGSL twin: `decode_point`.
+    pub fn params_of_point(&self, point: &[f64]) -> Params<f64> {
+        debug_assert_eq!(point.len(), self.axes.len());
+        let mut p = self.base;
+        for (a, v) in self.axes.iter().zip(point) {
+            p[a.slot] = *v;
+        }
+        p
+    }
+
     /// The blade-element table for this spec's wing and resolution.
     pub fn elements(&self) -> Vec<Element> {
         match &self.leading_edge {

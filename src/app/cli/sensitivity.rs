@@ -4,7 +4,8 @@
 use crate::app::plot::{self, SobolBars, SobolPanel};
 use crate::backend::{BackendKind, Engine};
 use crate::core::model::QUANTITIES;
-use crate::reduce::sensitivity::{self, Design};
+use crate::io::{atomic, Dtype, TableWriter};
+use crate::reduce::sensitivity::{self, Design, Estimates};
 use crate::spec::Spec;
 use clap::Args;
 use std::path::PathBuf;
@@ -13,7 +14,8 @@ use std::path::PathBuf;
 #[command(after_help = "Examples:\n  \
 flapsweep sensitivity examples/design-space.toml --outputs lift_mean,power_mean --n 2^12\n  \
 flapsweep sensitivity my.toml --outputs lift_mean --n 4096 --second-order --json\n  \
-flapsweep sensitivity examples/design-space.toml --n 2^10 --plot sobol.png\n\n\
+flapsweep sensitivity examples/design-space.toml --n 2^10 --plot sobol.png\n  \
+flapsweep sensitivity my.toml --n 2^12 --second-order --json --evaluations y.npy --backend vulkan\n\n\
 Each swept parameter is taken as uniform over its range (in the log for a log axis; a list \
 axis picks one of its values). Saltelli's design costs N(D+2) evaluations, N(2D+2) with \
 --second-order, for D parameters (at most 8). S1 (Saltelli 2010) is the share of the output's \
@@ -21,7 +23,12 @@ variance that one parameter explains alone; ST (Jansen) adds its interactions, s
 what it explains only together with others and ST ≈ 0 means it does not matter. The 95 % \
 intervals come from --batches independent batches of the N base points (batch means). --plot \
 draws S1 and ST of each parameter as bars with those intervals as error bars, one panel per \
-output.")]
+output. As in SALib, each output is centred by its mean over the whole design before S1 and \
+S2 are estimated. The design runs on any --backend (a GPU takes its points as uploaded \
+parameter values). --evaluations writes every evaluation in SALib's order (for each base \
+point: A, AB_1..AB_D, [BA_1..BA_D,] B), one row each: the D parameter values, then the \
+outputs, so that SALib's `sobol.analyze(problem, Y[:, D + k])` reproduces S1, ST and S2 \
+(.ci/check_salib.py does).")]
 pub struct SensitivityArgs {
     /// The spec (TOML): its swept parameters are the inputs.
     pub spec: PathBuf,
@@ -43,9 +50,20 @@ pub struct SensitivityArgs {
     /// Also draw S1 and ST per parameter as a bar chart with 95 % error bars: .png or .svg.
     #[arg(long, value_name = "FIG.png|svg")]
     pub plot: Option<PathBuf>,
-    /// cpu (f32) or reference (f64); the GPU kernel does not decode Saltelli's design.
-    #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
+    /// Also write every evaluation of the design (.npy, f64; or .csv): one row per evaluation
+    /// in SALib's order, the parameter values then the outputs (NaN where invalid).
+    #[arg(long, value_name = "FILE.npy|csv")]
+    pub evaluations: Option<PathBuf>,
+    /// Replace an existing --evaluations file.
+    #[arg(long)]
+    pub force: bool,
+    /// Where the model runs: a GPU through wgpu (auto, or one API), the CPU in f32, or the f64
+    /// reference.
+    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
     pub backend: BackendKind,
+    /// With a GPU backend: the first adapter whose name contains this (see `flapsweep adapters`).
+    #[arg(long)]
+    pub adapter: Option<String>,
 }
 
 /// Parses `4096` or `2^12` as a power of two ≥ 2.
@@ -99,15 +117,82 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
     if let Some(p) = &a.plot {
         plot::figure_kind("--plot", p)?;
     }
-    let (engine, _) = Engine::open(a.backend, None)?;
-    let t0 = std::time::Instant::now();
-    let acc = sensitivity::run(&spec, &engine, &outputs, n, a.second_order, a.batches)?;
     let design = Design {
         d: spec.axes.len(),
         second_order: a.second_order,
     };
     let evaluations = n * design.per_base() as u64;
     let names: Vec<&str> = spec.axes.iter().map(|x| x.name()).collect();
+    if let Some(p) = &a.evaluations {
+        if p.is_dir() {
+            return Err(format!(
+                "--evaluations {}: is a directory; give a file name (.npy or .csv)",
+                p.display()
+            ));
+        }
+        if p.exists() && !a.force && !atomic::is_special(p) {
+            return Err(format!(
+                "--evaluations {}: exists; pass --force to replace it (it is left as it is)",
+                p.display()
+            ));
+        }
+        crate::io::Format::from_path(p).map_err(|e| e.replacen("--out", "--evaluations", 1))?;
+    }
+    let (engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
+    eprintln!("{line}");
+    let mut writer = match &a.evaluations {
+        Some(p) => {
+            let columns: Vec<String> = names
+                .iter()
+                .copied()
+                .chain(outputs.iter().map(|&o| QUANTITIES[o].name))
+                .map(String::from)
+                .collect();
+            let units: Vec<String> = spec
+                .axes
+                .iter()
+                .map(|x| x.slot.info().unit.to_string())
+                .chain(outputs.iter().map(|&o| QUANTITIES[o].unit.to_string()))
+                .collect();
+            Some(
+                TableWriter::create(p, &columns, &units, evaluations, Dtype::F64)
+                    .map_err(|e| format!("--evaluations {}: {e}", p.display()))?,
+            )
+        }
+        None => None,
+    };
+    let t0 = std::time::Instant::now();
+    let acc = match sensitivity::run(
+        &spec,
+        &engine,
+        &outputs,
+        n,
+        a.second_order,
+        a.batches,
+        writer.as_mut(),
+    ) {
+        Ok(acc) => acc,
+        Err(e) => {
+            if let Some(w) = writer {
+                w.abandon();
+            }
+            return Err(e);
+        }
+    };
+    if let (Some(w), Some(p)) = (writer, &a.evaluations) {
+        let sidecar = serde_json::json!({
+            "what": "the model evaluations of a Saltelli design, one row each, in SALib's order: for each base point A, AB_1..AB_D, [BA_1..BA_D,] B",
+            "spec": a.spec.display().to_string(),
+            "parameters": names,
+            "outputs": outputs.iter().map(|&o| QUANTITIES[o].name).collect::<Vec<_>>(),
+            "n": n,
+            "second_order": a.second_order,
+            "rows": evaluations,
+            "backend": engine.describe(),
+        });
+        w.finish(&sidecar)
+            .map_err(|e| format!("--evaluations {}: {e}", p.display()))?;
+    }
     let mut js = serde_json::Map::new();
     let mut drawn = Vec::new();
     let mut text = format!(
@@ -125,7 +210,11 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
         }
     );
     for (k, &o) in outputs.iter().enumerate() {
-        let (first, total, second) = acc.estimates(k);
+        let Estimates {
+            first,
+            total,
+            second,
+        } = acc.estimates(k);
         let q = QUANTITIES[o].name;
         text.push_str(&format!(
             "\n{q}\n  {:<24} {:>22} {:>22}\n",
@@ -139,12 +228,16 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
             ));
         }
         if let Some(s2) = &second {
+            text.push_str(&format!("  {:<47} {:>22}\n", "pair", "S2 (95 % interval)"));
             for i in 0..names.len() {
                 for j in i + 1..names.len() {
-                    text.push_str(&format!(
-                        "  S2 {} × {}: {:.3}\n",
-                        names[i], names[j], s2[i][j]
-                    ));
+                    if let Some(e) = &s2[i][j] {
+                        let pair = format!("{} × {}", names[i], names[j]);
+                        text.push_str(&format!(
+                            "  {pair:<47} {:>6.3} [{:>6.3}, {:>6.3}]\n",
+                            e.value, e.low, e.high
+                        ));
+                    }
                 }
             }
         }

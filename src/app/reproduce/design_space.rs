@@ -64,12 +64,12 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         col("lift_mean") - spec.axes.len(),
         col("power_mean") - spec.axes.len(),
     ];
-    let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16)?;
+    let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16, None)?;
     let mut table = Vec::new();
     let mut sentences = Vec::new();
     let mut bars = Vec::new();
     for (k, name) in ["lift_mean", "power_mean"].iter().enumerate() {
-        let (first, total, _) = acc.estimates(k);
+        let sensitivity::Estimates { first, total, .. } = acc.estimates(k);
         bars.push((*name, first.clone(), total.clone()));
         let mut order: Vec<usize> = (0..spec.axes.len()).collect();
         order.sort_by(|a, b| total[*b].value.total_cmp(&total[*a].value));

@@ -75,6 +75,11 @@ pub fn slot_const(s: Slot) -> String {
     format!("S_{}", screaming_snake(&format!("{s:?}")))
 }
 
+/// The kernel's name of a decoding mode: `SAMPLING_<MODE>`.
+pub fn sampling_const(m: super::SamplingMode) -> String {
+    format!("SAMPLING_{}", screaming_snake(&format!("{m:?}")))
+}
+
 /// The kernel's name of an option: `<PREFIX>_<VARIANT>`.
 pub fn choice_const<C: Choice>(c: C) -> String {
     format!("{}_{}", C::WGSL_PREFIX, screaming_snake(c.variant()))
@@ -109,6 +114,13 @@ pub fn constants() -> Vec<Const> {
     choices::<Rotational>(&mut out, Slot::Rotational);
     choices::<Torque>(&mut out, Slot::Torque);
     choices::<RotationRate>(&mut out, Slot::RotationRate);
+    for &m in super::SamplingMode::ALL {
+        out.push(uint(
+            sampling_const(m),
+            m as usize,
+            format!("gpu::SamplingMode::{m:?}"),
+        ));
+    }
     out.push(uint(
         "DYNAMIC",
         super::Options::DYNAMIC as usize,
