@@ -233,6 +233,13 @@ fn empty_chunks_and_too_many_sobol_axes() {
     let prep = g.prepare(&spec).unwrap();
     assert!(g.run_chunk(&spec, &prep, 5, 0).unwrap().is_empty());
     assert!(g.run_params(&spec, &prep, &[]).unwrap().is_empty());
+    assert!(g.run_points(&spec, &prep, &[]).unwrap().is_empty());
+    // Points of 6 axes take 6 values a row: 7 is refused by name, not read out of bounds.
+    let err = g
+        .run_points(&spec, &prep, &[1.0; 7])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("6 values a row") && err.contains("7"), "{err}");
     let keys = [
         "stroke_amplitude_deg",
         "alpha_mid_deg",
@@ -277,7 +284,7 @@ fn empty_chunks_and_too_many_sobol_axes() {
 /// A chunk is split into dispatches of bounded work (`Gpu::max_work_per_dispatch`, so that no
 /// single wait on the device nears its timeout), double-buffered (each dispatch is submitted
 /// before the previous one is read back): the rows do not depend on the split, bit for bit,
-/// for grid chunks and for explicit parameter vectors.
+/// for grid chunks, explicit parameter vectors and explicit points.
 #[test]
 fn split_dispatches_give_the_same_rows() {
     let Some(mut g) = common::gpu("split_dispatches_give_the_same_rows") else {
@@ -290,15 +297,27 @@ fn split_dispatches_give_the_same_rows() {
         .map(|i| spec.params(i * 4567).cast::<f32>())
         .collect();
     let whole_p = g.run_params(&spec, &prep, &params).unwrap();
+    let points: Vec<f32> = params
+        .iter()
+        .flat_map(|p| spec.axes.iter().map(|a| p[a.slot]))
+        .collect();
+    let whole_u = g.run_points(&spec, &prep, &points).unwrap();
     // 64 rows per dispatch: 4 samples × 2 elements × 2 wings = 16 evaluations a row.
     g.max_work_per_dispatch = 64 * 16;
     let split = g.run_chunk(&spec, &prep, 12_345, 1000).unwrap();
     let split_p = g.run_params(&spec, &prep, &params).unwrap();
+    let split_u = g.run_points(&spec, &prep, &points).unwrap();
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(whole.len(), 1000 * row_width(spec.axes.len()));
     assert_eq!(bits(&whole), bits(&split));
     assert_eq!(whole_p.len(), 300 * row_width(spec.axes.len()));
     assert_eq!(bits(&whole_p), bits(&split_p));
+    assert_eq!(bits(&whole_u), bits(&split_u));
+    assert_eq!(
+        bits(&whole_u),
+        bits(&whole_p),
+        "points are the whole vectors' rows"
+    );
     assert!(split
         .iter()
         .skip(row_width(6) - 1)

@@ -456,3 +456,88 @@ fn parity_options_compiled_in() {
         "swept options are read per combination"
     );
 }
+
+/// The points mode (`Gpu::run_points`: what `flapsweep sensitivity` runs on a GPU), for random
+/// point sets over every model option and the body's motion: the kernel's axis columns are the
+/// uploaded values bit for bit, its outputs are those of the same vectors uploaded whole
+/// (`run_params`) bit for bit, within the f64 forward error bound of the reference, and within
+/// the GPU − mirror bound of the f32 mirror of the same points (`reference::point_rows`).
+#[test]
+fn points_mode_matches_the_reference_and_the_mirror() {
+    use flapsweep::backend::{reference, row_width};
+    use flapsweep::core::model::{self, N_QUANTITIES};
+    use flapsweep::sampling::pcg::unit_hash;
+    let Some(Engine::Gpu(g)) = engine() else {
+        return;
+    };
+    for (family, seed) in [
+        ("berman-wang", 31),
+        ("sinusoid", 32),
+        ("sane-dickinson", 33),
+    ] {
+        let spec = random_spec("preset = \"robofly\"", &kinematics(family), 1, seed);
+        let (d, n) = (spec.axes.len(), 160u64);
+        let values: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                let spec = &spec;
+                (0..d).map(move |j| spec.axes[j].sample(unit_hash(seed, i, j as u64)))
+            })
+            .collect();
+        let v32: Vec<f32> = values.iter().map(|x| *x as f32).collect();
+        let prep = g.prepare(&spec).unwrap();
+        let rows = g.run_points(&spec, &prep, &v32).unwrap();
+        let w = row_width(d);
+        assert_eq!(rows.len(), n as usize * w);
+        let params: Vec<_> = values
+            .chunks_exact(d)
+            .map(|u| spec.params_of_point(u).cast::<f32>())
+            .collect();
+        let whole = g.run_params(&spec, &prep, &params).unwrap();
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&rows),
+            bits(&whole),
+            "{family}: points vs whole vectors"
+        );
+        let elements = spec.elements();
+        let mirror = reference::point_rows::<f32>(&spec, &elements, &values);
+        let mut report = Report {
+            backend: "points".into(),
+            factor: validate::Tolerance::default()
+                .factor(spec.blade_elements * 2, spec.time_samples),
+            ..Default::default()
+        };
+        for (i, (r, m)) in rows.chunks_exact(w).zip(mirror.chunks_exact(w)).enumerate() {
+            for j in 0..d {
+                assert_eq!(r[j].to_bits(), v32[i * d + j].to_bits(), "{family} row {i}");
+            }
+            let p = params[i].cast::<f64>();
+            let (s, scales) = model::evaluate(&p, &spec.fourier, &elements, spec.time_samples);
+            let column =
+                |row: &[f32]| -> [f64; N_QUANTITIES] { std::array::from_fn(|q| row[d + q] as f64) };
+            report.record(validate::Case {
+                label: format!("{family} point {i}"),
+                params: p,
+                reference: s.to_array(),
+                scales,
+                tested: column(r),
+                mirror: column(m),
+                valid: r[w - 1] == 1.0,
+            });
+        }
+        assert!(report.passed(), "{family}\n{}", report.render(10));
+        for (q, ulps) in report.worst_ulps.iter().enumerate() {
+            let limit = mirror_limit(q, &report);
+            assert!(
+                *ulps <= limit,
+                "{family}: {} is {ulps:.1} ULP of S from the mirror (bound {limit:.0})",
+                QUANTITIES[q].name
+            );
+        }
+        eprintln!(
+            "{family}: {d} axes, {n} points; worst fraction of the f64 bound {:.3}, worst GPU−mirror {:.1} ULP of S",
+            report.worst(),
+            report.worst_ulps.iter().fold(0.0f64, |a, b| a.max(*b))
+        );
+    }
+}

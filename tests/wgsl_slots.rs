@@ -104,6 +104,25 @@ fn generated_constants_carry_the_rust_values() {
     ids(&u, &[Torque::CentreOfPressure]);
     ids(&u, &[RotationRate::Spanwise]);
     assert_eq!(wgsl::choice_const(Family::BermanWang), "FAMILY_BERMAN_WANG");
+    // The decoding modes the kernel names (`SAMPLING_SOBOL` is its `else`).
+    for m in [
+        gpu::SamplingMode::Grid,
+        gpu::SamplingMode::Random,
+        gpu::SamplingMode::Params,
+        gpu::SamplingMode::Points,
+    ] {
+        assert_eq!(u(&wgsl::sampling_const(m)), m as usize, "{m:?}");
+    }
+    assert_eq!(
+        wgsl::sampling_const(gpu::SamplingMode::Points),
+        "SAMPLING_POINTS"
+    );
+    for (i, m) in gpu::SamplingMode::ALL.iter().enumerate() {
+        assert_eq!(
+            *m as usize, i,
+            "SamplingMode::ALL lists every mode in order"
+        );
+    }
     assert_eq!(u("N_QUANTITIES"), QUANTITIES.len());
     assert_eq!(u("MAX_FOURIER_TERMS"), MAX_FOURIER_TERMS);
     assert_eq!(u("FOURIER_STRIDE"), FOURIER_STRIDE);

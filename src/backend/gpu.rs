@@ -886,7 +886,9 @@ impl Gpu {
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: explicit.map_or(&prep.values, |(_, b)| b).as_entire_binding(),
+                    resource: explicit
+                        .map_or(&prep.values, |(_, b)| b)
+                        .as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
                     binding: 4,

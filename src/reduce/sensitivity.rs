@@ -458,8 +458,15 @@ mod tests {
         }
         let s2 = second.unwrap();
         let s = |i: usize, j: usize| s2[i][j].clone().unwrap();
-        assert!((s(0, 2).value - v13 / v).abs() < 0.03, "S13 = {:?}", s(0, 2));
-        assert!(s(0, 1).value.abs() < 0.03 && s(1, 2).value.abs() < 0.03, "{s2:?}");
+        assert!(
+            (s(0, 2).value - v13 / v).abs() < 0.03,
+            "S13 = {:?}",
+            s(0, 2)
+        );
+        assert!(
+            s(0, 1).value.abs() < 0.03 && s(1, 2).value.abs() < 0.03,
+            "{s2:?}"
+        );
         // S2 has intervals too, containing the truth, and none on or below the diagonal.
         for (i, j, truth) in [(0, 1, 0.0), (0, 2, v13 / v), (1, 2, 0.0)] {
             let e = s(i, j);
@@ -470,5 +477,50 @@ mod tests {
             );
         }
         assert!(s2[1][0].is_none() && s2[1][1].is_none());
+    }
+
+    /// Centred by the mean of every evaluation (as SALib), S1 and S2 do not move when a constant
+    /// is added to the output (ST and V never do); uncentred, S1 would move by about
+    /// c·mean(f_ABi − f_A)/V.
+    #[test]
+    fn a_constant_added_to_the_output_changes_no_index() {
+        let design = Design {
+            d: 3,
+            second_order: true,
+        };
+        let n = 1u64 << 10;
+        let f = |x: &[f64]| (7.0 * x[0]).sin() + x[1] * x[1] * (1.0 + x[2]);
+        let mut plain = Accumulator::new(design, n, 8, 1);
+        let mut shifted = Accumulator::new(design, n, 8, 1);
+        let mut pts = Vec::new();
+        for j in 0..n {
+            pts.clear();
+            design.points(j, &mut pts);
+            let y: Vec<f64> = pts.chunks_exact(3).map(f).collect();
+            plain.push(j, Some(&[y.clone()]));
+            shifted.push(j, Some(&[y.iter().map(|v| v + 100.0).collect()]));
+        }
+        let (a, b) = (plain.estimates(0), shifted.estimates(0));
+        let near = |x: &Estimate, y: &Estimate| {
+            (x.value - y.value).abs() < 1e-9
+                && (x.low - y.low).abs() < 1e-9
+                && (x.high - y.high).abs() < 1e-9
+        };
+        for i in 0..3 {
+            assert!(
+                near(&a.first[i], &b.first[i]),
+                "{:?} {:?}",
+                a.first[i],
+                b.first[i]
+            );
+            assert!(near(&a.total[i], &b.total[i]));
+        }
+        let (s2a, s2b) = (a.second.unwrap(), b.second.unwrap());
+        for i in 0..3 {
+            for j in i + 1..3 {
+                let (x, y) = (s2a[i][j].as_ref().unwrap(), s2b[i][j].as_ref().unwrap());
+                assert!(near(x, y), "S{i}{j}: {x:?} {y:?}");
+            }
+        }
     }
 }
