@@ -497,7 +497,7 @@ mod tests {
             pts.clear();
             design.points(j, &mut pts);
             let y: Vec<f64> = pts.chunks_exact(3).map(f).collect();
-            plain.push(j, Some(&[y.clone()]));
+            plain.push(j, Some(std::slice::from_ref(&y)));
             shifted.push(j, Some(&[y.iter().map(|v| v + 100.0).collect()]));
         }
         let (a, b) = (plain.estimates(0), shifted.estimates(0));
