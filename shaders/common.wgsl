@@ -113,10 +113,41 @@ fn atan2_pos(y: f32, x: f32) -> f32 {
     return PI / 2.0 - poly_atan_unit(x / y);
 }
 
-// Twin: real::asin.
+// |t| with the sign of u (twin: f32::copysign for t ≥ 0).
+fn copysign_(t: f32, u: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(t) | (bitcast<u32>(u) & 0x80000000u));
+}
+
+// Twin: real::poly_asin — atan2(|u|, √((1 − |u|)(1 + |u|))) with the sign of u. The kernel
+// uses no built-in asin, tanh or exp.
 fn asin_(u: f32) -> f32 {
-    let a = atan2_pos(abs(u), sqrt(max(1.0 - u * u, 0.0)));
-    return select(a, -a, u < 0.0);
+    let a = abs(u);
+    let w = sqrt(max((1.0 - a) * (1.0 + a), 0.0));
+    return copysign_(atan2_pos(a, w), u);
+}
+
+// Twin: real::poly_exp — e^x for −87 ≤ x ≤ 88: x = k ln 2 + r (Cody–Waite), Taylor degree 7
+// in r, times 2^k (ldexp is exact).
+fn poly_exp(x: f32) -> f32 {
+    let k = floor(x * LOG2E + 0.5);
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let e = 1.0 + r * (1.0 + r * (1.0 / 2.0 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    return ldexp(e, i32(k));
+}
+
+// Twin: real::poly_tanh — Taylor to u¹⁵ below |u| = 1/2, 1 − 2/(e^{2|u|} + 1) above, |u|
+// clamped to 10, the sign of u restored.
+fn poly_tanh(u: f32) -> f32 {
+    let a = select(abs(u), 10.0, abs(u) > 10.0);
+    let a2 = a * a;
+    let series = a * (1.0 + a2 * (-1.0 / 3.0 + a2 * (2.0 / 15.0 + a2 * (-17.0 / 315.0 + a2 * (62.0 / 2835.0 + a2 * (-1382.0 / 155925.0 + a2 * (21844.0 / 6081075.0 + a2 * (-929569.0 / 638512875.0))))))));
+    let far = 1.0 - 2.0 / (poly_exp(2.0 * a) + 1.0);
+    return copysign_(select(far, series, a < 0.5), u);
+}
+
+// Twin: real::tanh (f32: poly_tanh).
+fn tanh_(u: f32) -> f32 {
+    return poly_tanh(u);
 }
 
 // Twin: model::sgn — +1, −1, or 0 at 0.

@@ -9,10 +9,9 @@ fn asinc(u: f32) -> f32 {
     return asin_(u) / u;
 }
 
-// Twin: kinematics::berman_wang::tanh_safe — tanh with its argument clamped to ±20
-// (tanh(±20) = ±1 in f32 and f64; some tanh implementations overflow in exp beyond that).
+// Twin: kinematics::berman_wang::tanh_safe — tanh_ with its argument clamped to ±20.
 fn tanh_safe(u: f32) -> f32 {
-    return tanh(clamp(u, -20.0, 20.0));
+    return tanh_(clamp(u, -20.0, 20.0));
 }
 
 // Twin: kinematics::berman_wang::tanhc — tanh(u)/u with its series near 0.

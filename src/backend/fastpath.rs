@@ -168,8 +168,7 @@ const TIP: usize = 12;
 /// `model::pose` of [`LANES`] instants: angles (φ, θ, ψ, their rates, their accelerations;
 /// lanes = instants) to [`POSE`] components (a loop the vectoriser runs one lane per instant).
 #[inline(always)]
-fn pose_lanes(ang: &[[f32; LANES]; 9]) -> [[f32; LANES]; POSE] {
-    let mut out = [[0f32; LANES]; POSE];
+fn pose_lanes(ang: &[[f32; LANES]; 9], out: &mut [[f32; LANES]; POSE]) {
     for l in 0..LANES {
         let a = Angles {
             phi: ang[0][l],
@@ -190,14 +189,17 @@ fn pose_lanes(ang: &[[f32; LANES]; 9]) -> [[f32; LANES]; POSE] {
             out[3 * i + 2][l] = c.z;
         }
     }
-    out
 }
 
 /// `model::wing_section` and `model::tip` of [`LANES`] instants from their [`POSE`]
 /// components, as [`TIP`] components.
 #[inline(always)]
-fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f32; LANES]; TIP] {
-    let mut out = [[0f32; LANES]; TIP];
+fn tip_lanes(
+    k: &Consts<f32>,
+    pose: &[[f32; LANES]; POSE],
+    mirror: bool,
+    out: &mut [[f32; LANES]; TIP],
+) {
     for l in 0..LANES {
         let v = |i: usize| Vec3::new(pose[3 * i][l], pose[3 * i + 1][l], pose[3 * i + 2][l]);
         let w = Pose {
@@ -227,7 +229,6 @@ fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f3
             out[q][l] = *x;
         }
     }
-    out
 }
 
 /// Lanes `t0 .. t0 + n` of `src` (n ≤ [`LANES`]) into `dst` (the rest of each lane row kept).
@@ -263,11 +264,9 @@ struct Ctx {
     /// c² dr: added mass = (¼πρ Ȧ − π/16 ρ c̄ α̈) · afac.
     afac: Vec<f32>,
     x0: Vec<f32>,
-    /// The wing's angles (φ, θ, ψ, rates, accelerations) and pose ([`POSE`]) at every time
-    /// sample, and the kinematic parameters they were made from: in a grid the model axes
-    /// vary fastest, so consecutive combinations often share their kinematics, and the poses
-    /// are then reused instead of recomputed.
-    angles: [Vec<f32>; 9],
+    /// The wing's pose ([`POSE`]) at every time sample, and the kinematic parameters it was
+    /// made from: in a grid the model axes vary fastest, so consecutive combinations often
+    /// share their kinematics, and the poses are then reused instead of recomputed.
     pose: [Vec<f32>; POSE],
     pose_key: Vec<f32>,
     /// Both wings' section velocities at every time sample (right, left), made from `poses`
@@ -292,7 +291,6 @@ impl Ctx {
             rfac: vec![0.0; n],
             afac: vec![0.0; n],
             x0: vec![0.0; n],
-            angles: Default::default(),
             pose: Default::default(),
             pose_key: Vec::new(),
             sections: Default::default(),
@@ -328,24 +326,22 @@ impl Ctx {
             .extend([p[Slot::Family], p[Slot::Frequency], time_samples as f32]);
         self.pose_key.extend(slots.iter().map(|s| p[*s]));
         let period = kinematics::period(p);
-        for v in self.angles.iter_mut().chain(&mut self.pose) {
+        for v in self.pose.iter_mut() {
             v.clear();
         }
-        for i in 0..time_samples {
-            let t = model::sample_time(period, i, time_samples);
-            let a = kinematics::angles(p, fourier, t);
-            let v = [
-                a.phi, a.theta, a.psi, a.dphi, a.dtheta, a.dpsi, a.ddphi, a.ddtheta, a.ddpsi,
-            ];
-            for (dst, x) in self.angles.iter_mut().zip(v) {
-                dst.push(x);
-            }
-        }
+        // Kinematics and poses [`LANES`] instants at a time (the last lanes past the end are
+        // computed and dropped).
+        let mut t = [0f32; LANES];
         let mut ang = [[0f32; LANES]; 9];
+        let mut pose = [[0f32; LANES]; POSE];
         for t0 in (0..time_samples).step_by(LANES) {
             let n = LANES.min(time_samples - t0);
-            load_lanes(&mut ang, &self.angles, t0, n);
-            store_lanes(&mut self.pose, &pose_lanes(&ang), n);
+            for (l, tl) in t.iter_mut().enumerate() {
+                *tl = model::sample_time(period, t0 + l, time_samples);
+            }
+            kinematics::angles_lanes(p, fourier, &t, &mut ang);
+            pose_lanes(&ang, &mut pose);
+            store_lanes(&mut self.pose, &pose, n);
         }
         true
     }
@@ -368,6 +364,7 @@ impl Ctx {
         self.section_key = key;
         let nt = self.nt();
         let mut pose = [[0f32; LANES]; POSE];
+        let mut lanes = [[0f32; LANES]; TIP];
         for s in self.sections.iter_mut() {
             s.clear();
         }
@@ -375,7 +372,7 @@ impl Ctx {
             let n = LANES.min(nt - t0);
             load_lanes(&mut pose, &self.pose, t0, n);
             for (w, s) in self.sections.iter_mut().enumerate() {
-                let lanes = tip_lanes(k, &pose, w == 1);
+                tip_lanes(k, &pose, w == 1, &mut lanes);
                 for (d, l) in s.arrays().into_iter().zip(&lanes) {
                     d.extend_from_slice(&l[..n]);
                 }

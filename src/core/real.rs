@@ -20,6 +20,13 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn cos_reduced(x: Self) -> Self;
     /// atan(z) for 0 ≤ z ≤ 1.
     fn atan_unit(z: Self) -> Self;
+    /// asin(u) for |u| ≤ 1. f64: [`asin_atan2`] (the reference's formula); f32: [`poly_asin`].
+    fn asin_of(u: Self) -> Self;
+    /// tanh(u). f64: the library; f32: [`poly_tanh`].
+    fn tanh_of(u: Self) -> Self;
+    /// floor(x), exact. f64: the library; f32: [`poly_floor`] (no library call where the CPU
+    /// has no rounding instruction, so the fast path's lanes stay vectorised).
+    fn floor_of(x: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -43,6 +50,18 @@ impl Real for f64 {
     fn atan_unit(z: Self) -> Self {
         z.atan()
     }
+    #[inline(always)]
+    fn asin_of(u: Self) -> Self {
+        asin_atan2(u)
+    }
+    #[inline(always)]
+    fn tanh_of(u: Self) -> Self {
+        u.tanh()
+    }
+    #[inline(always)]
+    fn floor_of(x: Self) -> Self {
+        x.floor()
+    }
 }
 
 impl Real for f32 {
@@ -60,11 +79,23 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn cos_reduced(x: Self) -> Self {
-        poly_sin_cyc(x + 0.25 - (x + 0.25 + 0.5).floor())
+        poly_sin_cyc(x + 0.25 - poly_floor(x + 0.25 + 0.5))
     }
     #[inline(always)]
     fn atan_unit(z: Self) -> Self {
         poly_atan_unit(z)
+    }
+    #[inline(always)]
+    fn asin_of(u: Self) -> Self {
+        poly_asin(u)
+    }
+    #[inline(always)]
+    fn tanh_of(u: Self) -> Self {
+        poly_tanh(u)
+    }
+    #[inline(always)]
+    fn floor_of(x: Self) -> Self {
+        poly_floor(x)
     }
 }
 
@@ -151,13 +182,13 @@ impl<T: Real> Mul<T> for Vec3<T> {
 /// [−π, π]; the kernel's `sin_cyc` does the same).
 #[inline(always)]
 pub fn sin_cyc<T: Real>(x: T) -> T {
-    T::sin_reduced(x - (x + T::k(0.5)).floor())
+    T::sin_reduced(x - floor(x + T::k(0.5)))
 }
 
 /// cos(2πx) for x in cycles, reduced like [`sin_cyc`].
 #[inline(always)]
 pub fn cos_cyc<T: Real>(x: T) -> T {
-    T::cos_reduced(x - (x + T::k(0.5)).floor())
+    T::cos_reduced(x - floor(x + T::k(0.5)))
 }
 
 /// sin of an angle in radians, through [`sin_cyc`].
@@ -188,9 +219,27 @@ pub fn atan2_pos<T: Real>(y: T, x: T) -> T {
     }
 }
 
-/// asin(u) for |u| ≤ 1, through [`atan2_pos`].
+/// floor(x) ([`Real::floor_of`]; the kernel's built-in `floor` is exact too).
+#[inline(always)]
+pub fn floor<T: Real>(x: T) -> T {
+    T::floor_of(x)
+}
+
+/// asin(u) for |u| ≤ 1 ([`Real::asin_of`]); WGSL twin `asin_`.
 #[inline(always)]
 pub fn asin<T: Real>(u: T) -> T {
+    T::asin_of(u)
+}
+
+/// tanh(u) ([`Real::tanh_of`]); WGSL twin `tanh_`.
+#[inline(always)]
+pub fn tanh<T: Real>(u: T) -> T {
+    T::tanh_of(u)
+}
+
+/// asin(u) for |u| ≤ 1 through [`atan2_pos`] with √(1 − u²): the f64 reference's asin.
+#[inline(always)]
+pub fn asin_atan2<T: Real>(u: T) -> T {
     let a = atan2_pos(u.abs(), (T::one() - u * u).max(T::zero()).sqrt());
     if u < T::zero() {
         -a
@@ -199,12 +248,82 @@ pub fn asin<T: Real>(u: T) -> T {
     }
 }
 
+/// The kernel's asin for |u| ≤ 1: atan2(|u|, √((1 − |u|)(1 + |u|))) with the sign of u.
+/// (1 − |u|)(1 + |u|) instead of 1 − u² keeps √ accurate near |u| = 1 (1 − |u| is exact
+/// there). Branch-free. WGSL twin: `asin_`.
+#[inline(always)]
+pub fn poly_asin(u: f32) -> f32 {
+    let a = u.abs();
+    let w = ((1.0 - a) * (1.0 + a)).max(0.0).sqrt();
+    atan2_pos(a, w).copysign(u)
+}
+
+/// floor(x), exact for every f32 and branch-free: rounds |x| to an integer by adding and
+/// subtracting 2²³ (exact for |x| < 2²³, where the f32 spacing is ≤ 1), gives it the sign of
+/// x (so floor(−0) = −0), steps down where that rounded up, and keeps x where |x| ≥ 2²³
+/// (already an integer) or x is not finite. The kernel uses WGSL's exact `floor`.
+#[inline(always)]
+pub fn poly_floor(x: f32) -> f32 {
+    const M: f32 = 8_388_608.0; // 2²³
+    let n = ((x.abs() + M) - M).copysign(x);
+    let f = if n > x { n - 1.0 } else { n };
+    if x.abs() < M {
+        f
+    } else {
+        x
+    }
+}
+
+/// ln 2 in two parts for [`poly_exp`]'s reduction: 355/512 (k·LN2_HI is exact for |k| < 2¹⁵)
+/// and the rest, ln 2 − 355/512.
+pub const LN2_HI: f32 = 0.693_359_375;
+pub const LN2_LO: f32 = -2.121_944_4e-4;
+
+/// The kernel's e^x for −87 ≤ x ≤ 88: x = k ln 2 + r with k = round(x / ln 2) and
+/// |r| ≤ ln 2 / 2 (ln 2 in two parts, Cody & Waite, so r is exact to f32), e^r by its Taylor
+/// polynomial of degree 7 (truncation < 10⁻⁸ relative), times 2^k made from its bits.
+/// Branch-free. WGSL twin: `poly_exp` (2^k by `ldexp`).
+#[inline(always)]
+pub fn poly_exp(x: f32) -> f32 {
+    let k = poly_floor(x * std::f32::consts::LOG2_E + 0.5);
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let e = 1.0
+        + r * (1.0
+            + r * (1.0 / 2.0
+                + r * (1.0 / 6.0
+                    + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    e * f32::from_bits(((k as i32 + 127) as u32) << 23)
+}
+
+/// The kernel's tanh: its Taylor polynomial to u¹⁵ below |u| = 1/2 (truncation < 10⁻⁸
+/// relative), 1 − 2/(e^{2|u|} + 1) ([`poly_exp`]) above, |u| clamped to 10 (tanh 10 = 1 in
+/// f32), the sign of u restored. Both halves are computed and one selected: no branch.
+/// WGSL twin: `poly_tanh`.
+#[inline(always)]
+pub fn poly_tanh(u: f32) -> f32 {
+    let a = u.abs();
+    let a = if a > 10.0 { 10.0 } else { a };
+    let a2 = a * a;
+    let series = a
+        * (1.0
+            + a2 * (-1.0 / 3.0
+                + a2 * (2.0 / 15.0
+                    + a2 * (-17.0 / 315.0
+                        + a2 * (62.0 / 2835.0
+                            + a2 * (-1382.0 / 155_925.0
+                                + a2 * (21_844.0 / 6_081_075.0
+                                    + a2 * (-929_569.0 / 638_512_875.0))))))));
+    let far = 1.0 - 2.0 / (poly_exp(2.0 * a) + 1.0);
+    let t = if a < 0.5 { series } else { far };
+    t.copysign(u)
+}
+
 /// The kernel's sine: sin(2πx) for |x| ≤ 1/2, by quadrant reduction to |θ| ≤ π/4 and Taylor
 /// polynomials of degree 9 (sin) and 10 (cos), truncation error < 2·10⁻⁹ (below f32's ulp).
 /// WGSL twin: `poly_sin_cyc` in shaders/common.wgsl, the same operations in the same order.
 #[inline(always)]
 pub fn poly_sin_cyc(x: f32) -> f32 {
-    let q = (4.0 * x + 0.5).floor();
+    let q = poly_floor(4.0 * x + 0.5);
     let t = std::f32::consts::TAU * (x - 0.25 * q);
     let t2 = t * t;
     let s = t
@@ -250,6 +369,65 @@ pub fn poly_atan_unit(z: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// |got − exact| in units of the f32 spacing at `exact`.
+    fn ulps(got: f32, exact: f64) -> f64 {
+        let y = (exact as f32).abs();
+        let spacing = (f32::from_bits(y.to_bits() + 1) - y) as f64;
+        (got as f64 - exact).abs() / spacing
+    }
+
+    /// Every `stride`-th positive f32 in [lo, hi], and both ends.
+    fn floats(lo: f32, hi: f32, stride: u32) -> impl Iterator<Item = f32> {
+        (lo.to_bits()..=hi.to_bits())
+            .step_by(stride as usize)
+            .map(f32::from_bits)
+            .chain([lo, hi])
+    }
+
+    /// The worst ulp error of `f` against `exact` on `xs`, and where.
+    fn worst(xs: impl Iterator<Item = f32>, f: fn(f32) -> f32, exact: fn(f64) -> f64) -> (f64, f32) {
+        let mut w = (0f64, 0f32);
+        for x in xs {
+            let e = ulps(f(x), exact(x as f64));
+            if e > w.0 {
+                w = (e, x);
+            }
+        }
+        w
+    }
+
+    /// The new polynomials against f64 libm over their whole domains, in f32 ulps: tanh on
+    /// every 256th f32 in [10⁻³⁰, 30] (and its oddness), e^x on [−87, 88], asin on [10⁻³⁰, 1],
+    /// and floor exact (bit for bit, −0 included) on every 97th f32.
+    #[test]
+    fn new_polynomials_are_within_a_few_ulps() {
+        let (t, at) = worst(floats(1e-30, 30.0, 256), poly_tanh, f64::tanh);
+        let (e, ae) = worst(
+            floats(1e-30, 88.0, 256).chain(floats(1e-30, 87.0, 256).map(|x| -x)),
+            poly_exp,
+            f64::exp,
+        );
+        let (a, aa) = worst(floats(1e-30, 1.0, 256), poly_asin, f64::asin);
+        println!("max ulps: tanh {t:.2} at {at}, exp {e:.2} at {ae}, asin {a:.2} at {aa}");
+        assert!(t <= 3.0, "tanh: {t} ulps at {at}");
+        assert!(e <= 2.0, "exp: {e} ulps at {ae}");
+        assert!(a <= 4.0, "asin: {a} ulps at {aa}");
+        for x in [0.3f32, 0.7, 2.5, 1e-20] {
+            assert_eq!(poly_tanh(-x), -poly_tanh(x));
+            assert_eq!(poly_asin(-x.min(1.0)), -poly_asin(x.min(1.0)));
+        }
+        assert_eq!(poly_tanh(1e3), 1.0);
+        assert!(poly_tanh(f32::NAN).is_nan() && poly_exp(f32::NAN).is_nan());
+        for b in (0..=u32::MAX).step_by(97).chain([0x8000_0000, 0x3f80_0000, 0xbf80_0000]) {
+            let x = f32::from_bits(b);
+            let (got, want) = (poly_floor(x), x.floor());
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "floor({x}) = {got}, not {want}"
+            );
+        }
+    }
 
     /// The f32 polynomials are within a few f32 ulps of the f64 library functions everywhere.
     #[test]

@@ -8,6 +8,7 @@ use crate::core::kinematics::{self, MAX_FOURIER_TERMS};
 use crate::core::model::{COEFFICIENTS, QUANTITIES, SD02_TABLE1};
 use crate::core::params::{Choice, Family, RotationRate, Rotational, Slot, Torque, Translational};
 use crate::core::params::{N_SLOTS, SLOTS};
+use crate::core::real;
 use crate::sampling::sobol;
 use std::collections::BTreeSet;
 use std::f64::consts::PI;
@@ -104,6 +105,9 @@ pub fn constants() -> Vec<Const> {
     out.push(float("PI", PI, "π"));
     out.push(float("TAU", 2.0 * PI, "2π"));
     out.push(float("DEG", PI / 180.0, "π / 180 (real::rad)"));
+    out.push(float("LOG2E", std::f64::consts::LOG2_E, "log₂ e (real::poly_exp)"));
+    out.push(float("LN2_HI", real::LN2_HI as f64, "real::LN2_HI"));
+    out.push(float("LN2_LO", real::LN2_LO as f64, "real::LN2_LO"));
     choices::<Family>(&mut out, Slot::Family);
     choices::<Translational>(&mut out, Slot::Translational);
     choices::<Rotational>(&mut out, Slot::Rotational);

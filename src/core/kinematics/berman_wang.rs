@@ -8,32 +8,37 @@
 
 use super::{deviation, harmonic, psi_from_alpha_mid, Fourier, Jet, Kinematics, DEVIATION_SLOTS};
 use crate::core::params::{Params, Slot};
-use crate::core::real::{asin, rad, Real};
+use crate::core::real::{asin, rad, tanh, Real};
 
-/// asin(u)/u, with its series near 0 (no 0/0).
+/// asin(u)/u, with its series near 0 (no 0/0). Both are computed and one selected, so the
+/// fast path's lanes have no branch.
 #[inline(always)]
 fn asinc<T: Real>(u: T) -> T {
+    let series = T::one() + u * u / T::k(6.0);
+    let ratio = asin(u) / u;
     if u.abs() < T::k(1e-4) {
-        T::one() + u * u / T::k(6.0)
+        series
     } else {
-        asin(u) / u
+        ratio
     }
 }
 
-/// tanh with its argument clamped to ±20, where tanh is 1 to below an f64 ulp: WGSL's `tanh`
-/// may overflow (sinh/cosh) for large arguments, and C_η goes up to 1000.
+/// [`tanh`] with its argument clamped to ±20, where tanh is 1 to below an f64 ulp (C_η goes
+/// up to 1000; the f32 polynomial clamps at 10 itself).
 #[inline(always)]
 fn tanh_safe<T: Real>(u: T) -> T {
-    u.max(T::k(-20.0)).min(T::k(20.0)).tanh()
+    tanh(u.max(T::k(-20.0)).min(T::k(20.0)))
 }
 
-/// tanh(u)/u, with its series near 0 (no 0/0).
+/// tanh(u)/u, with its series near 0 (no 0/0); a select, like [`asinc`].
 #[inline(always)]
 fn tanhc<T: Real>(u: T) -> T {
+    let series = T::one() - u * u / T::k(3.0);
+    let ratio = tanh_safe(u) / u;
     if u.abs() < T::k(1e-4) {
-        T::one() - u * u / T::k(3.0)
+        series
     } else {
-        tanh_safe(u) / u
+        ratio
     }
 }
 

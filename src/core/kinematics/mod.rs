@@ -209,6 +209,33 @@ pub fn angles<T: Real>(p: &Params<T>, fourier: &Fourier<T>, t: T) -> Angles<T> {
     }
 }
 
+/// [`angles`] at `L` instants `t` (the fast path's lanes), as (φ, θ, ψ, their rates, their
+/// accelerations) × lanes: the family is picked once and its functions run in a loop over the
+/// lanes with no branch (the polynomials of `real` and selects), which the compiler vectorises.
+#[inline(always)]
+pub fn angles_lanes<T: Real, const L: usize>(
+    p: &Params<T>,
+    fourier: &Fourier<T>,
+    t: &[T; L],
+    out: &mut [[T; L]; 9],
+) {
+    let n = p[Slot::Frequency];
+    match p.option::<Family>(Slot::Family) {
+        Some(family) => with_family!(family, K => {
+            for l in 0..L {
+                let [phi, theta, psi] = K::jets(p, fourier, n, n * t[l], t[l]);
+                let v = [
+                    phi.v, theta.v, psi.v, phi.d, theta.d, psi.d, phi.dd, theta.dd, psi.dd,
+                ];
+                for (o, x) in out.iter_mut().zip(v) {
+                    o[l] = x;
+                }
+            }
+        }),
+        None => *out = [[T::nan(); L]; 9],
+    }
+}
+
 /// Period of one wingbeat (for constant-rotation: the trial length) = 1 / frequency.
 pub fn period<T: Real>(p: &Params<T>) -> T {
     T::one() / p[Slot::Frequency]
@@ -516,6 +543,36 @@ mod tests {
         }
         // An unknown family reads nothing.
         assert!(family_slots(Family::ALL.len()).is_empty());
+    }
+
+    /// The lanes compute what [`angles`] computes, bit for bit, in f32 and f64.
+    #[test]
+    fn angles_lanes_are_angles() {
+        let mut g = Lcg(0x1a7e5);
+        for &fam in Family::ALL {
+            for _ in 0..10 {
+                let p = random_params(fam, &mut g);
+                let f = random_fourier(&mut g);
+                let (p32, f32s) = (p.cast::<f32>(), f.cast::<f32>());
+                let t: [f64; 8] = std::array::from_fn(|_| g.range(-1.0, 2.0) * period(&p));
+                let t32 = t.map(|x| x as f32);
+                let (mut a, mut a32) = ([[0.0; 8]; 9], [[0.0f32; 8]; 9]);
+                angles_lanes(&p, &f, &t, &mut a);
+                angles_lanes(&p32, &f32s, &t32, &mut a32);
+                for l in 0..8 {
+                    let want = all9(&angles(&p, &f, t[l]));
+                    let b = angles(&p32, &f32s, t32[l]);
+                    let want32 = [
+                        b.phi, b.theta, b.psi, b.dphi, b.dtheta, b.dpsi, b.ddphi, b.ddtheta,
+                        b.ddpsi,
+                    ];
+                    for i in 0..9 {
+                        assert_eq!(a[i][l].to_bits(), want[i].to_bits(), "{}", fam.name());
+                        assert_eq!(a32[i][l].to_bits(), want32[i].to_bits(), "{}", fam.name());
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -13,7 +13,7 @@
 use super::berman_wang::{check_stroke_shape_k, stroke_berman_wang};
 use super::{deviation, psi_from_alpha_mid, Fourier, Jet, Kinematics, DEVIATION_SLOTS};
 use crate::core::params::{Params, Slot};
-use crate::core::real::{cos_cyc, rad, sin_cyc, Real};
+use crate::core::real::{cos_cyc, floor, rad, sin_cyc, Real};
 use std::f64::consts::TAU;
 
 /// Sane–Dickinson rotation: ±ψ_m plateaus, raised-cosine flips of duration `dur` (cycles)
@@ -27,7 +27,7 @@ fn rotation_sane_dickinson<T: Real>(psi_m: T, dur: T, rho: T, n: T, tau: T) -> J
     let k = q.round();
     let r = q - k;
     // Even reversals (τ_rev = 0) flip −ψ_m → +ψ_m, odd ones (τ_rev = 1/2) +ψ_m → −ψ_m.
-    let parity = k - two * (k * half).floor();
+    let parity = k - two * floor(k * half);
     let sigma = T::one() - two * parity;
     let x = (r * half / dur + half).max(T::zero()).min(T::one());
     let f = x - sin_cyc(x) / T::k(TAU);
