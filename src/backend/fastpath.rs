@@ -90,25 +90,6 @@ struct SectionTrack {
 }
 
 impl SectionTrack {
-    fn clear(&mut self) {
-        for v in [
-            &mut self.a0,
-            &mut self.a1,
-            &mut self.b0,
-            &mut self.b1,
-            &mut self.da0,
-            &mut self.da1,
-            &mut self.db0,
-            &mut self.db1,
-            &mut self.omega_span,
-            &mut self.omega_span_dot,
-            &mut self.u_tip,
-            &mut self.rate_tip,
-        ] {
-            v.clear();
-        }
-    }
-
     /// The arrays in [`TIP`] order.
     fn arrays(&mut self) -> [&mut Vec<f32>; TIP] {
         [
@@ -232,6 +213,7 @@ fn tip_lanes(
 }
 
 /// Lanes `t0 .. t0 + n` of `src` (n ≤ [`LANES`]) into `dst` (the rest of each lane row kept).
+/// A full row is a copy of constant size (vector moves, no `memcpy` call).
 #[inline(always)]
 fn load_lanes<const K: usize>(
     dst: &mut [[f32; LANES]; K],
@@ -240,15 +222,30 @@ fn load_lanes<const K: usize>(
     n: usize,
 ) {
     for (d, s) in dst.iter_mut().zip(src) {
-        d[..n].copy_from_slice(&s[t0..t0 + n]);
+        if n == LANES {
+            d.copy_from_slice(&s[t0..t0 + LANES]);
+        } else {
+            d[..n].copy_from_slice(&s[t0..t0 + n]);
+        }
     }
 }
 
-/// The first `n` lanes of `src` appended to `dst`.
+/// The first `n` lanes of `src` into `dst[t0 .. t0 + n]` (like [`load_lanes`]).
 #[inline(always)]
-fn store_lanes<const K: usize>(dst: &mut [Vec<f32>; K], src: &[[f32; LANES]; K], n: usize) {
-    for (d, s) in dst.iter_mut().zip(src) {
-        d.extend_from_slice(&s[..n]);
+fn store_lanes(dst: &mut [f32], src: &[f32; LANES], t0: usize, n: usize) {
+    if n == LANES {
+        dst[t0..t0 + LANES].copy_from_slice(src);
+    } else {
+        dst[t0..t0 + n].copy_from_slice(&src[..n]);
+    }
+}
+
+/// `nt` zeros in every array of `v`.
+#[inline(always)]
+fn zeros<'a>(v: impl IntoIterator<Item = &'a mut Vec<f32>>, nt: usize) {
+    for v in v {
+        v.clear();
+        v.resize(nt, 0.0);
     }
 }
 
@@ -270,10 +267,10 @@ struct Ctx {
     pose: [Vec<f32>; POSE],
     pose_key: Vec<f32>,
     /// Both wings' section velocities at every time sample (right, left), made from `poses`
-    /// and the slots in `section_key` (hinge, body velocity and rate, wing length): like the
+    /// and the slots in `section_key` (hinge, body velocity and rate, wing length, wings): like the
     /// poses, reused while consecutive combinations share them.
     sections: [SectionTrack; 2],
-    section_key: [f32; 10],
+    section_key: [f32; 11],
     /// Both wings' element sums at every time sample (scratch).
     sums: [SumsTrack; 2],
     /// Both wings' force, torque, power and |force| at every time sample (scratch).
@@ -294,7 +291,7 @@ impl Ctx {
             pose: Default::default(),
             pose_key: Vec::new(),
             sections: Default::default(),
-            section_key: [f32::NAN; 10],
+            section_key: [f32::NAN; 11],
             sums: Default::default(),
             totals: Default::default(),
             quarter_pi_rho: 0.0,
@@ -326,9 +323,7 @@ impl Ctx {
             .extend([p[Slot::Family], p[Slot::Frequency], time_samples as f32]);
         self.pose_key.extend(slots.iter().map(|s| p[*s]));
         let period = kinematics::period(p);
-        for v in self.pose.iter_mut() {
-            v.clear();
-        }
+        zeros(&mut self.pose, time_samples);
         // Kinematics and poses [`LANES`] instants at a time (the last lanes past the end are
         // computed and dropped).
         let mut t = [0f32; LANES];
@@ -341,7 +336,9 @@ impl Ctx {
             }
             kinematics::angles_lanes(p, fourier, &t, &mut ang);
             pose_lanes(&ang, &mut pose);
-            store_lanes(&mut self.pose, &pose, n);
+            for (d, s) in self.pose.iter_mut().zip(&pose) {
+                store_lanes(d, s, t0, n);
+            }
         }
         true
     }
@@ -357,7 +354,19 @@ impl Ctx {
     #[inline(always)]
     fn sections_for(&mut self, k: &Consts<f32>, poses_changed: bool) {
         let (h, v, o) = (k.hinge, k.body_velocity, k.body_rate);
-        let key = [h.x, h.y, h.z, v.x, v.y, v.z, o.x, o.y, o.z, k.length];
+        let key = [
+            h.x,
+            h.y,
+            h.z,
+            v.x,
+            v.y,
+            v.z,
+            o.x,
+            o.y,
+            o.z,
+            k.length,
+            k.wings as f32,
+        ];
         if !poses_changed && self.sections[0].a0.len() == self.nt() && key == self.section_key {
             return;
         }
@@ -366,15 +375,16 @@ impl Ctx {
         let mut pose = [[0f32; LANES]; POSE];
         let mut lanes = [[0f32; LANES]; TIP];
         for s in self.sections.iter_mut() {
-            s.clear();
+            zeros(s.arrays(), nt);
         }
         for t0 in (0..nt).step_by(LANES) {
             let n = LANES.min(nt - t0);
             load_lanes(&mut pose, &self.pose, t0, n);
-            for (w, s) in self.sections.iter_mut().enumerate() {
+            // The left wing only where there is one (its sums are zeros otherwise).
+            for (w, s) in self.sections.iter_mut().enumerate().take(k.wings.min(2)) {
                 tip_lanes(k, &pose, w == 1, &mut lanes);
                 for (d, l) in s.arrays().into_iter().zip(&lanes) {
-                    d.extend_from_slice(&l[..n]);
+                    store_lanes(d, l, t0, n);
                 }
             }
         }

@@ -423,6 +423,36 @@ impl Kinematics for FourierSeries {
         let _ = (p, t);
         family_fourier(fourier, n, tau)
     }
+    /// [`fourier_series`] with the harmonics outside and the lanes inside (each lane adds its
+    /// terms in the same order, so the values are those of [`Self::jets`]).
+    #[inline(always)]
+    fn jets_lanes<T: Real, const L: usize>(
+        p: &Params<T>,
+        f: &Fourier<T>,
+        n: T,
+        t: &[T; L],
+        out: &mut [[T; L]; 9],
+    ) {
+        let _ = p;
+        let series = [&f.phi, &f.theta, &f.psi];
+        let mut acc = series.map(|s| [Jet::new(s.a0, T::zero(), T::zero()); L]);
+        for k in 0..f.terms.min(MAX_FOURIER_TERMS) {
+            let m = T::k((k + 1) as f64);
+            for l in 0..L {
+                let (c, sn) = harmonic(m, n, n * t[l], T::zero());
+                for (j, s) in acc.iter_mut().zip(series) {
+                    j[l] = j[l].plus(c.scale(s.a[k])).plus(sn.scale(s.b[k]));
+                }
+            }
+        }
+        for (i, j) in acc.iter().enumerate() {
+            for l in 0..L {
+                out[i][l] = j[l].v;
+                out[3 + i][l] = j[l].d;
+                out[6 + i][l] = j[l].dd;
+            }
+        }
+    }
 }
 
 #[cfg(test)]

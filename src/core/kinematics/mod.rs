@@ -147,6 +147,26 @@ trait Kinematics {
     const WGSL: (&'static str, &'static str);
     /// φ, θ, ψ as jets at time `t` (τ = n t).
     fn jets<T: Real>(p: &Params<T>, fourier: &Fourier<T>, n: T, tau: T, t: T) -> [Jet<T>; 3];
+    /// [`Self::jets`] at `L` instants, as (φ, θ, ψ, rates, accelerations) × lanes: a loop over
+    /// the lanes, which the compiler vectorises (the functions are branch-free).
+    #[inline(always)]
+    fn jets_lanes<T: Real, const L: usize>(
+        p: &Params<T>,
+        fourier: &Fourier<T>,
+        n: T,
+        t: &[T; L],
+        out: &mut [[T; L]; 9],
+    ) {
+        for l in 0..L {
+            let [phi, theta, psi] = Self::jets(p, fourier, n, n * t[l], t[l]);
+            let v = [
+                phi.v, theta.v, psi.v, phi.d, theta.d, psi.d, phi.dd, theta.dd, psi.dd,
+            ];
+            for (o, x) in out.iter_mut().zip(v) {
+                o[l] = x;
+            }
+        }
+    }
     /// The conditions its slot ranges cannot express.
     fn check(_p: &Params<f64>) -> Result<(), String> {
         Ok(())
@@ -211,7 +231,8 @@ pub fn angles<T: Real>(p: &Params<T>, fourier: &Fourier<T>, t: T) -> Angles<T> {
 
 /// [`angles`] at `L` instants `t` (the fast path's lanes), as (φ, θ, ψ, their rates, their
 /// accelerations) × lanes: the family is picked once and its functions run in a loop over the
-/// lanes with no branch (the polynomials of `real` and selects), which the compiler vectorises.
+/// lanes with no branch (the polynomials of `real` and selects), which the compiler vectorises
+/// (`fourier`: harmonics outside, lanes inside). Bit for bit [`angles`].
 #[inline(always)]
 pub fn angles_lanes<T: Real, const L: usize>(
     p: &Params<T>,
@@ -221,17 +242,7 @@ pub fn angles_lanes<T: Real, const L: usize>(
 ) {
     let n = p[Slot::Frequency];
     match p.option::<Family>(Slot::Family) {
-        Some(family) => with_family!(family, K => {
-            for l in 0..L {
-                let [phi, theta, psi] = K::jets(p, fourier, n, n * t[l], t[l]);
-                let v = [
-                    phi.v, theta.v, psi.v, phi.d, theta.d, psi.d, phi.dd, theta.dd, psi.dd,
-                ];
-                for (o, x) in out.iter_mut().zip(v) {
-                    o[l] = x;
-                }
-            }
-        }),
+        Some(family) => with_family!(family, K => K::jets_lanes(p, fourier, n, t, out)),
         None => *out = [[T::nan(); L]; 9],
     }
 }
