@@ -275,8 +275,8 @@ pub fn poly_floor(x: f32) -> f32 {
 }
 
 /// ln 2 in two parts for [`poly_exp`]'s reduction: 355/512 (k·LN2_HI is exact for |k| < 2¹⁵)
-/// and the rest, ln 2 − 355/512.
-pub const LN2_HI: f32 = 0.693_359_375;
+/// and the rest, ln 2 − 355/512 (`0.693_359_4` is 355/512 in f32, asserted below).
+pub const LN2_HI: f32 = 0.693_359_4;
 pub const LN2_LO: f32 = -2.121_944_4e-4;
 
 /// The kernel's e^x for −87 ≤ x ≤ 88: x = k ln 2 + r with k = round(x / ln 2) and
@@ -291,7 +291,8 @@ pub fn poly_exp(x: f32) -> f32 {
         + r * (1.0
             + r * (1.0 / 2.0
                 + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+                    + r * (1.0 / 24.0
+                        + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
     e * f32::from_bits(((k as i32 + 127) as u32) << 23)
 }
 
@@ -386,7 +387,11 @@ mod tests {
     }
 
     /// The worst ulp error of `f` against `exact` on `xs`, and where.
-    fn worst(xs: impl Iterator<Item = f32>, f: fn(f32) -> f32, exact: fn(f64) -> f64) -> (f64, f32) {
+    fn worst(
+        xs: impl Iterator<Item = f32>,
+        f: fn(f32) -> f32,
+        exact: fn(f64) -> f64,
+    ) -> (f64, f32) {
         let mut w = (0f64, 0f32);
         for x in xs {
             let e = ulps(f(x), exact(x as f64));
@@ -418,8 +423,13 @@ mod tests {
             assert_eq!(poly_asin(-x.min(1.0)), -poly_asin(x.min(1.0)));
         }
         assert_eq!(poly_tanh(1e3), 1.0);
+        assert_eq!(LN2_HI, 355.0 / 512.0);
+        assert!((LN2_HI as f64 + LN2_LO as f64 - std::f64::consts::LN_2).abs() < 1e-11);
         assert!(poly_tanh(f32::NAN).is_nan() && poly_exp(f32::NAN).is_nan());
-        for b in (0..=u32::MAX).step_by(97).chain([0x8000_0000, 0x3f80_0000, 0xbf80_0000]) {
+        for b in (0..=u32::MAX)
+            .step_by(97)
+            .chain([0x8000_0000, 0x3f80_0000, 0xbf80_0000])
+        {
             let x = f32::from_bits(b);
             let (got, want) = (poly_floor(x), x.floor());
             assert!(

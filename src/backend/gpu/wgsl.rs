@@ -105,7 +105,11 @@ pub fn constants() -> Vec<Const> {
     out.push(float("PI", PI, "π"));
     out.push(float("TAU", 2.0 * PI, "2π"));
     out.push(float("DEG", PI / 180.0, "π / 180 (real::rad)"));
-    out.push(float("LOG2E", std::f64::consts::LOG2_E, "log₂ e (real::poly_exp)"));
+    out.push(float(
+        "LOG2E",
+        std::f64::consts::LOG2_E,
+        "log₂ e (real::poly_exp)",
+    ));
     out.push(float("LN2_HI", real::LN2_HI as f64, "real::LN2_HI"));
     out.push(float("LN2_LO", real::LN2_LO as f64, "real::LN2_LO"));
     choices::<Family>(&mut out, Slot::Family);
