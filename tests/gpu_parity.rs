@@ -6,9 +6,8 @@
 //!
 //! # The GPU–mirror bound
 //! The kernel and the mirror run the same formulas in the same order with the same polynomial
-//! sin/cos/atan (`real::poly_*`); what is left to differ are the built-ins the kernel still
-//! calls — sqrt (Vulkan: ≤ 3 ULP), division (≤ 2.5 ULP), tanh in the Berman–Wang rotation
-//! (inherited from exp: ≤ 3 + 2|x| ULP, and C_η amplifies its argument) — and the compiler's
+//! sin/cos/atan/asin/tanh/exp (`real::poly_*`); what is left to differ are the built-ins the
+//! kernel still calls — sqrt (Vulkan: ≤ 3 ULP), division (≤ 2.5 ULP) — and the compiler's
 //! freedom to fuse a·b + c. Each such difference is a few ULP of one contribution; the sums
 //! over N_e elements × 2 wings and N_t samples add them (≤ N_t·N_e contributions, but errors
 //! of opposite signs mostly cancel) relative to the scale S = Σ|contributions|, and a peak
