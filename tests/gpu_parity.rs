@@ -381,6 +381,59 @@ fn parity_hover_map_sample() {
     }
 }
 
+/// [`MODEL`] with the translational set, rotational model and rotation rate fixed, as a random
+/// spec of 24 draws.
+fn compiled_in_spec(kin: &str, tr: &str, ro: &str, rate: &str, seed: u64) -> Spec {
+    let model = MODEL
+        .replace(
+            "translational = [\"dickinson1999\", \"whitney-wood2010\", \"wang2004\", \"dickinson-form\"]",
+            &format!("translational = \"{tr}\""),
+        )
+        .replace(
+            "rotational = [\"theory\", \"constant\", \"sd2002-measured\"]",
+            &format!("rotational = \"{ro}\""),
+        )
+        .replace(
+            "rotation_rate = [\"alpha-dot\", \"spanwise\"]",
+            &format!("rotation_rate = \"{rate}\""),
+        );
+    // The Dickinson-form coefficients are refused under another set.
+    let model = if tr == "dickinson-form" {
+        model
+    } else {
+        model
+            .lines()
+            .filter(|l| !l.contains("_coefficients["))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    common::spec(&format!(
+        "[wing]\npreset = \"robofly\"\n{FLUID}\n{kin}\n{BODY}\n{model}\n{RESOLUTION}\n[sampling]\nmode = \"random\"\ncount = 24\nseed = {seed}\n"
+    ))
+}
+
+/// Berman–Wang kinematics (its C_η = 50 edge cases included) with wang2004, constant, α̇
+/// compiled in, seed 54: the kernel and the CPU fast path, both on `real`'s polynomial tanh
+/// and asin, stay within the bound (before them the fast path exceeded it on draw #20's yaw
+/// torque, 1.57 of the bound).
+#[test]
+fn parity_berman_wang_compiled_in_seed_54() {
+    let spec = compiled_in_spec(
+        &kinematics("berman-wang"),
+        "wang2004",
+        "constant",
+        "alpha-dot",
+        54,
+    );
+    check(
+        "berman-wang compiled in: wang2004, constant, alpha-dot",
+        &spec,
+        54,
+    );
+    let cpu = validate::run(&spec, &Engine::Cpu, None, 54).expect("validation runs");
+    assert!(cpu.passed(), "fast path:\n{}", cpu.render(10));
+}
+
 /// Options a sweep fixes are compiled into the kernel (`gpu::Options`, WGSL `override`
 /// constants), so each fixed value is its own pipeline: every translational set × rotational
 /// model × rotation rate, fixed, passes the same check as the per-combination kernel above
@@ -405,33 +458,8 @@ fn parity_options_compiled_in() {
     for (i, tr) in sets.iter().enumerate() {
         for (j, ro) in models.iter().enumerate() {
             for (k, rate) in rates.iter().enumerate() {
-                let model = MODEL
-                    .replace(
-                        "translational = [\"dickinson1999\", \"whitney-wood2010\", \"wang2004\", \"dickinson-form\"]",
-                        &format!("translational = \"{tr}\""),
-                    )
-                    .replace(
-                        "rotational = [\"theory\", \"constant\", \"sd2002-measured\"]",
-                        &format!("rotational = \"{ro}\""),
-                    )
-                    .replace(
-                        "rotation_rate = [\"alpha-dot\", \"spanwise\"]",
-                        &format!("rotation_rate = \"{rate}\""),
-                    );
-                // The Dickinson-form coefficients are refused under another set.
-                let model = if *tr == "dickinson-form" {
-                    model
-                } else {
-                    model
-                        .lines()
-                        .filter(|l| !l.contains("_coefficients["))
-                        .collect::<Vec<_>>()
-                        .join("\n")
-                };
                 let seed = 40 + n;
-                let spec = common::spec(&format!(
-                    "[wing]\npreset = \"robofly\"\n{FLUID}\n{kin}\n{BODY}\n{model}\n{RESOLUTION}\n[sampling]\nmode = \"random\"\ncount = 24\nseed = {seed}\n"
-                ));
+                let spec = compiled_in_spec(&kin, tr, ro, rate, seed);
                 let fixed = Options::of_spec(&spec);
                 assert_eq!(
                     (fixed.translational, fixed.rotational, fixed.rotation_rate),
