@@ -6,8 +6,10 @@
 //! `Engine::Cpu`), but it is organised for speed:
 //!
 //! * **Time samples in the lanes.** The kinematics, pose and section velocities of every time
-//!   sample are computed once (the reference's own generic functions in f32) into arrays over
-//!   the time samples, and reused while consecutive combinations share them (in a grid the
+//!   sample are computed [`LANES`] instants at a time (the reference's own generic functions
+//!   in f32, through `kinematics::angles_lanes`; branch-free, with the polynomial tanh, asin,
+//!   sin, cos and floor of `real`, so the compiler vectorises them) into arrays over the time
+//!   samples, and reused while consecutive combinations share them (in a grid the
 //!   model axes vary fastest). The element loop then runs elements outside and time samples
 //!   inside, [`LANES`] instants per instruction with no loop-carried dependence; the
 //!   span-moment collapse, the force and torque assembly and the stroke sums run over the
@@ -90,25 +92,6 @@ struct SectionTrack {
 }
 
 impl SectionTrack {
-    fn clear(&mut self) {
-        for v in [
-            &mut self.a0,
-            &mut self.a1,
-            &mut self.b0,
-            &mut self.b1,
-            &mut self.da0,
-            &mut self.da1,
-            &mut self.db0,
-            &mut self.db1,
-            &mut self.omega_span,
-            &mut self.omega_span_dot,
-            &mut self.u_tip,
-            &mut self.rate_tip,
-        ] {
-            v.clear();
-        }
-    }
-
     /// The arrays in [`TIP`] order.
     fn arrays(&mut self) -> [&mut Vec<f32>; TIP] {
         [
@@ -168,8 +151,7 @@ const TIP: usize = 12;
 /// `model::pose` of [`LANES`] instants: angles (φ, θ, ψ, their rates, their accelerations;
 /// lanes = instants) to [`POSE`] components (a loop the vectoriser runs one lane per instant).
 #[inline(always)]
-fn pose_lanes(ang: &[[f32; LANES]; 9]) -> [[f32; LANES]; POSE] {
-    let mut out = [[0f32; LANES]; POSE];
+fn pose_lanes(ang: &[[f32; LANES]; 9], out: &mut [[f32; LANES]; POSE]) {
     for l in 0..LANES {
         let a = Angles {
             phi: ang[0][l],
@@ -190,14 +172,17 @@ fn pose_lanes(ang: &[[f32; LANES]; 9]) -> [[f32; LANES]; POSE] {
             out[3 * i + 2][l] = c.z;
         }
     }
-    out
 }
 
 /// `model::wing_section` and `model::tip` of [`LANES`] instants from their [`POSE`]
 /// components, as [`TIP`] components.
 #[inline(always)]
-fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f32; LANES]; TIP] {
-    let mut out = [[0f32; LANES]; TIP];
+fn tip_lanes(
+    k: &Consts<f32>,
+    pose: &[[f32; LANES]; POSE],
+    mirror: bool,
+    out: &mut [[f32; LANES]; TIP],
+) {
     for l in 0..LANES {
         let v = |i: usize| Vec3::new(pose[3 * i][l], pose[3 * i + 1][l], pose[3 * i + 2][l]);
         let w = Pose {
@@ -227,10 +212,10 @@ fn tip_lanes(k: &Consts<f32>, pose: &[[f32; LANES]; POSE], mirror: bool) -> [[f3
             out[q][l] = *x;
         }
     }
-    out
 }
 
 /// Lanes `t0 .. t0 + n` of `src` (n ≤ [`LANES`]) into `dst` (the rest of each lane row kept).
+/// A full row is a copy of constant size (vector moves, no `memcpy` call).
 #[inline(always)]
 fn load_lanes<const K: usize>(
     dst: &mut [[f32; LANES]; K],
@@ -239,15 +224,30 @@ fn load_lanes<const K: usize>(
     n: usize,
 ) {
     for (d, s) in dst.iter_mut().zip(src) {
-        d[..n].copy_from_slice(&s[t0..t0 + n]);
+        if n == LANES {
+            d.copy_from_slice(&s[t0..t0 + LANES]);
+        } else {
+            d[..n].copy_from_slice(&s[t0..t0 + n]);
+        }
     }
 }
 
-/// The first `n` lanes of `src` appended to `dst`.
+/// The first `n` lanes of `src` into `dst[t0 .. t0 + n]` (like [`load_lanes`]).
 #[inline(always)]
-fn store_lanes<const K: usize>(dst: &mut [Vec<f32>; K], src: &[[f32; LANES]; K], n: usize) {
-    for (d, s) in dst.iter_mut().zip(src) {
-        d.extend_from_slice(&s[..n]);
+fn store_lanes(dst: &mut [f32], src: &[f32; LANES], t0: usize, n: usize) {
+    if n == LANES {
+        dst[t0..t0 + LANES].copy_from_slice(src);
+    } else {
+        dst[t0..t0 + n].copy_from_slice(&src[..n]);
+    }
+}
+
+/// `nt` zeros in every array of `v`.
+#[inline(always)]
+fn zeros<'a>(v: impl IntoIterator<Item = &'a mut Vec<f32>>, nt: usize) {
+    for v in v {
+        v.clear();
+        v.resize(nt, 0.0);
     }
 }
 
@@ -263,18 +263,16 @@ struct Ctx {
     /// c² dr: added mass = (¼πρ Ȧ − π/16 ρ c̄ α̈) · afac.
     afac: Vec<f32>,
     x0: Vec<f32>,
-    /// The wing's angles (φ, θ, ψ, rates, accelerations) and pose ([`POSE`]) at every time
-    /// sample, and the kinematic parameters they were made from: in a grid the model axes
-    /// vary fastest, so consecutive combinations often share their kinematics, and the poses
-    /// are then reused instead of recomputed.
-    angles: [Vec<f32>; 9],
+    /// The wing's pose ([`POSE`]) at every time sample, and the kinematic parameters it was
+    /// made from: in a grid the model axes vary fastest, so consecutive combinations often
+    /// share their kinematics, and the poses are then reused instead of recomputed.
     pose: [Vec<f32>; POSE],
     pose_key: Vec<f32>,
     /// Both wings' section velocities at every time sample (right, left), made from `poses`
-    /// and the slots in `section_key` (hinge, body velocity and rate, wing length): like the
+    /// and the slots in `section_key` (hinge, body velocity and rate, wing length, wings): like the
     /// poses, reused while consecutive combinations share them.
     sections: [SectionTrack; 2],
-    section_key: [f32; 10],
+    section_key: [f32; 11],
     /// Both wings' element sums at every time sample (scratch).
     sums: [SumsTrack; 2],
     /// Both wings' force, torque, power and |force| at every time sample (scratch).
@@ -292,11 +290,10 @@ impl Ctx {
             rfac: vec![0.0; n],
             afac: vec![0.0; n],
             x0: vec![0.0; n],
-            angles: Default::default(),
             pose: Default::default(),
             pose_key: Vec::new(),
             sections: Default::default(),
-            section_key: [f32::NAN; 10],
+            section_key: [f32::NAN; 11],
             sums: Default::default(),
             totals: Default::default(),
             quarter_pi_rho: 0.0,
@@ -328,24 +325,22 @@ impl Ctx {
             .extend([p[Slot::Family], p[Slot::Frequency], time_samples as f32]);
         self.pose_key.extend(slots.iter().map(|s| p[*s]));
         let period = kinematics::period(p);
-        for v in self.angles.iter_mut().chain(&mut self.pose) {
-            v.clear();
-        }
-        for i in 0..time_samples {
-            let t = model::sample_time(period, i, time_samples);
-            let a = kinematics::angles(p, fourier, t);
-            let v = [
-                a.phi, a.theta, a.psi, a.dphi, a.dtheta, a.dpsi, a.ddphi, a.ddtheta, a.ddpsi,
-            ];
-            for (dst, x) in self.angles.iter_mut().zip(v) {
-                dst.push(x);
-            }
-        }
+        zeros(&mut self.pose, time_samples);
+        // Kinematics and poses [`LANES`] instants at a time (the last lanes past the end are
+        // computed and dropped).
+        let mut t = [0f32; LANES];
         let mut ang = [[0f32; LANES]; 9];
+        let mut pose = [[0f32; LANES]; POSE];
         for t0 in (0..time_samples).step_by(LANES) {
             let n = LANES.min(time_samples - t0);
-            load_lanes(&mut ang, &self.angles, t0, n);
-            store_lanes(&mut self.pose, &pose_lanes(&ang), n);
+            for (l, tl) in t.iter_mut().enumerate() {
+                *tl = model::sample_time(period, t0 + l, time_samples);
+            }
+            kinematics::angles_lanes(p, fourier, &t, &mut ang);
+            pose_lanes(&ang, &mut pose);
+            for (d, s) in self.pose.iter_mut().zip(&pose) {
+                store_lanes(d, s, t0, n);
+            }
         }
         true
     }
@@ -361,23 +356,37 @@ impl Ctx {
     #[inline(always)]
     fn sections_for(&mut self, k: &Consts<f32>, poses_changed: bool) {
         let (h, v, o) = (k.hinge, k.body_velocity, k.body_rate);
-        let key = [h.x, h.y, h.z, v.x, v.y, v.z, o.x, o.y, o.z, k.length];
+        let key = [
+            h.x,
+            h.y,
+            h.z,
+            v.x,
+            v.y,
+            v.z,
+            o.x,
+            o.y,
+            o.z,
+            k.length,
+            k.wings as f32,
+        ];
         if !poses_changed && self.sections[0].a0.len() == self.nt() && key == self.section_key {
             return;
         }
         self.section_key = key;
         let nt = self.nt();
         let mut pose = [[0f32; LANES]; POSE];
+        let mut lanes = [[0f32; LANES]; TIP];
         for s in self.sections.iter_mut() {
-            s.clear();
+            zeros(s.arrays(), nt);
         }
         for t0 in (0..nt).step_by(LANES) {
             let n = LANES.min(nt - t0);
             load_lanes(&mut pose, &self.pose, t0, n);
-            for (w, s) in self.sections.iter_mut().enumerate() {
-                let lanes = tip_lanes(k, &pose, w == 1);
+            // The left wing only where there is one (its sums are zeros otherwise).
+            for (w, s) in self.sections.iter_mut().enumerate().take(k.wings.min(2)) {
+                tip_lanes(k, &pose, w == 1, &mut lanes);
                 for (d, l) in s.arrays().into_iter().zip(&lanes) {
-                    d.extend_from_slice(&l[..n]);
+                    store_lanes(d, l, t0, n);
                 }
             }
         }
