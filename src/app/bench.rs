@@ -40,6 +40,8 @@ use clap::Args;
 use std::path::Path;
 use std::time::Instant;
 
+mod storage;
+
 /// The standard workload's spec text.
 pub const FORWARD_SPEC: &str = include_str!("../../examples/bench-forward.toml");
 /// The collapsed workload's spec text.
@@ -68,6 +70,12 @@ pub struct BenchArgs {
     /// Only the CPU paths.
     #[arg(long)]
     pub no_gpu: bool,
+    /// Instead: sharding overhead, merge throughput, Zarr against NPY (`bench/storage.rs`).
+    #[arg(long)]
+    pub storage: bool,
+    /// With --storage: trim the hover map to about this many combinations (0: all of it).
+    #[arg(long, default_value_t = 0)]
+    pub storage_rows: u64,
 }
 
 /// One path on one workload.
@@ -852,6 +860,9 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             "--seconds {} is out of range: must be in (0, 600]",
             a.seconds
         ));
+    }
+    if a.storage {
+        return storage::run(&a);
     }
     let b = collect(&a)?;
     if a.json {

@@ -1187,7 +1187,7 @@ designs it was chosen from in grey. Only the kept rows are stored with the front
 sweep had --keep, its kept.csv beside pareto.csv is that sample (at most 20,000 of its rows are \
 drawn); without --keep no dominated designs are stored and the front is drawn alone.")]
 pub struct PlotArgs {
-    /// A force map (.npy + .json from `sweep`) for a heat map; one or more traces (.csv from
+    /// A force map (.npy + .json, or a .zarr store, from `sweep`) for a heat map; one or more traces (.csv from
     /// `trace`) for force traces by component; or a reduced sweep's pareto.csv for its front.
     #[arg(required = true)]
     pub input: Vec<PathBuf>,
@@ -1219,9 +1219,10 @@ pub fn run(a: PlotArgs) -> Result<(), String> {
         println!("wrote {}", a.out.display());
         return Ok(());
     }
-    let is_map = a.input[0]
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+    let is_map = crate::io::zarr::is_store(&a.input[0])
+        || a.input[0]
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
     if is_map {
         if a.input.len() != 1 {
             return Err("a heat map takes one force map".into());

@@ -9,6 +9,7 @@ pub mod atomic;
 pub mod csv;
 pub mod lock;
 pub mod npy;
+pub mod zarr;
 
 pub use atomic::{check_target, is_special, resolve, temp_path, write_atomic};
 pub use lock::OutputLock;
@@ -69,7 +70,7 @@ impl Format {
             Some("npy") => Ok(Format::Npy),
             Some("csv") => Ok(Format::Csv),
             _ => Err(format!(
-                "--out {}: the file name must end in .npy or .csv",
+                "--out {}: the file name must end in .npy or .csv (or .zarr, a Zarr store of a grid sweep)",
                 path.display()
             )),
         }

@@ -19,6 +19,7 @@ pub mod reduced;
 pub mod shard;
 pub mod sidecar;
 pub mod stop;
+pub mod zarr;
 
 pub use faults::FaultPlan;
 pub use manifest::manifest_path;
@@ -95,6 +96,8 @@ pub struct Options {
     /// Run only this shard of the sweep, into `out` as given (`Shard::path` names it for the
     /// command line).
     pub shard: Option<Shard>,
+    /// Uncompressed bytes per chunk of a `.zarr` output (default `io::zarr::CHUNK_BYTES`).
+    pub zarr_chunk_bytes: Option<u64>,
 }
 
 impl Options {
@@ -109,6 +112,7 @@ impl Options {
             chunk_rows: None,
             on_device_error: OnDeviceError::Fail,
             shard: None,
+            zarr_chunk_bytes: None,
         }
     }
 }
@@ -136,6 +140,9 @@ pub fn run_with_faults(
         .map_err(|e| format!("internal error: the tolerance record: {e}"))?;
     if let (Engine::Gpu(g), Some(t)) = (&mut *engine, faults.poll_timeout) {
         g.timeout = t;
+    }
+    if io::zarr::is_store(&opts.out) {
+        return zarr::run(spec, engine, opts, tolerance, faults);
     }
     let combinations = spec.combinations();
     let range = opts

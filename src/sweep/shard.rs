@@ -101,11 +101,14 @@ impl Shard {
     /// `⌊I·B/N⌋ .. ⌊(I+1)·B/N⌋` of the `B = ⌈total/ALIGN⌉` blocks (a shard may be empty when
     /// there are fewer blocks than shards).
     pub fn range(self, total: u64) -> Range<u64> {
-        let blocks = total.div_ceil(ALIGN) as u128;
-        let at = |i: u64| {
-            let b = (i as u128 * blocks / self.count as u128) as u64;
-            (b.saturating_mul(ALIGN)).min(total)
-        };
+        self.range_over(total.div_ceil(ALIGN), |b| b.saturating_mul(ALIGN).min(total))
+    }
+
+    /// This shard's slice when the index space is `blocks` blocks dealt out evenly, block `b`
+    /// starting at combination `start_of(b)` (`start_of(blocks)`: the end); a Zarr store's
+    /// chunks ([`crate::io::zarr::Grid`]) are such blocks.
+    pub fn range_over(self, blocks: u64, start_of: impl Fn(u64) -> u64) -> Range<u64> {
+        let at = |i: u64| start_of((i as u128 * blocks as u128 / self.count as u128) as u64);
         at(self.index)..at(self.index + 1)
     }
 
@@ -132,7 +135,11 @@ impl Shard {
 
     /// The record of this shard of `spec_text` in a sweep of `total`.
     pub fn record(self, spec_text: &str, total: u64) -> ShardRecord {
-        let r = self.range(total);
+        self.record_of(spec_text, total, self.range(total))
+    }
+
+    /// The record of this shard when it holds `r` (of a sweep of `total`).
+    pub fn record_of(self, spec_text: &str, total: u64, r: Range<u64>) -> ShardRecord {
         ShardRecord {
             count: self.count,
             end: r.end,

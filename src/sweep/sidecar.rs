@@ -123,6 +123,9 @@ pub struct WingRecord {
     pub name: String,
 }
 
+/// What the last column, `valid`, means (`backend::reference::row`).
+pub const VALID_MEANING: &str = "1 where every quantity of the combination is finite, else 0";
+
 /// Column names and units of a sweep's rows: the axes, [`QUANTITIES`], `valid`.
 pub fn columns(spec: &Spec) -> (Vec<String>, Vec<String>) {
     let mut names: Vec<String> = spec.axes.iter().map(|a| a.name().to_string()).collect();

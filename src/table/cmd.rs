@@ -19,7 +19,7 @@ pub enum TableCommand {
 
 #[derive(clap::Args)]
 pub struct QueryArgs {
-    /// The force map (.npy with its .json sidecar, from `flapsweep sweep`).
+    /// The force map (.npy with its .json sidecar, or a .zarr store, from `flapsweep sweep`).
     pub map: PathBuf,
     /// Axis values, `name=value,…` (categorical axes: an option name); with --batch, the values
     /// of the axes the CSV does not have.
@@ -44,7 +44,7 @@ pub struct QueryArgs {
 
 #[derive(clap::Args)]
 pub struct InvertArgs {
-    /// The force map (.npy with its .json sidecar).
+    /// The force map (.npy with its .json sidecar, or a .zarr store).
     pub map: PathBuf,
     /// Target quantities, `lift_mean=1e-3,thrust_mean=0`.
     #[arg(long, required = true, value_name = "QUANTITY=VALUE,...")]

@@ -167,8 +167,18 @@ impl ForceMap {
         })
     }
 
-    /// Loads `MAP.npy` and its sidecar `MAP.json` (as written by `flapsweep sweep`).
+    /// Loads `MAP.npy` and its sidecar `MAP.json`, or a complete Zarr store `MAP.zarr` (as
+    /// written by `flapsweep sweep`).
     pub fn load(path: &Path) -> Result<ForceMap, String> {
+        if crate::io::zarr::is_store(path) {
+            let (meta, cols) = crate::sweep::zarr::read_columns(path)?;
+            let rows = meta.rows as usize;
+            let mut data = Vec::with_capacity(rows * cols.len());
+            for i in 0..rows {
+                data.extend(cols.iter().map(|c| c[i]));
+            }
+            return ForceMap::from_sidecar(meta, data, path);
+        }
         let side = crate::io::sidecar_path(path);
         let text = std::fs::read_to_string(&side).map_err(|e| {
             format!(
@@ -178,6 +188,27 @@ impl ForceMap {
             )
         })?;
         let meta = Sidecar::parse(&text, &side)?;
+        let (rows, cols, data) = read_npy(path)?;
+        if cols != meta.columns.len() {
+            return Err(format!(
+                "{}: {cols} columns but the sidecar names {}",
+                path.display(),
+                meta.columns.len()
+            ));
+        }
+        let expect: usize = meta.axes.iter().map(|a| a.values.len()).product();
+        if rows != expect {
+            return Err(format!(
+                "{}: {rows} rows but the sidecar's axes make {expect}",
+                path.display()
+            ));
+        }
+        ForceMap::from_sidecar(meta, data, path)
+    }
+
+    /// A map of rows `data` (C order, the sidecar's columns) that `meta` describes, read from
+    /// `path`.
+    fn from_sidecar(meta: Sidecar, data: Vec<f64>, path: &Path) -> Result<ForceMap, String> {
         if meta.sampling != Sampling::Grid {
             return Err(format!(
                 "{}: sampling is {:?}; a lookup table needs a grid sweep",
@@ -202,21 +233,6 @@ impl ForceMap {
                 }
             })
             .collect();
-        let (rows, cols, data) = read_npy(path)?;
-        if cols != columns.len() {
-            return Err(format!(
-                "{}: {cols} columns but the sidecar names {}",
-                path.display(),
-                columns.len()
-            ));
-        }
-        let expect: usize = axes.iter().map(|a| a.values.len()).product();
-        if rows != expect {
-            return Err(format!(
-                "{}: {rows} rows but the sidecar's axes make {expect}",
-                path.display()
-            ));
-        }
         let mut m = ForceMap::new(axes, columns, data)?;
         m.source = Some(path.to_path_buf());
         Ok(m)

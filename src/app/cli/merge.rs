@@ -12,10 +12,13 @@ flapsweep merge --out big.npy big.shard-*-of-4.npy\n\n\
 The result is byte for byte the NPY file and sidecar that `flapsweep sweep big.toml --out big.npy` \
 writes on the same backend. Every shard must be there exactly once, complete, and of the same \
 spec, backend and flapsweep version; anything else is refused, naming the shard and its \
-combinations, and nothing is written. The rows are streamed: memory stays small for any size.")]
+combinations, and nothing is written. The rows are streamed: memory stays small for any size.\n\n\
+Shards of a Zarr store (`sweep --out big.zarr --shard I/N`) write into the one store, so there is \
+nothing to join: `flapsweep merge --out big.zarr` (no shard files) checks that every shard left \
+its completion record, of one spec and backend, and names the missing ones.")]
 pub struct MergeArgs {
-    /// The shards' NPY files (their .json sidecars beside them), in any order.
-    #[arg(required = true)]
+    /// The shards' NPY files (their .json sidecars beside them), in any order (none for a
+    /// .zarr --out).
     pub shards: Vec<PathBuf>,
     /// The merged output (.npy; its sidecar goes beside it).
     #[arg(long)]
@@ -30,6 +33,26 @@ pub struct MergeArgs {
 
 pub fn run(a: MergeArgs) -> Result<(), String> {
     let t0 = Instant::now();
+    if crate::io::zarr::is_store(&a.out) {
+        if !a.shards.is_empty() {
+            return Err(format!(
+                "merge --out {}: the shards of a Zarr store write into it; give no shard files (merge only checks the store)",
+                a.out.display()
+            ));
+        }
+        let v = crate::sweep::zarr::verify(&a.out)?;
+        let how = match v.shards {
+            0 => "written in one run".to_string(),
+            n => format!("all {n} shards finished"),
+        };
+        println!(
+            "{} is complete: {} combinations, {how}, spec hash {}",
+            a.out.display(),
+            v.rows,
+            crate::sweep::shard::spec_hash(&v.side.spec)
+        );
+        return Ok(());
+    }
     let r = merge::merge(&a.out, &a.shards, a.force, a.quiet)?;
     if !a.quiet {
         let secs = t0.elapsed().as_secs_f64();

@@ -4,6 +4,7 @@
 
 use crate::backend::BackendKind;
 use crate::spec::Spec;
+use crate::sweep::stop::EXIT_STOPPED;
 use crate::sweep::Shard;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -18,14 +19,19 @@ Array task I runs `flapsweep sweep SPEC --shard I/N --resume` and writes \
 big.shard-I-of-N.npy; a requeued task, or one resubmitted alone (`sbatch --array=I \
 big.array.sbatch`), continues its shard, and a finished one exits 0 at once. The merge job writes big.npy, byte for byte what one unsharded run on the same backend \
 writes. Logs go to big.logs/, one file per task. The number of tasks must fit the cluster's \
-MaxArraySize (read with `scontrol show config` when it is there).")]
+MaxArraySize (read with `scontrol show config` when it is there).\n\n\
+With --time, SLURM warns each task 120 s before its limit (SIGUSR1): the sweep stops at its next \
+safe point, exits 75, and the task requeues itself (`scontrol requeue`) to continue with \
+--resume. A cancelled task (scancel) is not requeued. With --out big.zarr the tasks write their \
+chunks of one store and the merge job only checks that every shard finished.")]
 pub struct SlurmArgs {
     /// The spec (TOML).
     pub spec: PathBuf,
     /// Array tasks (shards).
     #[arg(long)]
     pub tasks: u64,
-    /// The merged output (.npy). Default: the spec's name with .npy, in the current folder.
+    /// The merged output (.npy), or a Zarr store (.zarr) that the tasks write into together.
+    /// Default: the spec's name with .npy, in the current folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The partition (`#SBATCH --partition`); default: the cluster's default.
@@ -56,6 +62,10 @@ pub struct SlurmArgs {
     #[arg(long, hide = true)]
     pub test_faults: Option<String>,
 }
+
+/// Seconds before a task's time limit that SLURM warns it (`--signal=B:USR1@…`), enough for a
+/// chunk of about 2 s and the requeue.
+pub const WARN_S: u32 = 120;
 
 /// `'text'` for the shell.
 fn quote(s: &str) -> String {
@@ -101,6 +111,7 @@ pub fn scripts(
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| "map".into());
+    let zarr = crate::io::zarr::is_store(out);
     let mut head = String::from("#!/bin/bash\n");
     let mut sbatch = |line: String| head.push_str(&format!("#SBATCH {line}\n"));
     if let Some(p) = &a.partition {
@@ -113,6 +124,11 @@ pub fn scripts(
     let common = head;
     let mut array = common.clone();
     array.push_str(&format!("#SBATCH --job-name=flapsweep-{stem}\n"));
+    // A task may be put back in the queue (below), and is warned before its time limit.
+    array.push_str("#SBATCH --requeue\n");
+    if a.time.is_some() {
+        array.push_str(&format!("#SBATCH --signal=B:USR1@{WARN_S}\n"));
+    }
     array.push_str(&format!("#SBATCH --array=0-{}\n", a.tasks - 1));
     array.push_str(&format!(
         "#SBATCH --output={}\n",
@@ -127,17 +143,28 @@ pub fn scripts(
     let backend = clap::ValueEnum::to_possible_value(&a.backend)
         .map(|v| v.get_name().to_string())
         .unwrap_or_else(|| "auto".into());
+    let writes = if zarr {
+        format!("its own chunks of {stem}.zarr (all tasks write into the one store)")
+    } else {
+        format!("{stem}.shard-I-of-{}.npy", a.tasks)
+    };
     array.push_str(&format!(
-        "# One shard per task: task I writes {stem}.shard-I-of-{n}.npy. The task id is the shard\n\
+        "# One shard per task: task I writes {writes}. The task id is the shard\n\
          # index (not `--shard slurm`, which counts the array's tasks), so that one task can be\n\
          # resubmitted alone: sbatch --array=I this-script. --resume makes a requeued or\n\
          # resubmitted task continue its shard, and a finished one exit 0 at once.\n\
-         set -euo pipefail\nexec {} sweep {} --out {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" \
+         set -uo pipefail\n\
+         # SIGUSR1 (sent {WARN_S} s before the time limit, with --time) stops the sweep at its next safe\n\
+         # point, every finished row kept; it then exits {stopped} and the task is requeued.\n\
+         stopping=0 pid=\n\
+         trap 'stopping=1; kill -USR1 \"$pid\" 2>/dev/null' USR1\n\
+         {} sweep {} --out {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" \
          --resume --quiet --backend {backend}",
         quote(&exe.display().to_string()),
         quote(&spec.display().to_string()),
         quote(&out.display().to_string()),
-        n = a.tasks
+        n = a.tasks,
+        stopped = EXIT_STOPPED,
     ));
     if let Some(c) = a.chunk_rows {
         array.push_str(&format!(" --chunk-rows {c}"));
@@ -145,7 +172,18 @@ pub fn scripts(
     if let Some(f) = &a.test_faults {
         array.push_str(&format!(" --test-faults {}", quote(f)));
     }
-    array.push('\n');
+    array.push_str(&format!(
+        " &\n\
+         pid=$!\n\
+         wait \"$pid\"; status=$?\n\
+         # The trap interrupted `wait`: wait for the sweep's own exit status.\n\
+         if [ \"$stopping\" = 1 ] && [ \"$status\" -gt 128 ]; then wait \"$pid\"; status=$?; fi\n\
+         # Stopped on the warning (not cancelled: scancel's SIGTERM is not trapped): requeue.\n\
+         if [ \"$status\" -eq {EXIT_STOPPED} ] && [ \"$stopping\" = 1 ]; then\n  \
+         scontrol requeue \"${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}\"\n\
+         fi\n\
+         exit \"$status\"\n"
+    ));
 
     let mut merge = common;
     merge.push_str(&format!("#SBATCH --job-name=flapsweep-{stem}-merge\n"));
@@ -153,6 +191,16 @@ pub fn scripts(
         "#SBATCH --output={}\n",
         logs.join(format!("{stem}-merge-%j.out")).display()
     ));
+    if zarr {
+        merge.push_str(&format!(
+            "# Submit after the array: sbatch --dependency=afterok:<array job id> this-script\n\
+             # The tasks wrote into the one store: this only checks that every shard finished.\n\
+             set -euo pipefail\nexec {} merge --out {}\n",
+            quote(&exe.display().to_string()),
+            quote(&out.display().to_string())
+        ));
+        return Scripts { array, merge };
+    }
     merge.push_str(&format!(
         "# Submit after the array: sbatch --dependency=afterok:<array job id> this-script\n\
          set -euo pipefail\nexec {} merge --force --out {}",
@@ -218,7 +266,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
     }
     let n = spec.combinations();
     let blocks = n.div_ceil(crate::sweep::shard::ALIGN);
-    if a.tasks > blocks {
+    if a.tasks > blocks && !a.out.as_deref().is_some_and(crate::io::zarr::is_store) {
         eprintln!(
             "note: {n} combinations make {blocks} blocks of {} rows, fewer than --tasks {}: some \
              shards are empty",
@@ -235,9 +283,12 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             .map(PathBuf::from)
             .unwrap_or_else(|| "map.npy".into()),
     };
-    if crate::io::Format::from_path(&out)? != crate::io::Format::Npy {
+    if crate::io::zarr::is_store(&out) {
+        crate::sweep::zarr::layout(&spec, crate::io::Dtype::F32, crate::io::zarr::CHUNK_BYTES)?;
+    } else if crate::io::Format::from_path(&out)? != crate::io::Format::Npy {
         return Err(format!(
-            "--out {}: a sharded sweep writes .npy (the shards merge into one NPY)",
+            "--out {}: a sharded sweep writes .npy (the shards merge into one NPY) or .zarr \
+             (the shards write into one store)",
             out.display()
         ));
     }
@@ -283,4 +334,114 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         out.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: SlurmArgs,
+    }
+
+    fn scripts_for(args: &[&str], out: &str, exe: &Path) -> Scripts {
+        let cli = Cli::parse_from(["slurm"].iter().chain(args));
+        let d = Path::new("/work/x");
+        scripts(&cli.a, d, Path::new("s.toml"), Path::new(out), exe, &d.join("logs"))
+    }
+
+    /// The array script, run by bash with a stand-in sweep that stops on SIGUSR1 with status 75
+    /// and a stand-in `scontrol` that logs its arguments: the warning requeues the task, and
+    /// SIGTERM (a cancel) does not.
+    #[test]
+    fn a_task_stopped_by_the_time_limit_warning_requeues_itself_and_a_cancelled_one_does_not() {
+        let dir = std::env::temp_dir().join(format!("flapsweep-slurm-unit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let sweep = dir.join("fake-flapsweep");
+        let stop = EXIT_STOPPED;
+        std::fs::write(
+            &sweep,
+            format!(
+                "#!/bin/bash\ntrap 'exit {stop}' USR1 TERM\necho \"$@\" > {}/args\nwhile :; do sleep 0.05; done\n",
+                dir.display()
+            ),
+        )
+        .unwrap();
+        let scontrol = dir.join("scontrol");
+        std::fs::write(
+            &scontrol,
+            format!("#!/bin/bash\necho \"$@\" >> {}/scontrol.log\n", dir.display()),
+        )
+        .unwrap();
+        for f in [&sweep, &scontrol] {
+            Command::new("chmod").arg("+x").arg(f).status().unwrap();
+        }
+        let s = scripts_for(
+            &["s.toml", "--tasks", "4", "--time", "1:00:00", "--backend", "cpu"],
+            "big.npy",
+            &sweep,
+        );
+        assert!(s.array.contains("#SBATCH --requeue\n"), "{}", s.array);
+        assert!(s.array.contains(&format!("#SBATCH --signal=B:USR1@{WARN_S}\n")));
+        let script = dir.join("array.sbatch");
+        // --chdir would be the submitting folder; here the script runs where it is.
+        std::fs::write(&script, &s.array).unwrap();
+        for (signal, requeued) in [("USR1", true), ("TERM", false)] {
+            let _ = std::fs::remove_file(dir.join("scontrol.log"));
+            let _ = std::fs::remove_file(dir.join("args"));
+            let path = format!("{}:{}", dir.display(), std::env::var("PATH").unwrap());
+            let mut child = Command::new("bash")
+                .arg(&script)
+                .env("PATH", path)
+                .env("SLURM_ARRAY_JOB_ID", "4242")
+                .env("SLURM_ARRAY_TASK_ID", "3")
+                .stdout(Stdio::null())
+                .spawn()
+                .unwrap();
+            let t0 = Instant::now();
+            while !dir.join("args").exists() {
+                assert!(t0.elapsed() < Duration::from_secs(20), "the sweep never started");
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            let args = std::fs::read_to_string(dir.join("args")).unwrap();
+            assert!(args.contains("--shard 3/4 --resume"), "{args}");
+            if signal == "TERM" {
+                // scancel signals every process of the task, the sweep included.
+                Command::new("pkill")
+                    .args(["-TERM", "-P", &child.id().to_string()])
+                    .status()
+                    .unwrap();
+            }
+            Command::new("kill")
+                .args([&format!("-{signal}"), &child.id().to_string()])
+                .status()
+                .unwrap();
+            let status = child.wait().unwrap();
+            let log = std::fs::read_to_string(dir.join("scontrol.log")).unwrap_or_default();
+            if requeued {
+                assert_eq!(status.code(), Some(stop.into()), "{signal}");
+                assert_eq!(log, "requeue 4242_3\n", "{signal}");
+            } else {
+                assert_eq!(log, "", "a cancelled task is not requeued");
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_zarr_out_has_the_tasks_write_one_store_and_the_merge_job_only_verify() {
+        let s = scripts_for(&["s.toml", "--tasks", "3"], "big.zarr", Path::new("/bin/fs"));
+        assert!(s.array.contains("--out 'big.zarr' --shard \"$SLURM_ARRAY_TASK_ID/3\""));
+        assert!(!s.array.contains("--signal"), "no warning without --time");
+        assert!(s.merge.contains("merge --out 'big.zarr'\n"), "{}", s.merge);
+        assert!(!s.merge.contains("shard-"), "{}", s.merge);
+        let npy = scripts_for(&["s.toml", "--tasks", "3"], "big.npy", Path::new("/bin/fs"));
+        assert!(npy.merge.contains("'big.shard-2-of-3.npy'"), "{}", npy.merge);
+    }
 }

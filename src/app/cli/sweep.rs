@@ -21,6 +21,7 @@ flapsweep sweep my.toml --out my.csv --backend cpu\n  \
 flapsweep sweep big.toml --resume    # continue a killed run\n  \
 flapsweep sweep big.toml --shard 2/8 --resume   # one of 8 shards → big.shard-2-of-8.npy\n  \
 flapsweep merge --out big.npy big.shard-*.npy   # the 8 shards → what one run writes\n  \
+flapsweep sweep --out hover.zarr     # a Zarr v3 store for xarray.open_zarr (grid sweeps)\n  \
 flapsweep sweep --pareto \"max:lift_mean,min:power_mean\" --top 20 --by \"lift_mean / power_mean\" \
 --summary --out hover-reduced   # answers, not a map\n\n\
 The reduction flags may also be given as keys of an [output] table in the spec (keep = \"…\", \
@@ -70,9 +71,15 @@ pub struct SweepArgs {
     pub chunk_rows: Option<u64>,
     /// Run shard I of N (0-based) only: a contiguous slice of the combinations, written to
     /// NAME.shard-I-of-N.npy beside --out. `slurm` takes I and N from the job array
-    /// (SLURM_ARRAY_TASK_ID, _COUNT, _MIN, _STEP). `flapsweep merge` joins the shards.
+    /// (SLURM_ARRAY_TASK_ID, _COUNT, _MIN, _STEP). `flapsweep merge` joins the shards. With
+    /// --out NAME.zarr every shard writes its own chunks of the one store, all at once, and
+    /// `flapsweep merge --out NAME.zarr` only checks that every shard finished.
     #[arg(long, value_name = "I/N|slurm")]
     pub shard: Option<sweep::ShardArg>,
+    /// Uncompressed size of a chunk of each array of a .zarr output, in KiB (all shards of a
+    /// store must use the same).
+    #[arg(long, value_name = "KIB")]
+    pub zarr_chunk_kib: Option<u64>,
     /// What to do when the GPU fails mid-sweep.
     #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
     pub on_device_error: OnDeviceError,
@@ -139,12 +146,23 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         return run_reduced(&a, &spec, &source, &default_out, &request);
     }
     let whole = a.out.clone().unwrap_or(default_out);
-    io::Format::from_path(&whole)?;
+    let zarr = io::zarr::is_store(&whole);
+    if !zarr {
+        io::Format::from_path(&whole)?;
+    }
     let shard = a
         .shard
         .map(|s| s.resolve(|k| std::env::var(k).ok()))
         .transpose()?;
-    let out = shard.map_or(whole.clone(), |s| s.path(&whole));
+    // Shards of a Zarr store write into the one store; of an NPY, each into its own file.
+    let out = match (shard, zarr) {
+        (Some(s), false) => s.path(&whole),
+        _ => whole.clone(),
+    };
+    let chunk_bytes = a.zarr_chunk_kib.map(|k| k.saturating_mul(1024));
+    if a.zarr_chunk_kib == Some(0) {
+        return Err("--zarr-chunk-kib 0 is out of range: must be ≥ 1".into());
+    }
     let n = spec.combinations();
     if n > a.max_combinations {
         return Err(format!(
@@ -153,7 +171,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             a.max_combinations
         ));
     }
-    if !a.resume {
+    if !a.resume && !zarr {
         io::check_target(&out, a.force)?;
     }
     if a.chunk_rows == Some(0) {
@@ -176,7 +194,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             spec.time_samples, spec.blade_elements
         );
         if let Some(s) = shard {
-            let r = s.range(n);
+            let r = shard_range(&spec, &engine, s, zarr, chunk_bytes)?;
             eprintln!(
                 "shard {} of {}: combinations {}..{} ({} rows) → {}",
                 s.index,
@@ -190,6 +208,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     }
     let opts = sweep::Options {
         shard,
+        zarr_chunk_bytes: chunk_bytes,
         ..options(&a, &out)
     };
     let tol = validate::Tolerance::default().describe();
@@ -207,10 +226,13 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     }
     if let Some(sig) = r.stopped {
         // Said even with -q: the run is not complete.
-        let n = shard.map_or(n, |s| {
-            let r = s.range(n);
-            r.end - r.start
-        });
+        let n = match shard {
+            Some(s) => {
+                let r = shard_range(&spec, &engine, s, zarr, chunk_bytes)?;
+                r.end - r.start
+            }
+            None => n,
+        };
         eprintln!(
             "stopped by {sig}: {} of {n} rows of {} are saved; `--resume` continues from there (exit status {})",
             r.rows,
@@ -316,6 +338,22 @@ fn run_reduced(
     Ok(())
 }
 
+/// The combinations shard `s` runs: a slice of whole blocks, for a Zarr store whole chunks.
+fn shard_range(
+    spec: &Spec,
+    engine: &Engine,
+    s: sweep::Shard,
+    zarr: bool,
+    chunk_bytes: Option<u64>,
+) -> Result<std::ops::Range<u64>, String> {
+    if !zarr {
+        return Ok(s.range(spec.combinations()));
+    }
+    let bytes = chunk_bytes.unwrap_or(io::zarr::CHUNK_BYTES);
+    let (grid, _) = sweep::zarr::layout(spec, engine.dtype(), bytes)?;
+    Ok(sweep::zarr::shard_range(&grid, s))
+}
+
 fn options(a: &SweepArgs, out: &std::path::Path) -> sweep::Options {
     sweep::Options {
         out: out.to_path_buf(),
@@ -325,5 +363,6 @@ fn options(a: &SweepArgs, out: &std::path::Path) -> sweep::Options {
         chunk_rows: a.chunk_rows,
         on_device_error: a.on_device_error,
         shard: None,
+        zarr_chunk_bytes: None,
     }
 }

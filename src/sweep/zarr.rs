@@ -1,0 +1,622 @@
+//! A grid sweep written as a Zarr v3 store ([`crate::io::zarr`]): one array per quantity of
+//! [`QUANTITIES`] and the `valid` flag over the axes, a coordinate array per axis.
+//!
+//! Unsharded, the store is built in a temporary folder beside the target (`.map.zarr.partial`)
+//! and renamed into place when whole. A shard (`--shard I/N`) writes its own chunks of the one
+//! store in place, under a lock of its own (`shards/.I-of-N.lock`), so every shard of a sweep
+//! runs at once into the same store; the shards' slices are whole chunks
+//! ([`Shard::range_over`]). The store's metadata is created once, by whichever shard comes
+//! first ([`Store::create`]); each shard records its progress (`shards/I-of-N.progress.json`,
+//! for `--resume`) and, when done, its completion record (`shards/I-of-N.json`: its sidecar,
+//! with the shard's range and the spec hash). [`verify`] checks that every shard's record is
+//! there.
+
+use super::manifest::{self, Manifest};
+use super::shard::{spec_hash, Shard, ShardRecord};
+use super::sidecar::{Fallback, Sidecar, ToleranceRecord, VALID_MEANING};
+use super::{progress_bar, stop, Chunk, FaultPlan, Options, Producer, Report, ROWS};
+use crate::backend::{Engine, Rows};
+use crate::core::model::QUANTITIES;
+use crate::io::zarr::{self, Grid, Kind, Store, Values, Variable};
+use crate::io::{self, Dtype};
+use crate::sampling::Sampling;
+use crate::spec::Spec;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The root group's attribute that holds the sweep's sidecar.
+pub const SIDECAR_KEY: &str = "flapsweep";
+/// The quantity arrays' names, then the flag's.
+pub const VALID: &str = "valid";
+
+/// The grid and arrays of `spec`'s store, quantities in `dtype`, chunks of about `chunk_bytes`.
+pub fn layout(spec: &Spec, dtype: Dtype, chunk_bytes: u64) -> Result<(Grid, Vec<Variable>), String> {
+    if spec.sampling != Sampling::Grid {
+        return Err(format!(
+            "--out .zarr: the spec samples {:?}; a Zarr store is a grid over the axes, so it needs \
+             sampling = \"grid\". Write a random or Sobol' sample to an .npy (or .csv) file",
+            spec.sampling
+        ));
+    }
+    if spec.axes.is_empty() {
+        return Err("--out .zarr: the spec sweeps no axis; a Zarr store needs at least one \
+                    (write a single combination to an .npy file)"
+            .into());
+    }
+    let shape: Vec<u64> = spec.axes.iter().map(|a| a.values.len() as u64).collect();
+    let grid = Grid::new(&shape, chunk_bytes / dtype.size() as u64);
+    let dims: Vec<String> = spec.axes.iter().map(|a| a.name().to_string()).collect();
+    let kind = match dtype {
+        Dtype::F32 => Kind::F32,
+        Dtype::F64 => Kind::F64,
+    };
+    let over_grid = |name: &str, kind, units: &str, long_name: &str| Variable {
+        name: name.to_string(),
+        kind,
+        dims: dims.clone(),
+        shape: grid.shape.clone(),
+        chunk: grid.chunk.clone(),
+        units: units.to_string(),
+        long_name: long_name.to_string(),
+    };
+    let mut vars: Vec<Variable> = QUANTITIES
+        .iter()
+        .map(|q| over_grid(q.name, kind, q.unit, q.doc))
+        .collect();
+    vars.push(over_grid(VALID, Kind::Bool, "", VALID_MEANING));
+    for a in &spec.axes {
+        let info = a.slot.info();
+        let n = a.values.len() as u64;
+        vars.push(Variable {
+            name: info.name.to_string(),
+            kind: Kind::F64,
+            dims: vec![info.name.to_string()],
+            shape: vec![n],
+            chunk: vec![n],
+            units: info.unit.to_string(),
+            long_name: info.doc.to_string(),
+        });
+    }
+    Ok((grid, vars))
+}
+
+/// The combinations shard `s` writes into a store chunked as `grid`: whole chunks.
+pub fn shard_range(grid: &Grid, s: Shard) -> std::ops::Range<u64> {
+    s.range_over(grid.chunks(), |k| grid.rows(k).start)
+}
+
+/// The files of shard `s` in `store`: (completion record, progress record, lock path); the
+/// whole sweep (`None`) has only a progress record.
+fn shard_files(store: &Path, s: Option<Shard>) -> (PathBuf, PathBuf, PathBuf) {
+    match s {
+        Some(s) => {
+            let dir = store.join("shards");
+            let stem = format!("{}-of-{}", s.index, s.count);
+            (
+                dir.join(format!("{stem}.json")),
+                dir.join(format!("{stem}.progress.json")),
+                dir.join(stem),
+            )
+        }
+        None => (
+            PathBuf::new(),
+            store.join("progress.json"),
+            store.to_path_buf(),
+        ),
+    }
+}
+
+/// True when `out` is a complete unsharded store of `spec` on `engine`.
+fn complete_store(out: &Path, spec: &Spec, engine: &Engine) -> bool {
+    let Ok(attrs) = zarr::attributes(out) else {
+        return false;
+    };
+    let Ok(side) = serde_json::from_value::<Sidecar>(attrs[SIDECAR_KEY].clone()) else {
+        return false;
+    };
+    !out.join("progress.json").exists()
+        && !out.join("shards").exists()
+        && side.spec == spec.text
+        && side.backend.short_name() == engine.short_name()
+        && side.dtype == engine.dtype().descr()
+}
+
+/// [`super::run_with_faults`] for an `.zarr` output.
+pub fn run(
+    spec: &Spec,
+    engine: &mut Engine,
+    opts: &Options,
+    tolerance: Option<ToleranceRecord>,
+    faults: &FaultPlan,
+) -> Result<Report, String> {
+    let dtype = engine.dtype();
+    let (grid, vars) = layout(spec, dtype, opts.zarr_chunk_bytes.unwrap_or(zarr::CHUNK_BYTES))?;
+    let total = grid.total();
+    let range = opts.shard.map_or(0..total, |s| shard_range(&grid, s));
+    let shard_record = opts
+        .shard
+        .map(|s| s.record_of(&spec.text, total, range.clone()));
+    let out = &opts.out;
+    if out.exists() && !out.is_dir() {
+        return Err(format!(
+            "--out {}: exists and is not a folder (a Zarr store is one)",
+            out.display()
+        ));
+    }
+    // Unsharded: build beside, rename at the end. A shard: write in place.
+    let work = match opts.shard {
+        Some(_) => out.clone(),
+        None => io::temp_path(&io::resolve(out)),
+    };
+    let _lock = match opts.shard {
+        Some(_) => {
+            fs::create_dir_all(out.join("shards"))
+                .map_err(|e| format!("--out {}: {e}", out.display()))?;
+            None
+        }
+        None => Some(io::OutputLock::acquire(out)?),
+    };
+    let (record_file, progress_file, lock_at) = shard_files(&work, opts.shard);
+    let _shard_lock = match opts.shard {
+        Some(_) => Some(io::OutputLock::acquire(&lock_at)?),
+        None => None,
+    };
+    let fingerprint = manifest::fingerprint(spec, engine, out);
+    let mut side = Sidecar::new(spec, engine, None, tolerance);
+    let root_attrs = |side: &Sidecar| serde_json::json!({ SIDECAR_KEY: side.to_json() });
+    // The store's metadata, created where absent and checked where present: a shard's before
+    // anything of it is touched, the whole sweep's in its fresh temporary folder (below).
+    let open_store = |side: &Sidecar| -> Result<Store, String> {
+        let store = Store::open(&work)?;
+        store.create(&vars, root_attrs(side))?;
+        let root = zarr::attributes(&work)?;
+        let hash = root[SIDECAR_KEY]["spec"].as_str().map(spec_hash);
+        if hash.as_deref() != Some(&spec_hash(&spec.text)[..]) {
+            return Err(format!(
+                "--out {}: the store holds another spec's sweep; remove it (or write to another) to start over",
+                out.display()
+            ));
+        }
+        Ok(store)
+    };
+    let mut store = match opts.shard {
+        Some(_) => Some(open_store(&side)?),
+        None => None,
+    };
+
+    // Start, or pick up a partial run (or find the output complete).
+    let mut resumed_at = 0;
+    let mut fallback: (Option<String>, u64) = (None, 0);
+    let progress: Option<Manifest> = fs::read_to_string(&progress_file)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let done_before = match opts.shard {
+        Some(_) => record_file.exists(),
+        None => complete_store(out, spec, engine),
+    };
+    if opts.resume && done_before {
+        if let Some(r) = &shard_record {
+            let side = Sidecar::read(&record_file)?;
+            if side.shard.as_ref() != Some(r) || side.backend.short_name() != engine.short_name()
+            {
+                return Err(format!(
+                    "--resume: {} records a different spec, backend or shard; run without --resume (with --force) to redo the shard",
+                    record_file.display()
+                ));
+            }
+        }
+        return Ok(Report {
+            rows: range.end - range.start,
+            resumed_at: range.end - range.start,
+            already_complete: true,
+            ..Default::default()
+        });
+    }
+    match (&progress, opts.resume) {
+        (Some(m), true) if m.fingerprint == fingerprint => {
+            resumed_at = m.rows_done;
+            fallback = (m.fallback_reason.clone(), m.fallback_chunks);
+        }
+        (Some(_), true) => {
+            return Err(format!(
+                "--resume: the partial output in {} was made by a different spec, backend or output; run without --resume (with --force) to start over",
+                work.display()
+            ))
+        }
+        _ => {
+            let started = done_before || progress.is_some();
+            if opts.shard.is_some() && started && !opts.force {
+                return Err(format!(
+                    "--out {}: shard {} has been run into it already; pass --resume to continue it or --force to redo it",
+                    out.display(),
+                    shard_record.as_ref().map_or(0, |r| r.index)
+                ));
+            }
+            if opts.shard.is_none() {
+                if out.exists() && !opts.force {
+                    return Err(format!(
+                        "--out {}: exists; pass --force to replace it (it is left as it is)",
+                        out.display()
+                    ));
+                }
+                let _ = fs::remove_dir_all(&work);
+            }
+            if opts.shard.is_some() {
+                let _ = fs::remove_file(&record_file);
+                let _ = fs::remove_file(&progress_file);
+            }
+        }
+    }
+
+    // Prepare the device before any file is made, so that a failed pipeline leaves nothing.
+    let width = crate::backend::row_width(spec.axes.len());
+    let mut producer = Producer::new(spec, engine, width, opts.chunk_rows, fallback.0.is_some())?;
+    let store = match store.take() {
+        Some(s) => s,
+        None => open_store(&side)?,
+    };
+    // The coordinates (each shard writes the same values).
+    let n_q = QUANTITIES.len();
+    for (a, v) in spec.axes.iter().zip(&vars[n_q + 1..]) {
+        store.write_chunk(v, &[0..a.values.len() as u64], Values::F64(&a.values))?;
+    }
+
+    let bar = progress_bar(range.end - range.start, opts.quiet, ROWS);
+    bar.set_position(resumed_at);
+    bar.reset_eta();
+    let mut report = Report {
+        resumed_at,
+        fallback_reason: fallback.0,
+        fallback_chunks: fallback.1,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    // Rows from `flushed` (a chunk boundary) on are held until their chunk is whole.
+    let mut flushed = range.start + resumed_at;
+    let mut start = flushed;
+    let mut pending = Pending::new(n_q, dtype);
+    let mut ordinal = 0;
+    let n_axes = spec.axes.len();
+    while start < range.end {
+        if let Some(sig) = stop::requested() {
+            report.stopped = Some(sig);
+            break;
+        }
+        let tc = Instant::now();
+        let injected = faults.fail_chunk == Some(ordinal);
+        let (rows, n) = match producer.next(start, range.end, opts.on_device_error, injected) {
+            Ok(Chunk::Rows(rows, n)) => (rows, n),
+            Ok(Chunk::FellBack(e)) => {
+                bar.println(super::fallback_notice(&e));
+                report.fallback_reason = Some(e.to_string());
+                continue;
+            }
+            Err(e) => {
+                bar.abandon();
+                let saved = flushed - range.start;
+                return Err(format!(
+                    "{e}. {saved} rows of {} are saved; `--resume` continues from there",
+                    out.display()
+                ));
+            }
+        };
+        if n == 0 {
+            continue;
+        }
+        if producer.on_cpu {
+            report.fallback_chunks += 1;
+        }
+        report.compute += tc.elapsed();
+        let tw = Instant::now();
+        pending.push(&rows, n_axes, width);
+        start += n;
+        // Write every chunk that is now whole.
+        let mut k = grid
+            .chunk_starting_at(flushed)
+            .expect("a shard starts on a chunk boundary");
+        let mut wrote = false;
+        while grid.rows(k).end <= start && k < grid.chunks() {
+            let len = (grid.rows(k).end - flushed) as usize;
+            let region = grid.region(k);
+            for (i, v) in vars[..=n_q].iter().enumerate() {
+                store.write_chunk(v, &region, pending.values(i, len))?;
+            }
+            pending.drop_front(len);
+            flushed += len as u64;
+            k += 1;
+            wrote = true;
+        }
+        if wrote {
+            let m = Manifest {
+                fingerprint: fingerprint.clone(),
+                rows_done: flushed - range.start,
+                bytes_done: 0,
+                fallback_reason: report.fallback_reason.clone(),
+                fallback_chunks: report.fallback_chunks,
+            };
+            io::write_atomic(
+                &progress_file,
+                serde_json::to_string(&m).unwrap().as_bytes(),
+            )
+            .map_err(|e| format!("writing {}: {e}", progress_file.display()))?;
+        }
+        report.write += tw.elapsed();
+        producer.sizer.observe(n, tc.elapsed());
+        if let Some(d) = faults.chunk_delay {
+            std::thread::sleep(d);
+        }
+        ordinal += 1;
+        report.chunks += 1;
+        bar.set_position(start - range.start);
+    }
+    report.elapsed = t0.elapsed();
+    if report.stopped.is_some() && flushed < range.end {
+        report.rows = flushed - range.start;
+        bar.abandon();
+        return Ok(report);
+    }
+    report.rows = range.end - range.start;
+    bar.finish_and_clear();
+    side.device_error_fallback = report.fallback_reason.clone().map(|reason| Fallback {
+        chunks_on_cpu: report.fallback_chunks,
+        reason,
+    });
+    let fail = |e: std::io::Error| format!("writing {}: {e}", out.display());
+    match shard_record {
+        Some(r) => {
+            let side = side.for_shard(r);
+            io::write_atomic(
+                &record_file,
+                serde_json::to_string_pretty(&side.to_json())
+                    .unwrap()
+                    .as_bytes(),
+            )
+            .map_err(fail)?;
+            let _ = fs::remove_file(&progress_file);
+        }
+        None => {
+            store.set_attributes(root_attrs(&side))?;
+            let _ = fs::remove_file(&progress_file);
+            drop(store);
+            replace_dir(&work, out).map_err(fail)?;
+        }
+    }
+    Ok(report)
+}
+
+/// Renames the folder `from` to `to`, replacing a store there (moved aside first, then removed).
+fn replace_dir(from: &Path, to: &Path) -> std::io::Result<()> {
+    let to = io::resolve(to);
+    if to.exists() {
+        let name = to.file_name().unwrap_or_default().to_string_lossy();
+        let old = to.with_file_name(format!(".{name}.old"));
+        let _ = fs::remove_dir_all(&old);
+        fs::rename(&to, &old)?;
+        fs::rename(from, &to)?;
+        fs::remove_dir_all(&old)
+    } else {
+        fs::rename(from, &to)
+    }
+}
+
+/// Rows waiting for their chunk to be whole, one column per quantity array and the flag.
+struct Pending {
+    f32: Vec<Vec<f32>>,
+    f64: Vec<Vec<f64>>,
+    valid: Vec<bool>,
+    dtype: Dtype,
+}
+
+impl Pending {
+    fn new(n_q: usize, dtype: Dtype) -> Pending {
+        let cols = |on: bool| if on { n_q } else { 0 };
+        Pending {
+            f32: vec![Vec::new(); cols(dtype == Dtype::F32)],
+            f64: vec![Vec::new(); cols(dtype == Dtype::F64)],
+            valid: Vec::new(),
+            dtype,
+        }
+    }
+
+    /// Appends rows of `width` columns (`n_axes` axis values first, the flag last).
+    fn push(&mut self, rows: &Rows, n_axes: usize, width: usize) {
+        match rows {
+            Rows::F32(v) => {
+                for row in v.chunks_exact(width) {
+                    for (c, x) in row[n_axes..width - 1].iter().enumerate() {
+                        match self.dtype {
+                            Dtype::F32 => self.f32[c].push(*x),
+                            Dtype::F64 => self.f64[c].push(*x as f64),
+                        }
+                    }
+                    self.valid.push(row[width - 1] != 0.0);
+                }
+            }
+            Rows::F64(v) => {
+                for row in v.chunks_exact(width) {
+                    for (c, x) in row[n_axes..width - 1].iter().enumerate() {
+                        match self.dtype {
+                            Dtype::F32 => self.f32[c].push(*x as f32),
+                            Dtype::F64 => self.f64[c].push(*x),
+                        }
+                    }
+                    self.valid.push(row[width - 1] != 0.0);
+                }
+            }
+        }
+    }
+
+    /// The first `len` values of array `i` (the quantities, then the flag).
+    fn values(&self, i: usize, len: usize) -> Values<'_> {
+        match (self.dtype, i == self.f32.len().max(self.f64.len())) {
+            (_, true) => Values::Bool(&self.valid[..len]),
+            (Dtype::F32, false) => Values::F32(&self.f32[i][..len]),
+            (Dtype::F64, false) => Values::F64(&self.f64[i][..len]),
+        }
+    }
+
+    fn drop_front(&mut self, len: usize) {
+        self.f32.iter_mut().for_each(|c| drop(c.drain(..len)));
+        self.f64.iter_mut().for_each(|c| drop(c.drain(..len)));
+        self.valid.drain(..len);
+    }
+}
+
+/// What [`verify`] found.
+#[derive(Clone, Debug)]
+pub struct Verified {
+    /// 0: an unsharded store.
+    pub shards: u64,
+    pub rows: u64,
+    pub side: Sidecar,
+}
+
+/// Checks that the store at `root` is complete: an unsharded store renamed into place, or one
+/// whose every shard has left its completion record, all of one spec and backend, the records'
+/// ranges tiling the index space. Refusals name the missing or wrong shard and its range.
+pub fn verify(root: &Path) -> Result<Verified, String> {
+    let attrs = zarr::attributes(root)?;
+    let side: Sidecar = serde_json::from_value(attrs[SIDECAR_KEY].clone()).map_err(|e| {
+        format!(
+            "{}: the root group has no flapsweep sidecar ({e}); not a store `flapsweep sweep` wrote",
+            root.display()
+        )
+    })?;
+    let shards_dir = root.join("shards");
+    if !shards_dir.exists() {
+        if root.join("progress.json").exists() {
+            return Err(format!("{}: an unfinished sweep", root.display()));
+        }
+        return Ok(Verified {
+            shards: 0,
+            rows: side.rows,
+            side,
+        });
+    }
+    let mut records: Vec<(PathBuf, Sidecar, ShardRecord)> = Vec::new();
+    let entries = fs::read_dir(&shards_dir).map_err(|e| format!("{}: {e}", shards_dir.display()))?;
+    for e in entries.flatten() {
+        let p = e.path();
+        let name = p.file_name().unwrap_or_default().to_string_lossy().to_string();
+        if !name.ends_with(".json") || name.ends_with(".progress.json") || name.starts_with('.') {
+            continue;
+        }
+        let s = Sidecar::read(&p)?;
+        let r = s
+            .shard
+            .clone()
+            .ok_or_else(|| format!("{}: no shard record", p.display()))?;
+        records.push((p, s, r));
+    }
+    let Some(first) = records.first() else {
+        return Err(format!(
+            "{}: no shard has finished (no completion record in {})",
+            root.display(),
+            shards_dir.display()
+        ));
+    };
+    let count = first.2.count;
+    let total = side.rows;
+    let hash = spec_hash(&side.spec);
+    for (p, s, r) in &records {
+        if r.spec_hash != hash || r.count != count || r.total != total {
+            return Err(format!(
+                "{}: shard {} of {} is of another sweep (spec hash {}, the store's {hash}, or another shard count)",
+                p.display(),
+                r.index,
+                r.count,
+                r.spec_hash
+            ));
+        }
+        if s.backend.short_name() != side.backend.short_name() || s.dtype != side.dtype {
+            return Err(format!(
+                "{}: shard {} of {count} ran on backend {}, the store's is {}",
+                p.display(),
+                r.index,
+                s.backend.short_name(),
+                side.backend.short_name()
+            ));
+        }
+    }
+    let shape: Vec<u64> = side.axes.iter().map(|a| a.values.len() as u64).collect();
+    let chunk = zarr::chunk_shape(root, VALID)?;
+    let grid = Grid::new(&shape, chunk.iter().product());
+    if grid.chunk != chunk {
+        return Err(format!(
+            "{}: chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}",
+            root.display()
+        ));
+    }
+    for i in 0..count {
+        let want = shard_range(&grid, Shard::new(i, count)?);
+        match records.iter().find(|(_, _, r)| r.index == i) {
+            None => {
+                return Err(format!(
+                    "{}: shard {i} of {count} is missing: combinations {}..{} have no completion record ({}); run that shard (with --resume)",
+                    root.display(),
+                    want.start,
+                    want.end,
+                    shards_dir.join(format!("{i}-of-{count}.json")).display()
+                ))
+            }
+            Some((p, _, r)) if r.start != want.start || r.end != want.end => {
+                return Err(format!(
+                    "{}: shard {i} of {count} records combinations {}..{}, it must hold {}..{}",
+                    p.display(),
+                    r.start,
+                    r.end,
+                    want.start,
+                    want.end
+                ))
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(Verified {
+        shards: count,
+        rows: total,
+        side,
+    })
+}
+
+/// A complete store's sidecar and its columns in row order (the axis values, the quantities,
+/// `valid`), each a whole array of f64 over the grid: what `table` and `plot` read.
+pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), String> {
+    let v = verify(root)?;
+    let store = Store::open(root)?;
+    let side = v.side;
+    let rows = side.rows as usize;
+    let f32_axes = side.dtype == Dtype::F32.descr();
+    let mut cols = Vec::with_capacity(side.columns.len());
+    // Axis columns: the node value of each row's index, as the NPY rows hold it.
+    let mut stride = rows;
+    for a in &side.axes {
+        let n = a.values.len();
+        stride /= n;
+        let col: Vec<f64> = (0..rows)
+            .map(|i| {
+                let x = a.values[(i / stride) % n];
+                if f32_axes {
+                    x as f32 as f64
+                } else {
+                    x
+                }
+            })
+            .collect();
+        cols.push(col);
+    }
+    for c in &side.columns[side.axes.len()..] {
+        let (_, v) = store.read(&c.name)?;
+        if v.len() != rows {
+            return Err(format!(
+                "{}: array {} has {} values, the grid {rows}",
+                root.display(),
+                c.name,
+                v.len()
+            ));
+        }
+        cols.push(v);
+    }
+    Ok((side, cols))
+}
