@@ -286,6 +286,11 @@ fn assert_same_as_whole(d: &Path, merged: &str) {
 /// `flapsweep slurm s.toml --tasks 4 --out map.npy --backend cpu EXTRA… --submit` on `cluster`:
 /// the array's and the merge's job ids.
 fn submit(cluster: &Cluster, d: &Path, extra: &[&str]) -> (String, String) {
+    submit_to(cluster, d, "map.npy", extra)
+}
+
+/// [`submit`] with `--out out`.
+fn submit_to(cluster: &Cluster, d: &Path, out: &str, extra: &[&str]) -> (String, String) {
     let conf = cluster.conf.display().to_string();
     let mut args = vec![
         "slurm",
@@ -293,7 +298,7 @@ fn submit(cluster: &Cluster, d: &Path, extra: &[&str]) -> (String, String) {
         "--tasks",
         "4",
         "--out",
-        "map.npy",
+        out,
         "--backend",
         "cpu",
     ];
@@ -407,5 +412,51 @@ fn a_task_cancelled_mid_run_and_resubmitted_still_gives_the_unsharded_file() {
         .unwrap_or_default();
     assert!(!log.contains("error"), "the resumed task's log: {log}");
     assert_same_as_whole(&d, "map");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_four_task_array_writes_one_zarr_store_and_the_merge_job_verifies_it() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(cluster) =
+        Cluster::start("a_four_task_array_writes_one_zarr_store_and_the_merge_job_verifies_it")
+    else {
+        return;
+    };
+    let d = workdir("zarr");
+    // Chunks of 4 KiB: 5 chunks of 10 × 101 combinations, so every task writes some.
+    let chunk = ["--zarr-chunk-kib", "4"];
+    let mut whole = vec![
+        "sweep",
+        "s.toml",
+        "--out",
+        "whole.zarr",
+        "--backend",
+        "cpu",
+        "-q",
+    ];
+    whole.extend_from_slice(&chunk);
+    run_ok(&d, &whole, &[]);
+    let (array, merge) = submit_to(&cluster, &d, "map.zarr", &chunk);
+    let end = cluster.wait(&merge, Duration::from_secs(180));
+    assert_eq!(end, "COMPLETED", "merge job {merge}\n{}", cluster.logs());
+    let log =
+        std::fs::read_to_string(d.join("map.logs").join(format!("map-merge-{merge}.out"))).unwrap();
+    assert!(
+        log.contains("is complete") && log.contains("all 4 shards"),
+        "{log}"
+    );
+    for i in 0..4 {
+        assert!(
+            d.join(format!("map.zarr/shards/{i}-of-4.json")).is_file(),
+            "task {i} of {array}"
+        );
+    }
+    let (_, a) = flapsweep::sweep::zarr::read_columns(&d.join("whole.zarr")).unwrap();
+    let (_, b) = flapsweep::sweep::zarr::read_columns(&d.join("map.zarr")).unwrap();
+    assert!(
+        a == b,
+        "the store the array wrote differs from the unsharded store"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }

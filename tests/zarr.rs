@@ -121,7 +121,10 @@ fn a_store_holds_the_npy_maps_values_with_units_and_names() {
             .count();
         // f64 chunks of 4 KiB hold half as many nodes: twice as many chunks.
         let want = if backend == "cpu" { 5 } else { 10 };
-        assert_eq!(n_chunks, want, "{backend}: chunks along stroke_amplitude_deg");
+        assert_eq!(
+            n_chunks, want,
+            "{backend}: chunks along stroke_amplitude_deg"
+        );
         // Nothing but the store is left beside it.
         let mut left: Vec<String> = std::fs::read_dir(&d)
             .unwrap()
@@ -142,7 +145,14 @@ fn four_shards_at_once_write_the_unsharded_store() {
             let s = format!("{i}/4");
             Command::new(bin)
                 .current_dir(&d)
-                .args(["sweep", "s.toml", "--out", "sharded.zarr", "--backend", "cpu"])
+                .args([
+                    "sweep",
+                    "s.toml",
+                    "--out",
+                    "sharded.zarr",
+                    "--backend",
+                    "cpu",
+                ])
                 .args(["-q", "--zarr-chunk-kib", CHUNK, "--shard", &s])
                 .output_spawned()
         })
@@ -156,7 +166,10 @@ fn four_shards_at_once_write_the_unsharded_store() {
         );
     }
     let said = run_ok(&d, &["merge", "--out", "sharded.zarr"]);
-    assert!(said.contains("is complete") && said.contains("all 4 shards"), "{said}");
+    assert!(
+        said.contains("is complete") && said.contains("all 4 shards"),
+        "{said}"
+    );
     let (_, whole) = read_columns(&d.join("whole.zarr")).unwrap();
     let (side, sharded) = read_columns(&d.join("sharded.zarr")).unwrap();
     assert_eq!(whole, sharded);
@@ -196,10 +209,19 @@ fn merge_refuses_a_store_with_a_shard_missing_and_resume_finishes_it() {
         e.contains("shard 2 of 4 is missing") && e.contains("combinations 2020..3030"),
         "{e}"
     );
-    assert!(read_columns(&d.join("map.zarr")).is_err(), "an incomplete store is not read");
+    assert!(
+        read_columns(&d.join("map.zarr")).is_err(),
+        "an incomplete store is not read"
+    );
     let q = run_err(
         &d,
-        &["table", "query", "map.zarr", "--at", "stroke_amplitude_deg=90,alpha_mid_deg=40"],
+        &[
+            "table",
+            "query",
+            "map.zarr",
+            "--at",
+            "stroke_amplitude_deg=90,alpha_mid_deg=40",
+        ],
     );
     assert!(q.contains("shard 2 of 4 is missing"), "{q}");
     // Shard 2 run now; shard 3 again with --resume is a no-op; without it, refused.
@@ -207,16 +229,33 @@ fn merge_refuses_a_store_with_a_shard_missing_and_resume_finishes_it() {
     let rerun = run_ok(
         &d,
         &[
-            "sweep", "s.toml", "--out", "map.zarr", "--backend", "cpu", "--zarr-chunk-kib", CHUNK,
-            "--shard", "3/4", "--resume",
+            "sweep",
+            "s.toml",
+            "--out",
+            "map.zarr",
+            "--backend",
+            "cpu",
+            "--zarr-chunk-kib",
+            CHUNK,
+            "--shard",
+            "3/4",
+            "--resume",
         ],
     );
     assert!(rerun.contains("nothing to do"), "{rerun}");
     let e = run_err(
         &d,
         &[
-            "sweep", "s.toml", "--out", "map.zarr", "--backend", "cpu", "--zarr-chunk-kib", CHUNK,
-            "--shard", "3/4",
+            "sweep",
+            "s.toml",
+            "--out",
+            "map.zarr",
+            "--backend",
+            "cpu",
+            "--zarr-chunk-kib",
+            CHUNK,
+            "--shard",
+            "3/4",
         ],
     );
     assert!(e.contains("--resume") && e.contains("--force"), "{e}");
@@ -224,8 +263,17 @@ fn merge_refuses_a_store_with_a_shard_missing_and_resume_finishes_it() {
     let e = run_err(
         &d,
         &[
-            "sweep", "s.toml", "--out", "map.zarr", "--backend", "cpu", "--zarr-chunk-kib", "8",
-            "--shard", "1/4", "--force",
+            "sweep",
+            "s.toml",
+            "--out",
+            "map.zarr",
+            "--backend",
+            "cpu",
+            "--zarr-chunk-kib",
+            "8",
+            "--shard",
+            "1/4",
+            "--force",
         ],
     );
     assert!(e.contains("another sweep or chunking"), "{e}");
@@ -260,8 +308,16 @@ fn table_query_reads_a_store_as_it_reads_the_npy() {
     let p = run_ok(
         &d,
         &[
-            "plot", "map.zarr", "--x", "stroke_amplitude_deg", "--y", "alpha_mid_deg", "--z",
-            "lift_mean", "--out", "m.png",
+            "plot",
+            "map.zarr",
+            "--x",
+            "stroke_amplitude_deg",
+            "--y",
+            "alpha_mid_deg",
+            "--z",
+            "lift_mean",
+            "--out",
+            "m.png",
         ],
     );
     assert!(p.contains("wrote"), "{p}");
@@ -278,9 +334,20 @@ fn a_random_sample_is_not_written_to_a_store() {
     .unwrap();
     let e = run_err(
         &d,
-        &["sweep", "r.toml", "--out", "r.zarr", "--backend", "cpu", "-q"],
+        &[
+            "sweep",
+            "r.toml",
+            "--out",
+            "r.zarr",
+            "--backend",
+            "cpu",
+            "-q",
+        ],
     );
-    assert!(e.contains("sampling = \"grid\"") && e.contains(".npy"), "{e}");
+    assert!(
+        e.contains("sampling = \"grid\"") && e.contains(".npy"),
+        "{e}"
+    );
     assert!(!d.join("r.zarr").exists() && !d.join(".r.zarr.partial").exists());
     let e = run_err(&d, &["merge", "--out", "none.zarr"]);
     assert!(e.contains("none.zarr"), "{e}");

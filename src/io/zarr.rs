@@ -315,7 +315,8 @@ impl Store {
     pub fn read(&self, name: &str) -> Result<(Vec<u64>, Vec<f64>), String> {
         let a = self.array(name)?;
         let all = a.subset_all();
-        let e = |e: zarrs::array::ArrayError| format!("reading {name} of {}: {e}", self.root.display());
+        let e =
+            |e: zarrs::array::ArrayError| format!("reading {name} of {}: {e}", self.root.display());
         let v: Vec<f64> = match a.data_type() {
             DataType::Float32 => a
                 .retrieve_array_subset_elements::<f32>(&all)

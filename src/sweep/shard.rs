@@ -101,7 +101,9 @@ impl Shard {
     /// `⌊I·B/N⌋ .. ⌊(I+1)·B/N⌋` of the `B = ⌈total/ALIGN⌉` blocks (a shard may be empty when
     /// there are fewer blocks than shards).
     pub fn range(self, total: u64) -> Range<u64> {
-        self.range_over(total.div_ceil(ALIGN), |b| b.saturating_mul(ALIGN).min(total))
+        self.range_over(total.div_ceil(ALIGN), |b| {
+            b.saturating_mul(ALIGN).min(total)
+        })
     }
 
     /// This shard's slice when the index space is `blocks` blocks dealt out evenly, block `b`

@@ -31,7 +31,11 @@ pub const SIDECAR_KEY: &str = "flapsweep";
 pub const VALID: &str = "valid";
 
 /// The grid and arrays of `spec`'s store, quantities in `dtype`, chunks of about `chunk_bytes`.
-pub fn layout(spec: &Spec, dtype: Dtype, chunk_bytes: u64) -> Result<(Grid, Vec<Variable>), String> {
+pub fn layout(
+    spec: &Spec,
+    dtype: Dtype,
+    chunk_bytes: u64,
+) -> Result<(Grid, Vec<Variable>), String> {
     if spec.sampling != Sampling::Grid {
         return Err(format!(
             "--out .zarr: the spec samples {:?}; a Zarr store is a grid over the axes, so it needs \
@@ -40,9 +44,11 @@ pub fn layout(spec: &Spec, dtype: Dtype, chunk_bytes: u64) -> Result<(Grid, Vec<
         ));
     }
     if spec.axes.is_empty() {
-        return Err("--out .zarr: the spec sweeps no axis; a Zarr store needs at least one \
+        return Err(
+            "--out .zarr: the spec sweeps no axis; a Zarr store needs at least one \
                     (write a single combination to an .npy file)"
-            .into());
+                .into(),
+        );
     }
     let shape: Vec<u64> = spec.axes.iter().map(|a| a.values.len() as u64).collect();
     let grid = Grid::new(&shape, chunk_bytes / dtype.size() as u64);
@@ -131,7 +137,11 @@ pub fn run(
     faults: &FaultPlan,
 ) -> Result<Report, String> {
     let dtype = engine.dtype();
-    let (grid, vars) = layout(spec, dtype, opts.zarr_chunk_bytes.unwrap_or(zarr::CHUNK_BYTES))?;
+    let (grid, vars) = layout(
+        spec,
+        dtype,
+        opts.zarr_chunk_bytes.unwrap_or(zarr::CHUNK_BYTES),
+    )?;
     let total = grid.total();
     let range = opts.shard.map_or(0..total, |s| shard_range(&grid, s));
     let shard_record = opts
@@ -198,8 +208,7 @@ pub fn run(
     if opts.resume && done_before {
         if let Some(r) = &shard_record {
             let side = Sidecar::read(&record_file)?;
-            if side.shard.as_ref() != Some(r) || side.backend.short_name() != engine.short_name()
-            {
+            if side.shard.as_ref() != Some(r) || side.backend.short_name() != engine.short_name() {
                 return Err(format!(
                     "--resume: {} records a different spec, backend or shard; run without --resume (with --force) to redo the shard",
                     record_file.display()
@@ -495,10 +504,15 @@ pub fn verify(root: &Path) -> Result<Verified, String> {
         });
     }
     let mut records: Vec<(PathBuf, Sidecar, ShardRecord)> = Vec::new();
-    let entries = fs::read_dir(&shards_dir).map_err(|e| format!("{}: {e}", shards_dir.display()))?;
+    let entries =
+        fs::read_dir(&shards_dir).map_err(|e| format!("{}: {e}", shards_dir.display()))?;
     for e in entries.flatten() {
         let p = e.path();
-        let name = p.file_name().unwrap_or_default().to_string_lossy().to_string();
+        let name = p
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
         if !name.ends_with(".json") || name.ends_with(".progress.json") || name.starts_with('.') {
             continue;
         }

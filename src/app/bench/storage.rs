@@ -36,6 +36,10 @@ pub struct Storage {
     pub shard_s: Vec<f64>,
     /// Sum of the shard times over `npy_s`.
     pub shard_overhead: f64,
+    /// The same in CPU seconds (this process, all threads): one run, the 4 shards' sum, ratio.
+    pub npy_cpu_s: f64,
+    pub shard_cpu_s: f64,
+    pub shard_overhead_cpu: f64,
     pub merge_s: f64,
     pub merge_mb_per_s: f64,
     /// One unsharded Zarr sweep, seconds; of it writing; bytes on disk (every file of the store).
@@ -47,6 +51,16 @@ pub struct Storage {
     pub npy_write_mb_per_s: f64,
     /// Zarr bytes over NPY bytes.
     pub size_ratio: f64,
+}
+
+/// CPU seconds this process has used, all threads (user + system): on a shared machine a
+/// steadier measure of work than the wall clock.
+fn cpu_s() -> f64 {
+    // SAFETY: getrusage writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
 }
 
 fn size_of(p: &Path) -> u64 {
@@ -85,17 +99,21 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
     let dir = std::env::temp_dir().join(format!("flapsweep-bench-storage-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut engine = Engine::Cpu;
-    let (mut npy, mut npy_w, mut zarr, mut zarr_w, mut merge_t) = (vec![], vec![], vec![], vec![], vec![]);
+    let (mut npy, mut npy_w, mut zarr, mut zarr_w, mut merge_t) =
+        (vec![], vec![], vec![], vec![], vec![]);
     let mut shard_t: Vec<Vec<f64>> = vec![vec![]; SHARDS as usize];
+    let (mut npy_cpu, mut shard_cpu) = (vec![], vec![]);
     let whole = dir.join("map.npy");
     let store = dir.join("map.zarr");
     let mut merged_bytes = 0;
     for _ in 0..reps {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_s());
         let r = sweep_once(&spec, &mut engine, &whole, None)?;
         npy.push(t.elapsed().as_secs_f64());
+        npy_cpu.push(cpu_s() - c);
         npy_w.push(r.write.as_secs_f64());
         let mut parts = vec![];
+        let c = cpu_s();
         for i in 0..SHARDS {
             let s = Shard::new(i, SHARDS)?;
             let p = s.path(&whole);
@@ -104,6 +122,7 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
             shard_t[i as usize].push(t.elapsed().as_secs_f64());
             parts.push(p);
         }
+        shard_cpu.push(cpu_s() - c);
         let merged = dir.join("merged.npy");
         let t = Instant::now();
         let m = merge::merge(&merged, &parts, true, true)?;
@@ -119,6 +138,7 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
     let _ = std::fs::remove_dir_all(&dir);
     let shard_s: Vec<f64> = shard_t.iter_mut().map(|v| median(v)).collect();
     let npy_s = median(&mut npy);
+    let (npy_cpu_s, shard_cpu_s) = (median(&mut npy_cpu), median(&mut shard_cpu));
     let (merge_s, zarr_s) = (median(&mut merge_t), median(&mut zarr));
     let (npy_write_s, zarr_write_s) = (median(&mut npy_w), median(&mut zarr_w));
     // The arrays hold the quantities and the flag (1 byte), not the axis columns.
@@ -133,6 +153,9 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
         npy_bytes,
         shard_overhead: shard_s.iter().sum::<f64>() / npy_s.max(1e-9),
         shard_s,
+        npy_cpu_s,
+        shard_cpu_s,
+        shard_overhead_cpu: shard_cpu_s / npy_cpu_s.max(1e-9),
         merge_s,
         merge_mb_per_s: merged_bytes as f64 / 1e6 / merge_s.max(1e-9),
         zarr_s,
@@ -154,7 +177,7 @@ pub fn render(s: &Storage) -> String {
          | figure | value |\n|---|---|\n\
          | one unsharded NPY sweep | {:.2} s |\n\
          | {SHARDS} shards, one after another | {} s (sum {:.2} s) |\n\
-         | sharding overhead (sum of shards / one run; target ≤ 1.1×) | {:.3}× |\n\
+         | sharding overhead (sum of shards / one run; target ≤ 1.1×) | {:.3}× wall clock, {:.3}× CPU time ({:.2} s / {:.2} s) |\n\
          | merge of the {SHARDS} shards | {:.2} s, {:.0} MB/s |\n\
          | NPY: sweep, writing, size | {:.2} s, {:.2} s ({:.0} MB/s), {:.1} MB |\n\
          | Zarr (zstd): sweep, writing, size | {:.2} s, {:.2} s ({:.0} MB/s uncompressed), {:.1} MB |\n\
@@ -165,6 +188,9 @@ pub fn render(s: &Storage) -> String {
         shards.join(" + "),
         s.shard_s.iter().sum::<f64>(),
         s.shard_overhead,
+        s.shard_overhead_cpu,
+        s.shard_cpu_s,
+        s.npy_cpu_s,
         s.merge_s,
         s.merge_mb_per_s,
         s.npy_s,

@@ -52,6 +52,9 @@ pub struct SlurmArgs {
     /// Rows per chunk in each task (default: about 2 s of work).
     #[arg(long)]
     pub chunk_rows: Option<u64>,
+    /// With a .zarr --out: the store's chunk size in KiB (see `flapsweep sweep --help`).
+    #[arg(long, value_name = "KIB")]
+    pub zarr_chunk_kib: Option<u64>,
     /// The flapsweep binary the tasks run (default: this one, by its absolute path).
     #[arg(long)]
     pub flapsweep: Option<PathBuf>,
@@ -168,6 +171,9 @@ pub fn scripts(
     ));
     if let Some(c) = a.chunk_rows {
         array.push_str(&format!(" --chunk-rows {c}"));
+    }
+    if let Some(k) = a.zarr_chunk_kib {
+        array.push_str(&format!(" --zarr-chunk-kib {k}"));
     }
     if let Some(f) = &a.test_faults {
         array.push_str(&format!(" --test-faults {}", quote(f)));
@@ -352,7 +358,14 @@ mod tests {
     fn scripts_for(args: &[&str], out: &str, exe: &Path) -> Scripts {
         let cli = Cli::parse_from(["slurm"].iter().chain(args));
         let d = Path::new("/work/x");
-        scripts(&cli.a, d, Path::new("s.toml"), Path::new(out), exe, &d.join("logs"))
+        scripts(
+            &cli.a,
+            d,
+            Path::new("s.toml"),
+            Path::new(out),
+            exe,
+            &d.join("logs"),
+        )
     }
 
     /// The array script, run by bash with a stand-in sweep that stops on SIGUSR1 with status 75
@@ -376,19 +389,32 @@ mod tests {
         let scontrol = dir.join("scontrol");
         std::fs::write(
             &scontrol,
-            format!("#!/bin/bash\necho \"$@\" >> {}/scontrol.log\n", dir.display()),
+            format!(
+                "#!/bin/bash\necho \"$@\" >> {}/scontrol.log\n",
+                dir.display()
+            ),
         )
         .unwrap();
         for f in [&sweep, &scontrol] {
             Command::new("chmod").arg("+x").arg(f).status().unwrap();
         }
         let s = scripts_for(
-            &["s.toml", "--tasks", "4", "--time", "1:00:00", "--backend", "cpu"],
+            &[
+                "s.toml",
+                "--tasks",
+                "4",
+                "--time",
+                "1:00:00",
+                "--backend",
+                "cpu",
+            ],
             "big.npy",
             &sweep,
         );
         assert!(s.array.contains("#SBATCH --requeue\n"), "{}", s.array);
-        assert!(s.array.contains(&format!("#SBATCH --signal=B:USR1@{WARN_S}\n")));
+        assert!(s
+            .array
+            .contains(&format!("#SBATCH --signal=B:USR1@{WARN_S}\n")));
         let script = dir.join("array.sbatch");
         // --chdir would be the submitting folder; here the script runs where it is.
         std::fs::write(&script, &s.array).unwrap();
@@ -406,7 +432,10 @@ mod tests {
                 .unwrap();
             let t0 = Instant::now();
             while !dir.join("args").exists() {
-                assert!(t0.elapsed() < Duration::from_secs(20), "the sweep never started");
+                assert!(
+                    t0.elapsed() < Duration::from_secs(20),
+                    "the sweep never started"
+                );
                 std::thread::sleep(Duration::from_millis(20));
             }
             let args = std::fs::read_to_string(dir.join("args")).unwrap();
@@ -436,12 +465,22 @@ mod tests {
 
     #[test]
     fn a_zarr_out_has_the_tasks_write_one_store_and_the_merge_job_only_verify() {
-        let s = scripts_for(&["s.toml", "--tasks", "3"], "big.zarr", Path::new("/bin/fs"));
-        assert!(s.array.contains("--out 'big.zarr' --shard \"$SLURM_ARRAY_TASK_ID/3\""));
+        let s = scripts_for(
+            &["s.toml", "--tasks", "3"],
+            "big.zarr",
+            Path::new("/bin/fs"),
+        );
+        assert!(s
+            .array
+            .contains("--out 'big.zarr' --shard \"$SLURM_ARRAY_TASK_ID/3\""));
         assert!(!s.array.contains("--signal"), "no warning without --time");
         assert!(s.merge.contains("merge --out 'big.zarr'\n"), "{}", s.merge);
         assert!(!s.merge.contains("shard-"), "{}", s.merge);
         let npy = scripts_for(&["s.toml", "--tasks", "3"], "big.npy", Path::new("/bin/fs"));
-        assert!(npy.merge.contains("'big.shard-2-of-3.npy'"), "{}", npy.merge);
+        assert!(
+            npy.merge.contains("'big.shard-2-of-3.npy'"),
+            "{}",
+            npy.merge
+        );
     }
 }
