@@ -21,6 +21,7 @@ use crate::io::zarr::{self, Grid, Kind, Store, Values, Variable};
 use crate::io::{self, Dtype};
 use crate::sampling::Sampling;
 use crate::spec::Spec;
+use rayon::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -268,7 +269,8 @@ pub fn run(
     // The coordinates (each shard writes the same values).
     let n_q = QUANTITIES.len();
     for (a, v) in spec.axes.iter().zip(&vars[n_q + 1..]) {
-        store.write_chunk(v, &[0..a.values.len() as u64], Values::F64(&a.values))?;
+        let all = 0..a.values.len() as u64;
+        store.write_chunk(v, std::slice::from_ref(&all), Values::F64(&a.values))?;
     }
 
     let bar = progress_bar(range.end - range.start, opts.quiet, ROWS);
@@ -328,9 +330,11 @@ pub fn run(
         while grid.rows(k).end <= start && k < grid.chunks() {
             let len = (grid.rows(k).end - flushed) as usize;
             let region = grid.region(k);
-            for (i, v) in vars[..=n_q].iter().enumerate() {
-                store.write_chunk(v, &region, pending.values(i, len))?;
-            }
+            // The arrays' chunks compress and write in parallel.
+            vars[..=n_q]
+                .par_iter()
+                .enumerate()
+                .try_for_each(|(i, v)| store.write_chunk(v, &region, pending.values(i, len)))?;
             pending.drop_front(len);
             flushed += len as u64;
             k += 1;
