@@ -332,7 +332,8 @@ fn every_sweep_sidecar_in_results_reads_back_byte_for_byte() {
             "{}: a field is lost or changed on reading",
             json.display()
         );
-        let back = serde_json::to_string_pretty(&side.to_json()).unwrap();
+        // As `io::write_sidecar` prints it.
+        let back = flapsweep::io::json_pretty(&side.to_json());
         let first = back
             .lines()
             .zip(text.lines())

@@ -85,10 +85,32 @@ pub fn sidecar_path(path: &Path) -> PathBuf {
 /// Writes the sidecar of `table` (pretty-printed JSON, through a temporary file). One writer for
 /// every table, so that equal sidecars are equal bytes (`flapsweep merge` relies on it).
 pub fn write_sidecar(table: &Path, sidecar: &serde_json::Value) -> io::Result<()> {
-    write_atomic(
-        &sidecar_path(table),
-        serde_json::to_string_pretty(sidecar)?.as_bytes(),
-    )
+    write_atomic(&sidecar_path(table), json_pretty(sidecar).as_bytes())
+}
+
+/// `v` with the keys of every object in sorted order.
+pub fn sorted(v: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => {
+            let mut keys: Vec<&String> = m.keys().collect();
+            keys.sort();
+            Value::Object(
+                keys.into_iter()
+                    .map(|k| (k.clone(), sorted(&m[k])))
+                    .collect(),
+            )
+        }
+        Value::Array(a) => Value::Array(a.iter().map(sorted).collect()),
+        other => other.clone(),
+    }
+}
+
+/// Pretty-printed JSON with every object's keys sorted, whether or not serde_json keeps
+/// insertion order (its `preserve_order` feature, which `zarrs` turns on for the whole build):
+/// the files and answers we write stay the same bytes.
+pub fn json_pretty(v: &serde_json::Value) -> String {
+    serde_json::to_string_pretty(&sorted(v)).expect("a JSON value prints")
 }
 
 /// A table being written: rows of `cols` numbers, streamed to a temporary file.

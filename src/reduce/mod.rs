@@ -445,8 +445,7 @@ impl Reducer {
         }
         if let Some(js) = self.summary_json(spec) {
             let p = dir.join("summary.json");
-            io::write_atomic(&p, serde_json::to_string_pretty(&js).unwrap().as_bytes())
-                .map_err(|e| io_err(&p, e))?;
+            io::write_atomic(&p, io::json_pretty(&js).as_bytes()).map_err(|e| io_err(&p, e))?;
             files.push(p);
         }
         let p = dir.join("reductions.json");
@@ -460,8 +459,7 @@ impl Reducer {
             "pareto_points": self.front.as_ref().map(|f| f.points.len()),
             "run": record,
         });
-        io::write_atomic(&p, serde_json::to_string_pretty(&js).unwrap().as_bytes())
-            .map_err(|e| io_err(&p, e))?;
+        io::write_atomic(&p, io::json_pretty(&js).as_bytes()).map_err(|e| io_err(&p, e))?;
         files.push(p);
         Ok(files)
     }

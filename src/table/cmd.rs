@@ -91,7 +91,10 @@ fn query_cmd(a: QueryArgs) -> Result<(), String> {
                 .zip(&row)
                 .map(|((n, _), v)| (n.clone(), serde_json::json!(v)))
                 .collect();
-            println!("{}", serde_json::to_string_pretty(&obj).unwrap());
+            println!(
+                "{}",
+                crate::io::json_pretty(&serde_json::Value::Object(obj))
+            );
         } else {
             for ((n, u), v) in map.columns.iter().zip(&row) {
                 println!("  {n:<26} {v:>16.9e}{}", unit_suffix(u));

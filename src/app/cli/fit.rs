@@ -100,10 +100,7 @@ pub fn run(a: FitArgs) -> Result<(), String> {
         plot_fit(&data, &f, plot, a.residual_only)?;
     }
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&f.report()).map_err(|e| e.to_string())?
-        );
+        println!("{}", crate::io::json_pretty(&f.report()));
     } else {
         print_summary(&f, &data);
     }

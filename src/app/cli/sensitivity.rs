@@ -193,7 +193,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
             "backend": engine.describe(),
             "indices": js,
         });
-        println!("{}", serde_json::to_string_pretty(&out).unwrap());
+        println!("{}", crate::io::json_pretty(&out));
     } else {
         print!("{text}");
     }

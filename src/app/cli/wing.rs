@@ -32,7 +32,7 @@ pub fn run(a: WingArgs) -> Result<(), String> {
     if a.json {
         let mut v = serde_json::to_value(m).map_err(|e| e.to_string())?;
         v["name"] = serde_json::json!(w.name);
-        println!("{}", serde_json::to_string_pretty(&v).unwrap());
+        println!("{}", crate::io::json_pretty(&v));
         return Ok(());
     }
     println!("wing `{}`", w.name);
