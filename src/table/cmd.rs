@@ -19,7 +19,7 @@ pub enum TableCommand {
 
 #[derive(clap::Args)]
 pub struct QueryArgs {
-    /// The force map (.npy with its .json sidecar, from `flapsweep sweep`).
+    /// The force map (.npy with its .json sidecar, or a .zarr store, from `flapsweep sweep`).
     pub map: PathBuf,
     /// Axis values, `name=value,…` (categorical axes: an option name); with --batch, the values
     /// of the axes the CSV does not have.
@@ -44,7 +44,7 @@ pub struct QueryArgs {
 
 #[derive(clap::Args)]
 pub struct InvertArgs {
-    /// The force map (.npy with its .json sidecar).
+    /// The force map (.npy with its .json sidecar, or a .zarr store).
     pub map: PathBuf,
     /// Target quantities, `lift_mean=1e-3,thrust_mean=0`.
     #[arg(long, required = true, value_name = "QUANTITY=VALUE,...")]
@@ -91,7 +91,10 @@ fn query_cmd(a: QueryArgs) -> Result<(), String> {
                 .zip(&row)
                 .map(|((n, _), v)| (n.clone(), serde_json::json!(v)))
                 .collect();
-            println!("{}", serde_json::to_string_pretty(&obj).unwrap());
+            println!(
+                "{}",
+                crate::io::json_pretty(&serde_json::Value::Object(obj))
+            );
         } else {
             for ((n, u), v) in map.columns.iter().zip(&row) {
                 println!("  {n:<26} {v:>16.9e}{}", unit_suffix(u));
