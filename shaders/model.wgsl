@@ -244,18 +244,40 @@ struct Local {
     rot: f32,
 }
 
+// Twin: model::resolved — U² above the rounding level ε·Σ terms² of its terms (docs/MODEL.md §5).
+fn resolved(u2: f32, terms2: f32) -> bool {
+    return u2 > F32_EPSILON * terms2;
+}
+
+// Twin: model::resolved_sgn — sign(x), 0 within SIGN_RESOLUTION·ε·√Σ terms².
+fn resolved_sgn(x: f32, terms2: f32) -> f32 {
+    let level = SIGN_RESOLUTION * F32_EPSILON;
+    return select(0.0, sgn(x), x * x > level * level * terms2);
+}
+
+// Twin: model::u0_terms2.
+fn u0_terms2(k: Consts) -> f32 {
+    return dot(k.body_velocity, k.body_velocity) + dot(k.body_rate, k.body_rate) * dot(k.hinge, k.hinge);
+}
+
+// Twin: model::terms2.
+fn terms2(u0_t2: f32, r: f32, a1: f32, b1: f32, omega_span: f32) -> f32 {
+    return u0_t2 + r * r * (a1 * a1 + b1 * b1 + omega_span * omega_span);
+}
+
 // Twin: model::local_forces — section speed, translational brackets, C_rot α̇ U sign(B).
-fn local_forces(k: Consts, s: Section, ab: vec2<f32>, dab: vec2<f32>, x0: f32, u_tip: f32) -> Local {
+fn local_forces(k: Consts, s: Section, ab: vec2<f32>, t2: f32, dab: vec2<f32>, x0: f32, u_tip: f32) -> Local {
     let a = ab.x;
     let b = ab.y;
     let da = dab.x;
     let db = dab.y;
     let u2 = a * a + b * b;
-    let u = sqrt(u2);
+    let is_moving = resolved(u2, t2);
+    let u = select(0.0, sqrt(u2), is_moving);
     var sin_a = 0.0;
     var cos_a = 1.0;
     var alpha = 0.0;
-    if u2 > 0.0 {
+    if is_moving {
         sin_a = abs(a) / u;
         cos_a = abs(b) / u;
         alpha = atan2_pos(abs(a), abs(b));
@@ -266,15 +288,17 @@ fn local_forces(k: Consts, s: Section, ab: vec2<f32>, dab: vec2<f32>, x0: f32, u
     var rate_u = 0.0;
     if k.spanwise_rate {
         rate_u = s.omega_span * u;
-    } else if u2 > 0.0 {
+    } else if is_moving {
         rate_u = (da * b - a * db) / u;
     }
     var rate = s.omega_span;
-    if u2 > 0.0 {
+    if is_moving {
         rate = rate_u / u;
     }
     let c_rot = rotational_coefficient(k.rotational, k.c_rot_const, x0, abs(rate) * k.mean_chord, u_tip);
-    return Local(u, cl * abs(a) * sgn(b) - cd * b, cl * abs(b) * sgn(a) + cd * a, c_rot * rate_u * sgn(b));
+    let sa = resolved_sgn(a, t2);
+    let sb = resolved_sgn(b, t2);
+    return Local(u, cl * abs(a) * sb - cd * b, cl * abs(b) * sa + cd * a, c_rot * rate_u * sb);
 }
 
 // Twin: model::blade_elements.
@@ -282,6 +306,7 @@ fn blade_elements(k: Consts, s: Section, u_tip: f32) -> Sums {
     let half_rho = 0.5 * k.rho;
     let quarter_pi_rho = (PI / 4.0) * k.rho * k.added_mass;
     let sixteenth_pi_rho_cbar = (PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
+    let u0_t2 = u0_terms2(k);
     var out = Sums(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for (var i = 0u; i < sweep.n_elements; i = i + 1u) {
         let e = elements[i];
@@ -294,7 +319,8 @@ fn blade_elements(k: Consts, s: Section, u_tip: f32) -> Sums {
         let b = s.b0 + r * s.b1;
         let da = s.da0 + r * s.da1;
         let db = s.db0 + r * s.db1;
-        let l = local_forces(k, s, vec2(a, b), vec2(da, db), x0, u_tip);
+        let t2 = terms2(u0_t2, r, s.a1, s.b1, s.omega_span);
+        let l = local_forces(k, s, vec2(a, b), t2, vec2(da, db), x0, u_tip);
         let u = l.u;
         let q = half_rho * c * u * dr;
         let trans_c = q * l.trans_c;
@@ -324,7 +350,7 @@ fn span_moment_sums(k: Consts, s: Section, u_tip: f32, m: SpanMoments) -> Sums {
     let sixteenth_pi_rho_cbar = (PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
     let a1 = s.a1;
     let b1 = s.b1;
-    let l = local_forces(k, s, vec2(a1, b1), vec2(s.da1, s.db1), k.axis, u_tip);
+    let l = local_forces(k, s, vec2(a1, b1), terms2(0.0, 1.0, a1, b1, s.omega_span), vec2(s.da1, s.db1), k.axis, u_tip);
     let u1 = l.u;
     let tq = half_rho * cbar * len * len * len * u1;
     let tc = tq * l.trans_c;
@@ -370,9 +396,12 @@ fn wing_instant(k: Consts, w: Pose, is_left: bool) -> WingInstant {
     let s = section(w, h, v, big_omega);
     let a_tip = s.a0 + k.length * s.a1;
     let b_tip = s.b0 + k.length * s.b1;
-    let u_tip = sqrt(a_tip * a_tip + b_tip * b_tip);
+    // Twin: model::tip.
+    let u2_tip = a_tip * a_tip + b_tip * b_tip;
+    let tip_moving = resolved(u2_tip, terms2(u0_terms2(k), k.length, s.a1, s.b1, s.omega_span));
+    let u_tip = select(0.0, sqrt(u2_tip), tip_moving);
     var alpha_rate_tip = s.omega_span;
-    if u_tip > 0.0 {
+    if tip_moving {
         alpha_rate_tip = ((s.da0 + k.length * s.da1) * b_tip - a_tip * (s.db0 + k.length * s.db1)) / (u_tip * u_tip);
     }
     var sums: Sums;

@@ -113,9 +113,8 @@ fn fast_path_passes_validation_on_the_collapsed_hover_map() {
 fn fast_path_passes_validation_with_body_rotation_one_wing_and_a_partial_lane() {
     // Body rates with an offset hinge (u0 = Ω × h ≠ 0: the element loop; h = 0: the collapse
     // with Ω ≠ 0), one wing and two, and 60 time samples (not a multiple of the 8 lanes: the
-    // remainder of every per-instant loop; an even count, because an odd one puts a sample
-    // exactly on mid-stroke reversal, where U = 0 and α̇U depends on the direction of a null
-    // velocity, so f32 and f64 legitimately disagree). The body-motion slots vary fastest, so
+    // remainder of every per-instant loop; the odd count, with a sample on the reversal, is
+    // the next test). The body-motion slots vary fastest, so
     // the cached sections are recomputed between combinations that share their poses.
     let text = OPTIONS
         .replace(
@@ -157,4 +156,14 @@ fn fast_path_rows_are_the_sweep_rows() {
         assert_eq!(&row[n..n + N_QUANTITIES], &q.to_array()[..], "row {i}");
         assert_eq!(row[n + N_QUANTITIES], 1.0, "row {i} valid");
     }
+}
+
+#[test]
+fn fast_path_passes_validation_with_a_sample_on_the_reversal() {
+    // 61 time samples: the midpoint sample 30 lies at t = T/2, exactly on the Berman–Wang stroke
+    // reversal, where the section speed U is zero up to rounding (docs/MODEL.md §5: such a U is
+    // zero in every path, so α̇U, the translational brackets and α̇_tip are no 0/0 there).
+    let s = spec(&OPTIONS.replace("time_samples = 64", "time_samples = 61"));
+    assert_eq!(s.time_samples, 61);
+    check(&s, 1500);
 }

@@ -363,13 +363,26 @@ fn parity_model_options_hover() {
 /// The shipped example, a validation sample as `flapsweep validate` draws it.
 #[test]
 fn parity_hover_map_sample() {
-    let spec = Spec::hover_map();
+    hover_map_sample(Spec::hover_map());
+}
+
+/// The shipped example with an odd `time_samples`: sample 30 of 61 lies exactly on the stroke
+/// reversal at T/2, where the section speed is zero to rounding (docs/MODEL.md §5).
+#[test]
+fn parity_hover_map_sample_on_the_reversal() {
+    let mut spec = Spec::hover_map();
+    spec.time_samples = 61;
+    hover_map_sample(spec);
+}
+
+fn hover_map_sample(spec: Spec) {
     let Some(engine) = engine() else { return };
     let report = validate::run(&spec, engine, Some(300), 1).expect("validation runs");
     assert!(report.passed(), "{}", report.render(10));
     assert!(report.cases.len() >= 300);
     eprintln!(
-        "hover map: worst {:.3} of the bound, GPU−mirror {:.1} ULP",
+        "hover map, {} samples: worst {:.3} of the bound, GPU−mirror {:.1} ULP",
+        spec.time_samples,
         report.worst(),
         report.worst_ulps.iter().fold(0.0f64, |a, b| a.max(*b))
     );

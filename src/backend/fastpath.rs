@@ -448,6 +448,7 @@ fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
         &mut out.moment_n[..nt],
         &mut out.power[..nt],
     );
+    let u0_terms2 = model::u0_terms2(k);
     for i in 0..c.n {
         let (ri, qf, rf, af, x0) = (c.r[i], c.qfac[i], c.rfac[i], c.afac[i], c.x0[i]);
         for t in 0..nt {
@@ -455,7 +456,8 @@ fn element_sums<const TR: usize, const RO: usize, const SP: bool>(
             let b = b0[t] + ri * b1[t];
             let da = da0[t] + ri * da1[t];
             let db = db0[t] + ri * db1[t];
-            let l = model::local_forces::<f32, true>(o, k, (a, b), (da, db), x0, os[t], ut[t]);
+            let t2 = model::terms2(u0_terms2, ri, a1[t], b1[t], os[t]);
+            let l = model::local_forces::<f32, true>(o, k, (a, b), t2, (da, db), x0, os[t], ut[t]);
             let q = qf * l.u;
             let trans_c = q * l.trans_c;
             let trans_n = q * l.trans_n;
@@ -514,6 +516,7 @@ fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
             o,
             k,
             (a1[t], b1[t]),
+            model::terms2(0.0, 1.0, a1[t], b1[t], os[t]),
             (da1[t], db1[t]),
             k.axis,
             os[t],

@@ -505,6 +505,45 @@ pub struct Sums<T> {
     pub abs_power: T,
 }
 
+/// Whether a section speed U (given as U²) is resolved above the rounding of the terms it is
+/// computed from (`terms2`, their summed squares): U² > ε·Σ terms², ε the precision's epsilon.
+/// Below it U is zero, identically in every path (docs/MODEL.md §5, "Rounding-level speeds").
+#[inline(always)]
+pub fn resolved<T: Real>(u2: T, terms2: T) -> bool {
+    u2 > T::epsilon() * terms2
+}
+
+/// The rounding level of a section component A or B, in units of ε × its terms' size: the
+/// validation model's error of one function value, 64u = 32ε (src/backend/validate.rs).
+pub const SIGN_RESOLUTION: f64 = 32.0;
+
+/// sign(x) of a section component A or B, 0 where |x| is within the rounding level of its
+/// terms, |x| ≤ [`SIGN_RESOLUTION`]·ε·√Σ terms² (docs/MODEL.md §5).
+#[inline(always)]
+pub fn resolved_sgn<T: Real>(x: T, terms2: T) -> T {
+    let level = T::k(SIGN_RESOLUTION) * T::epsilon();
+    if x * x > level * level * terms2 {
+        sgn(x)
+    } else {
+        T::zero()
+    }
+}
+
+/// Σ of the squared terms of u0 = v_b + Ω_b × h (§5): |v_b|² + |Ω_b|²|h|² (the same for the
+/// mirrored wing).
+#[inline(always)]
+pub fn u0_terms2<T: Real>(k: &Consts<T>) -> T {
+    k.body_velocity.dot(k.body_velocity) + k.body_rate.dot(k.body_rate) * k.hinge.dot(k.hinge)
+}
+
+/// Σ of the squared terms of A, B at span r (§5): those of u0 (`u0_terms2`) and of r u1, with
+/// u1 = (Ω_b + ω_w) × ê_s, whose terms are the size of |Ω_b + ω_w|² = A1² + B1² + ω_s² (u1 ⟂ ê_s).
+/// At a reversal u1 cancels to rounding while |Ω_b + ω_w| (the pitch rate) does not.
+#[inline(always)]
+pub fn terms2<T: Real>(u0_terms2: T, r: T, a1: T, b1: T, omega_span: T) -> T {
+    u0_terms2 + r * r * (a1 * a1 + b1 * b1 + omega_span * omega_span)
+}
+
 /// The section-local factors of one blade element (or of the collapsed span, whose A, B, Ȧ, Ḃ
 /// are all ∝ r), shared by [`blade_elements`] and [`span_moment_sums`]: the section speed U, the
 /// translational brackets (dF_tr = ½ρ c U dr · (trans_c ĉ + trans_n n̂), SD02 eq. 4–6 at the
@@ -518,9 +557,11 @@ pub struct Local<T> {
     pub rot: T,
 }
 
-/// [`Local`] at section velocities (A, B), their rates (Ȧ, Ḃ), axis x̂0, spanwise angular
-/// velocity and tip speed, with options `o` (SD02 eq. 4–12). Branch-free: the U = 0 cases are
-/// selects, so that the fast path runs it in SIMD lanes, one instant per lane.
+/// [`Local`] at section velocities (A, B), the squared size of their terms ([`terms2`]), their
+/// rates (Ȧ, Ḃ), axis x̂0, spanwise angular velocity and tip speed, with options `o` (SD02
+/// eq. 4–12). A section speed U, and an A or B, at the rounding level of its terms is zero
+/// ([`resolved`], docs/MODEL.md §5): no 0/0 at a reversal, no sign of a null A or B. Branch-free: the U = 0 cases are selects, so that the fast path runs it
+/// in SIMD lanes, one instant per lane.
 ///
 /// `RECIPROCAL_U`: the four quotients by U are products with 1/U (one division instead of
 /// four; each quotient then carries one more rounding, which the validation bound's 30
@@ -532,14 +573,15 @@ pub fn local_forces<T: Real, const RECIPROCAL_U: bool>(
     o: Options,
     k: &Consts<T>,
     (a, b): (T, T),
+    terms2: T,
     (da, db): (T, T),
     x0: T,
     omega_span: T,
     u_tip: T,
 ) -> Local<T> {
     let u2 = a * a + b * b;
-    let moving = u2 > T::zero();
-    let u = u2.sqrt();
+    let moving = resolved(u2, terms2);
+    let u = if moving { u2.sqrt() } else { T::zero() };
     let inv_u = if moving { T::one() / u } else { T::zero() };
     let over_u = |x: T| if RECIPROCAL_U { x * inv_u } else { x / u };
     let (aa, ab) = (a.abs(), b.abs());
@@ -564,11 +606,11 @@ pub fn local_forces<T: Real, const RECIPROCAL_U: bool>(
         rate.abs() * k.mean_chord,
         u_tip,
     );
-    let sb = sgn(b);
+    let (sa, sb) = (resolved_sgn(a, terms2), resolved_sgn(b, terms2));
     Local {
         u,
         trans_c: cl * aa * sb - cd * b,
-        trans_n: cl * ab * sgn(a) + cd * a,
+        trans_n: cl * ab * sa + cd * a,
         rot: c_rot * rate_u * sb,
     }
 }
@@ -584,6 +626,7 @@ pub fn blade_elements<T: Real>(
     let quarter_pi_rho = T::k(std::f64::consts::FRAC_PI_4) * k.rho * k.added_mass;
     let sixteenth_pi_rho_cbar =
         T::k(std::f64::consts::PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
+    let u0_terms2 = u0_terms2(k);
     let mut out = Sums::default();
     for e in elements {
         let r = T::k(e.r_hat) * k.length;
@@ -599,7 +642,9 @@ pub fn blade_elements<T: Real>(
         let b = s.b0 + r * s.b1;
         let da = s.da0 + r * s.da1;
         let db = s.db0 + r * s.db1;
-        let l = local_forces::<T, false>(k.options(), k, (a, b), (da, db), x0, s.omega_span, u_tip);
+        let t2 = terms2(u0_terms2, r, s.a1, s.b1, s.omega_span);
+        let o = k.options();
+        let l = local_forces::<T, false>(o, k, (a, b), t2, (da, db), x0, s.omega_span, u_tip);
         let u = l.u;
         let q = half_rho * c * u * dr;
         let trans_c = q * l.trans_c;
@@ -652,6 +697,7 @@ pub fn span_moment_sums<T: Real>(
         k.options(),
         k,
         (a1, b1),
+        terms2(T::zero(), T::one(), a1, b1, s.omega_span),
         (s.da1, s.db1),
         k.axis,
         s.omega_span,
@@ -735,7 +781,8 @@ pub fn wing_section<T: Real>(k: &Consts<T>, w: &Pose<T>, mirror: bool) -> Sectio
 }
 
 /// A wing's section at its tip r = R: A, B, Ȧ, Ḃ, the tip speed U_tip and α̇_tip
-/// = (Ȧ B − A Ḃ)/U² (the spanwise angular velocity where U_tip = 0), for ω̂ (SD02 eq. 1).
+/// = (Ȧ B − A Ḃ)/U² (the spanwise angular velocity where U_tip = 0: a tip speed at the
+/// rounding level of its terms is zero, [`resolved`]), for ω̂ (SD02 eq. 1).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Tip<T> {
     pub a: T,
@@ -751,9 +798,11 @@ pub struct Tip<T> {
 pub fn tip<T: Real>(k: &Consts<T>, s: &Section<T>) -> Tip<T> {
     let a = s.a0 + k.length * s.a1;
     let b = s.b0 + k.length * s.b1;
-    let u = (a * a + b * b).sqrt();
+    let u2 = a * a + b * b;
+    let moving = resolved(u2, terms2(u0_terms2(k), k.length, s.a1, s.b1, s.omega_span));
+    let u = if moving { u2.sqrt() } else { T::zero() };
     let (da, db) = (s.da0 + k.length * s.da1, s.db0 + k.length * s.db1);
-    let rate = if u > T::zero() {
+    let rate = if moving {
         (da * b - a * db) / (u * u)
     } else {
         s.omega_span

@@ -57,6 +57,10 @@ pub fn rows(
             let pose = model::pose(&a);
             let s = model::section(&pose, k.hinge, k.body_velocity, k.body_rate);
             let (aa, bb) = (s.a0 + r2 * s.a1, s.b0 + r2 * s.b1);
+            // A speed at the rounding level of its terms is zero there (docs/MODEL.md §5).
+            let t2 = model::terms2(model::u0_terms2(&k), r2, s.a1, s.b1, s.omega_span);
+            let moving = model::resolved(aa * aa + bb * bb, t2);
+            let (aa, bb) = if moving { (aa, bb) } else { (0.0, 0.0) };
             let sum = |f: fn(&model::WingInstant<f64>) -> Vec3<f64>| f(&w[0]) + f(&w[1]);
             let fo = sum(|x| x.force);
             let body = model::turn_xz(fo.x, fo.z, p[Slot::BodyAngle]);

@@ -104,6 +104,16 @@ pub fn constants() -> Vec<Const> {
     out.push(float("PI", PI, "π"));
     out.push(float("TAU", 2.0 * PI, "2π"));
     out.push(float("DEG", PI / 180.0, "π / 180 (real::rad)"));
+    out.push(float(
+        "F32_EPSILON",
+        f32::EPSILON as f64,
+        "f32::EPSILON (Real::epsilon, model::resolved)",
+    ));
+    out.push(float(
+        "SIGN_RESOLUTION",
+        crate::core::model::SIGN_RESOLUTION,
+        "model::SIGN_RESOLUTION",
+    ));
     choices::<Family>(&mut out, Slot::Family);
     choices::<Translational>(&mut out, Slot::Translational);
     choices::<Rotational>(&mut out, Slot::Rotational);
