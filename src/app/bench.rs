@@ -11,7 +11,8 @@
 //!   the span-moment collapse is exact and every path takes it.
 //!
 //! # The paths
-//! The f64 reference (`model::evaluate::<f64>`) on one thread; the CPU fast path
+//! The f64 reference (`model::evaluate::<f64>`) on all cores, as `sweep --backend reference`
+//! runs it, so that every ratio is at the same thread count; the CPU fast path
 //! (`fastpath::rows`) on all cores; the GPU path (`Gpu::run_chunk`: dispatch, copy, readback)
 //! on every adapter wgpu finds. Each is timed on the spec's first combinations (grid order:
 //! the fast axes all vary), calibrated so that one repetition lasts about `--seconds`, and the
@@ -20,6 +21,10 @@
 //! Rates: combinations/s, and element evaluations/s = combinations/s × time samples × blade
 //! elements × wings (for the collapsed workload an *equivalent* rate: the evaluations the
 //! element loop would have made). Ratios are to the f64 reference on the same workload.
+//!
+//! # Design workloads
+//! Workloads in which every combination has its own kinematics, with ns per instant and the
+//! fraction of the flop limit: [`design`].
 //!
 //! # End to end
 //! A whole sweep (`sweep::run`: spec → NPY + sidecar on disk, chunked, synced, manifest) of a
@@ -39,6 +44,8 @@ use crate::sweep;
 use clap::Args;
 use std::path::Path;
 use std::time::Instant;
+
+mod design;
 
 /// The standard workload's spec text.
 pub const FORWARD_SPEC: &str = include_str!("../../examples/bench-forward.toml");
@@ -123,6 +130,7 @@ pub struct Bench {
     pub measurements: Vec<Measurement>,
     pub end_to_end: Vec<EndToEnd>,
     pub targets: Vec<Target>,
+    pub design: Option<design::Report>,
     pub notes: Vec<String>,
 }
 
@@ -206,19 +214,24 @@ fn measurement(
     }
 }
 
-/// The f64 reference on one thread.
+/// The f64 reference on all cores (rayon), as `sweep --backend reference` runs it.
 fn reference(a: &BenchArgs, spec: &Spec, how: Integration) -> Result<(u64, Vec<f64>), String> {
+    use rayon::prelude::*;
     let el = spec.elements();
     let params: Vec<Params<f64>> = (0..spec.combinations().min(1 << 16))
         .map(|i| spec.params(i))
         .collect();
     let max = params.len() as u64;
+    let first = 4 * rayon::current_num_threads() as u64;
     let mut sink = 0.0;
-    let r = time_path(a.reps, a.seconds, 4, max, |n| {
-        for p in &params[..n as usize] {
-            let (s, _) = model::evaluate_with(p, &spec.fourier, &el, spec.time_samples, how);
-            sink += s.lift_mean;
-        }
+    let r = time_path(a.reps, a.seconds, first, max, |n| {
+        sink += params[..n as usize]
+            .par_iter()
+            .map(|p| {
+                let (s, _) = model::evaluate_with(p, &spec.fourier, &el, spec.time_samples, how);
+                s.lift_mean
+            })
+            .sum::<f64>();
         Ok(())
     });
     std::hint::black_box(sink);
@@ -424,25 +437,26 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
             eprintln!("bench: {what}");
         }
     };
-    progress("f64 reference, 1 thread");
+    let threads = rayon::current_num_threads();
+    progress(&format!("f64 reference, {threads} threads"));
     ms.push(measurement(
         "forward",
         "reference",
-        "f64, 1 thread, element loop".into(),
+        format!("f64, {threads} threads, element loop"),
         &fwd,
         reference(a, &fwd, Integration::Auto)?,
     ));
     ms.push(measurement(
         "hover",
         "reference",
-        "f64, 1 thread, span-moment collapse".into(),
+        format!("f64, {threads} threads, span-moment collapse"),
         &hover,
         reference(a, &hover, Integration::Auto)?,
     ));
     ms.push(measurement(
         "hover (element loop forced)",
         "reference",
-        "f64, 1 thread, element loop".into(),
+        format!("f64, {threads} threads, element loop"),
         &hover,
         reference(a, &hover, Integration::Elements)?,
     ));
@@ -461,6 +475,8 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
         &hover,
         fast(a, &hover)?,
     ));
+    let designs = design::specs()?;
+    ms.extend(design::cpu_measurements(a, &designs, &progress)?);
     let mut engines: Vec<(String, Engine)> = vec![("cpu".into(), Engine::Cpu)];
     for (api, ad) in &gpus {
         let label = format!("gpu:{} ({})", ad.name, api.name());
@@ -488,6 +504,8 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
                         Err(e) => notes.push(format!("{label}: {name} failed: {e}")),
                     }
                 }
+                let d = design::gpu_measurements(a, &g, &label, &detail, &designs, &mut notes);
+                ms.extend(d);
                 engines.push((label, Engine::Gpu(Box::new(g))));
             }
             Err(e) => notes.push(format!("{label}: cannot open: {e}")),
@@ -519,7 +537,10 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
-    let targets = targets(&ms, &e2e, fwd.blade_elements);
+    let mut targets = targets(&ms, &e2e, fwd.blade_elements);
+    targets.extend(design::targets(&ms));
+    progress("flop limit (FMA loop)");
+    let design = Some(design::report(&ms, &designs, design::peak_flops()));
     let workload = serde_json::json!({
         "standard": "forward: examples/bench-forward.toml — hover-map kinematics and model (robofly, mineral oil, Berman–Wang, dickinson1999 + theory rotational + added mass, integrated torques) at body velocity 0.02–0.05 m/s: element loop on every path",
         "collapsed": "hover: examples/hover-map.toml — the same without body velocity: span-moment collapse on every path",
@@ -537,6 +558,7 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
         measurements: ms,
         end_to_end: e2e,
         targets,
+        design,
         notes,
     })
 }
@@ -552,7 +574,8 @@ fn targets(ms: &[Measurement], e2e: &[EndToEnd], n_e: usize) -> Vec<Target> {
     if let (Some(r), Some(c)) = (reference, cpu) {
         let x = c.combinations_per_s / r.combinations_per_s;
         t.push(Target {
-            target: "CPU fast path ≥ 10× the single-thread f64 reference (forward)".into(),
+            target: "CPU fast path ≥ 10× the f64 reference at the same thread count (forward)"
+                .into(),
             measured: format!("{x:.1}×"),
             met: Some(x >= 10.0),
         });
@@ -696,7 +719,10 @@ pub fn render_text(b: &Bench) -> String {
             let _ = writeln!(o, "  {:<44} {:<4} {:>8} rows  e2e {:>7.3} s  kernel {:>7.3} s  ratio {:>5.2}  write {:>7.3} s ({:.0} MB/s)", e.path, e.format, e.rows, e.end_to_end_s, e.kernel_s, e.ratio, e.write_s, e.write_mb_per_s);
         }
     }
-    let _ = writeln!(o, "\ntargets (issue 5):");
+    if let Some(d) = &b.design {
+        o += &design::render(d, false);
+    }
+    let _ = writeln!(o, "\ntargets (issues 5, 11):");
     for t in &b.targets {
         let _ = writeln!(o, "  [{}] {} — {}", yes(t.met), t.target, t.measured);
     }
@@ -800,7 +826,10 @@ pub fn render_markdown(b: &Bench) -> String {
             );
         }
     }
-    let _ = writeln!(o, "\n## Targets (issue 5)\n");
+    if let Some(d) = &b.design {
+        o += &design::render(d, true);
+    }
+    let _ = writeln!(o, "\n## Targets (issues 5, 11)\n");
     let _ = writeln!(o, "| target | measured | |");
     let _ = writeln!(o, "|---|---|---|");
     for t in &b.targets {
@@ -813,7 +842,8 @@ pub fn render_markdown(b: &Bench) -> String {
             .find(|m| m.workload == w && m.path.contains(p))
     };
     if let Some(r) = get("forward", "reference") {
-        let _ = writeln!(o, "- **f64 reference** (scalar, one thread): {:.0} ns per element evaluation; compute-bound (SD02 terms, two transcendental polynomials per element, the kinematics per instant). It is the yardstick, not optimised.", 1e9 / r.element_evals_per_s);
+        let threads = b.machine["rayon_threads"].as_u64().unwrap_or(1).max(1) as f64;
+        let _ = writeln!(o, "- **f64 reference** (scalar, on all {threads} threads like the fast path, so the ratios are at the same thread count): {:.0} ns per element evaluation per thread; compute-bound (SD02 terms, two transcendental polynomials per element, the kinematics per instant). It is the yardstick, not optimised.", 1e9 * threads / r.element_evals_per_s);
     }
     if let Some(c) = get("forward", "cpu") {
         let threads = b.machine["rayon_threads"].as_u64().unwrap_or(1).max(1) as f64;
