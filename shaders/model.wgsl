@@ -249,10 +249,9 @@ fn resolved(u2: f32, terms2: f32) -> bool {
     return u2 > F32_EPSILON * terms2;
 }
 
-// Twin: model::resolved_sgn — sign(x), 0 within SIGN_RESOLUTION·ε·√Σ terms².
+// Twin: model::resolved_sgn — sign(x), 0 where x² ≤ SIGN_LEVEL²·Σ terms².
 fn resolved_sgn(x: f32, terms2: f32) -> f32 {
-    let level = SIGN_RESOLUTION * F32_EPSILON;
-    return select(0.0, sgn(x), x * x > level * level * terms2);
+    return select(0.0, sgn(x), x * x > SIGN_LEVEL * SIGN_LEVEL * terms2);
 }
 
 // Twin: model::u0_terms2.

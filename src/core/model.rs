@@ -513,15 +513,16 @@ pub fn resolved<T: Real>(u2: T, terms2: T) -> bool {
     u2 > T::epsilon() * terms2
 }
 
-/// The rounding level of a section component A or B, in units of ε × its terms' size: the
-/// validation model's error of one function value, 64u = 32ε (src/backend/validate.rs).
-pub const SIGN_RESOLUTION: f64 = 32.0;
+/// The rounding level of a section component A or B relative to the size of its terms: one
+/// f32 epsilon, the rounding of the coarsest precision the engine runs — the same level in
+/// every path and precision, so that they all decide alike (docs/MODEL.md §5).
+pub const SIGN_LEVEL: f64 = f32::EPSILON as f64;
 
-/// sign(x) of a section component A or B, 0 where |x| is within the rounding level of its
-/// terms, |x| ≤ [`SIGN_RESOLUTION`]·ε·√Σ terms² (docs/MODEL.md §5).
+/// sign(x) of a section component A or B, 0 where |x| is within the rounding of its terms:
+/// x² ≤ [`SIGN_LEVEL`]²·Σ terms² (docs/MODEL.md §5).
 #[inline(always)]
 pub fn resolved_sgn<T: Real>(x: T, terms2: T) -> T {
-    let level = T::k(SIGN_RESOLUTION) * T::epsilon();
+    let level = T::k(SIGN_LEVEL);
     if x * x > level * level * terms2 {
         sgn(x)
     } else {
@@ -559,9 +560,10 @@ pub struct Local<T> {
 
 /// [`Local`] at section velocities (A, B), the squared size of their terms ([`terms2`]), their
 /// rates (Ȧ, Ḃ), axis x̂0, spanwise angular velocity and tip speed, with options `o` (SD02
-/// eq. 4–12). A section speed U, and an A or B, at the rounding level of its terms is zero
-/// ([`resolved`], docs/MODEL.md §5): no 0/0 at a reversal, no sign of a null A or B. Branch-free: the U = 0 cases are selects, so that the fast path runs it
-/// in SIMD lanes, one instant per lane.
+/// eq. 4–12). A section speed U, and an A or B, within the rounding level of its terms is zero
+/// ([`resolved`], docs/MODEL.md §5): no 0/0 at a reversal, no sign of a null A or B.
+/// Branch-free: the U = 0 cases are selects, so that the fast path runs it in SIMD lanes, one
+/// instant per lane.
 ///
 /// `RECIPROCAL_U`: the four quotients by U are products with 1/U (one division instead of
 /// four; each quotient then carries one more rounding, which the validation bound's 30

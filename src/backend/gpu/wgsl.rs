@@ -110,9 +110,9 @@ pub fn constants() -> Vec<Const> {
         "f32::EPSILON (Real::epsilon, model::resolved)",
     ));
     out.push(float(
-        "SIGN_RESOLUTION",
-        crate::core::model::SIGN_RESOLUTION,
-        "model::SIGN_RESOLUTION",
+        "SIGN_LEVEL",
+        crate::core::model::SIGN_LEVEL,
+        "model::SIGN_LEVEL",
     ));
     choices::<Family>(&mut out, Slot::Family);
     choices::<Translational>(&mut out, Slot::Translational);
