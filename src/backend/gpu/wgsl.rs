@@ -117,6 +117,16 @@ pub fn constants() -> Vec<Const> {
     ));
     out.push(float("LN2_HI", real::LN2_HI as f64, "real::LN2_HI"));
     out.push(float("LN2_LO", real::LN2_LO as f64, "real::LN2_LO"));
+    out.push(float(
+        "F32_EPSILON",
+        f32::EPSILON as f64,
+        "f32::EPSILON (Real::epsilon, model::resolved)",
+    ));
+    out.push(float(
+        "SIGN_LEVEL",
+        crate::core::model::SIGN_LEVEL,
+        "model::SIGN_LEVEL",
+    ));
     choices::<Family>(&mut out, Slot::Family);
     choices::<Translational>(&mut out, Slot::Translational);
     choices::<Rotational>(&mut out, Slot::Rotational);
