@@ -45,8 +45,8 @@ use clap::Args;
 use std::path::Path;
 use std::time::Instant;
 
-mod storage;
 mod design;
+mod storage;
 
 /// The standard workload's spec text.
 pub const FORWARD_SPEC: &str = include_str!("../../examples/bench-forward.toml");
