@@ -3,46 +3,17 @@
 //! of another sweep are refused, naming the shard and its combinations, with nothing written.
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 mod common;
+use common::{run_err, run_ok};
 
 /// 5,050 combinations: 5 blocks of 1,024 rows.
+fn workdir(name: &str) -> PathBuf {
+    common::scratch(&format!("shards-{name}"), &spec())
+}
+
 fn spec() -> String {
     common::small_spec(50, 101)
-}
-
-fn workdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flapsweep-shards-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), spec()).unwrap();
-    d
-}
-
-fn run(d: &Path, args: &[&str]) -> Output {
-    common::run_in(d, args, &[])
-}
-
-fn run_ok(d: &Path, args: &[&str]) -> String {
-    let o = run(d, args);
-    assert!(
-        o.status.success(),
-        "flapsweep {} failed:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn run_err(d: &Path, args: &[&str]) -> String {
-    let o = run(d, args);
-    assert!(
-        !o.status.success(),
-        "flapsweep {} succeeded",
-        args.join(" ")
-    );
-    String::from_utf8_lossy(&o.stderr).to_string()
 }
 
 fn shards(d: &Path, backend: &str, n: u64, extra: &[&str]) {

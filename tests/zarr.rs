@@ -6,50 +6,22 @@
 use flapsweep::io::read_npy;
 use flapsweep::sweep::zarr::read_columns;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 mod common;
+use common::{run_err, run_ok};
 
 /// 50 × 101 combinations. Chunks of 4 KiB hold 1,024 f32 values: 10 nodes of
 /// `stroke_amplitude_deg` × all 101 of `alpha_mid_deg`, so 5 chunks per array (10 for f64).
+fn workdir(name: &str) -> PathBuf {
+    common::scratch(&format!("zarr-{name}"), &spec())
+}
+
 fn spec() -> String {
     common::small_spec(50, 101)
 }
 
 const CHUNK: &str = "4";
-
-fn workdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flapsweep-zarr-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("s.toml"), spec()).unwrap();
-    d
-}
-
-fn run(d: &Path, args: &[&str]) -> Output {
-    common::run_in(d, args, &[])
-}
-
-fn run_ok(d: &Path, args: &[&str]) -> String {
-    let o = run(d, args);
-    assert!(
-        o.status.success(),
-        "flapsweep {} failed:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr)
-}
-
-fn run_err(d: &Path, args: &[&str]) -> String {
-    let o = run(d, args);
-    assert!(
-        !o.status.success(),
-        "flapsweep {} succeeded",
-        args.join(" ")
-    );
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
 
 fn sweep(d: &Path, out: &str, backend: &str, extra: &[&str]) {
     let mut args = vec![
@@ -297,7 +269,7 @@ fn table_query_reads_a_store_as_it_reads_the_npy() {
         "stroke_amplitude_deg=60,alpha_mid_deg=80",
     ] {
         let q = |map: &str| {
-            let o = run(&d, &["table", "query", map, "--at", at, "--json"]);
+            let o = common::run_in(&d, &["table", "query", map, "--at", at, "--json"], &[]);
             assert!(o.status.success(), "{}", common::stderr(&o));
             String::from_utf8_lossy(&o.stdout).to_string()
         };

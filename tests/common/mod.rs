@@ -78,6 +78,38 @@ pub fn run_in(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
     c.output().expect("the flapsweep binary runs")
 }
 
+/// A fresh folder `flapsweep-TAG-PID` in the temporary directory, holding `s.toml` = `spec`.
+pub fn scratch(tag: &str, spec: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flapsweep-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("s.toml"), spec).unwrap();
+    d
+}
+
+/// `flapsweep ARGS` in `dir`, which must succeed: what it printed (stdout, then stderr).
+pub fn run_ok(dir: &Path, args: &[&str]) -> String {
+    let o = run_in(dir, args, &[]);
+    assert!(
+        o.status.success(),
+        "flapsweep {} failed:\n{}",
+        args.join(" "),
+        stderr(&o)
+    );
+    String::from_utf8_lossy(&o.stdout).to_string() + &stderr(&o)
+}
+
+/// `flapsweep ARGS` in `dir`, which must fail: its stderr.
+pub fn run_err(dir: &Path, args: &[&str]) -> String {
+    let o = run_in(dir, args, &[]);
+    assert!(
+        !o.status.success(),
+        "flapsweep {} succeeded",
+        args.join(" ")
+    );
+    stderr(&o)
+}
+
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
