@@ -854,7 +854,7 @@ pub fn render_markdown(b: &Bench) -> String {
     }
     if let Some(c) = get("forward", "cpu") {
         let threads = b.machine["rayon_threads"].as_u64().unwrap_or(1).max(1) as f64;
-        let _ = writeln!(o, "- **CPU fast path**: {:.1} ns per element evaluation per thread ({} threads on a shared machine). Time samples run in the 8 lanes: the element loop, the collapse, the force and torque assembly and the stroke sums are vector code; the kinematics, pose and section velocities (scalar) are cached across combinations that share them. Compute-bound on the cores it gets: per element evaluation one square root, three divisions, an arctangent and two sine polynomials (≈ 125 vector operations per 8 lanes).", 1e9 * threads / c.element_evals_per_s, threads);
+        let _ = writeln!(o, "- **CPU fast path**: {:.1} ns per element evaluation per thread ({} threads on a shared machine). Time samples run in the 8 lanes: the kinematics (real's branch-free polynomials), the pose, the section velocities, the element loop, the collapse, the force and torque assembly and the stroke sums are all vector code; poses and sections are also cached across combinations that share them. Compute-bound on the cores it gets: per element evaluation one square root, three divisions, an arctangent and two sine polynomials (≈ 125 vector operations per 8 lanes).", 1e9 * threads / c.element_evals_per_s, threads);
     }
     for m in b
         .measurements
@@ -868,7 +868,7 @@ pub fn render_markdown(b: &Bench) -> String {
         get("hover", "reference"),
         get("hover (element loop forced)", "reference"),
     ) {
-        let _ = writeln!(o, "- **Span-moment collapse**: it removes the element loop ({:.1}× on the reference) but not the per-instant work of a combination: on the reference and the kernel the kinematics, pose and section velocities at every time sample; on the fast path (which caches those across combinations sharing them) the collapsed local forces, the force and torque assembly and the Berman–Wang kinematics (libm tanh) once per kinematic combination. That per-instant work, about as costly as 2–4 blade elements, bounds the gain below blade elements ÷ 2.", h.combinations_per_s / f.combinations_per_s);
+        let _ = writeln!(o, "- **Span-moment collapse**: it removes the element loop ({:.1}× on the reference) but not the per-instant work of a combination: on the reference and the kernel the kinematics, pose and section velocities at every time sample; on the fast path (which caches those across combinations sharing them) the collapsed local forces, the force and torque assembly, and the kinematics, pose and sections once per kinematic combination (see the design workloads, where every combination has its own). That per-instant work, about as costly as 2–4 blade elements, bounds the gain below blade elements ÷ 2.", h.combinations_per_s / f.combinations_per_s);
     }
     if let Some(e) = b.end_to_end.iter().find(|e| e.format == "npy") {
         let _ = writeln!(o, "- **Output**: writing is {:.1} % of the end-to-end NPY sweep on {} (rows are streamed chunk by chunk, synced, with a manifest): the sweep is compute-bound, not output-bound. Host memory is bounded by the chunk: CPU chunks of 2^16 rows, GPU chunks of at most 2^20 rows (the rows buffer, its staging copy and the host copy), independent of the sweep's size.", 100.0 * e.write_s / e.end_to_end_s.max(1e-9), e.path);
