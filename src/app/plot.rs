@@ -611,18 +611,31 @@ fn draw_traces<DB: DrawingBackend>(
             .draw()
             .map_err(err)?;
         if c == 0 && row == 0 {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.4))
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         }
     }
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// The legend every figure draws: a white, framed box at `at`, labels `size` px high.
+fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    at: SeriesLabelPosition,
+    size: u32,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(at)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", size))
+        .draw()
+        .map_err(err)
 }
 
 /// Draws force traces (one column per trace, lift above drag) to `out`.
@@ -726,14 +739,7 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, l: &Lines) -> Re
             });
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -796,14 +802,7 @@ fn draw_front<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Front) -> Re
         .map_err(err)?
         .label("Pareto front")
         .legend(move |(x, y)| Circle::new((x + 10, y), 4, red.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)?;
     root.present().map_err(err)?;
     Ok(())
 }
@@ -937,14 +936,7 @@ fn draw_sobol<DB: DrawingBackend>(
                 BLACK.mix(0.6),
             )))
             .map_err(err)?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 12)?;
     }
     root.present().map_err(err)?;
     Ok(())

@@ -810,8 +810,7 @@ fn task_body(spec: &Spec, lay: &Layout, fourier: &Fourier<f32>, first: u64, out:
 }
 
 /// Rows of explicit points (`spec.axes.len()` values each, `Spec::params_of_point`) on all
-/// cores, as [`super::reference::row`] lays them out: the axis values in f32, the quantities,
-/// `valid` (zeros where a quantity is not finite).
+/// cores, laid out by [`write_row`] like every other row.
 pub fn point_rows(spec: &Spec, elements: &[Element], points: &[f64]) -> Vec<f32> {
     let d = spec.axes.len().max(1);
     let params: Vec<Params<f32>> = points
@@ -820,13 +819,9 @@ pub fn point_rows(spec: &Spec, elements: &[Element], points: &[f64]) -> Vec<f32>
         .collect();
     let sums = evaluate_params(spec, elements, &params);
     let width = row_width(spec.axes.len());
-    let mut out = Vec::with_capacity(params.len() * width);
-    for (p, s) in params.iter().zip(&sums) {
-        out.extend(spec.axes.iter().map(|a| p[a.slot]));
-        let q = s.to_array();
-        let valid = q.iter().all(|v| v.is_finite());
-        out.extend(q.iter().map(|v| if valid { *v } else { 0.0 }));
-        out.push(if valid { 1.0 } else { 0.0 });
+    let mut out = vec![0f32; params.len() * width];
+    for ((p, s), row) in params.iter().zip(&sums).zip(out.chunks_exact_mut(width)) {
+        write_row(spec, p, s, row);
     }
     out
 }

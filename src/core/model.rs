@@ -629,6 +629,7 @@ pub fn blade_elements<T: Real>(
     let sixteenth_pi_rho_cbar =
         T::k(std::f64::consts::PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
     let u0_terms2 = u0_terms2(k);
+    let o = k.options();
     let mut out = Sums::default();
     for e in elements {
         let r = T::k(e.r_hat) * k.length;
@@ -645,7 +646,6 @@ pub fn blade_elements<T: Real>(
         let da = s.da0 + r * s.da1;
         let db = s.db0 + r * s.db1;
         let t2 = terms2(u0_terms2, r, s.a1, s.b1, s.omega_span);
-        let o = k.options();
         let l = local_forces::<T, false>(o, k, (a, b), t2, (da, db), x0, s.omega_span, u_tip);
         let u = l.u;
         let q = half_rho * c * u * dr;
