@@ -62,28 +62,29 @@ fn rad(deg: f32) -> f32 {
     return deg * DEG;
 }
 
-// Twin: real::poly_sin_cyc — sin(2πx) for |x| ≤ 1/2 by quadrant reduction and Taylor
-// polynomials on |θ| ≤ π/4. The kernel uses no built-in sin/cos: WGSL specifies them only to
-// 2⁻¹¹ absolute, and this way the CPU f32 mirror computes the same numbers.
-fn poly_sin_cyc(x: f32) -> f32 {
+// Twin: real::poly_sin_cos_cyc — sin(2πx) and cos(2πx) for |x| ≤ 1/2 by one quadrant
+// reduction and Taylor polynomials on |θ| ≤ π/4. The kernel uses no built-in sin/cos: WGSL
+// specifies them only to 2⁻¹¹ absolute, and this way the CPU f32 mirror computes the same numbers.
+fn poly_sin_cos_cyc(x: f32) -> vec2<f32> {
     let q = floor(4.0 * x + 0.5);
     let t = TAU * (x - 0.25 * q);
     let t2 = t * t;
     let s = t * (1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362880.0)))));
     let c = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
-    let v = select(s, c, abs(q) == 1.0);
-    return select(v, -v, q < -0.5 || q > 1.5);
+    let odd = abs(q) == 1.0;
+    let sv = select(s, c, odd);
+    let cv = select(c, s, odd);
+    return vec2(select(sv, -sv, q < -0.5 || q > 1.5), select(cv, -cv, q < -1.5 || q > 0.5));
 }
 
 // Twin: real::sin_cyc — sin(2πx), x in cycles, reduced to [−1/2, 1/2) first.
 fn sin_cyc(x: f32) -> f32 {
-    return poly_sin_cyc(x - floor(x + 0.5));
+    return poly_sin_cos_cyc(x - floor(x + 0.5)).x;
 }
 
 // Twin: real::cos_cyc (f32::cos_reduced).
 fn cos_cyc(x: f32) -> f32 {
-    let r = x - floor(x + 0.5);
-    return poly_sin_cyc(r + 0.25 - floor(r + 0.25 + 0.5));
+    return poly_sin_cos_cyc(x - floor(x + 0.5)).y;
 }
 
 // Twin: real::sin_rad.

@@ -124,9 +124,9 @@ struct SumsTrack {
 }
 
 impl SumsTrack {
-    /// `nt` zeros in every array.
-    fn zero(&mut self, nt: usize) {
-        for v in [
+    /// The arrays in field order.
+    fn arrays(&mut self) -> [&mut Vec<f32>; 7] {
+        [
             &mut self.trans_c,
             &mut self.trans_n,
             &mut self.rot_n,
@@ -134,7 +134,12 @@ impl SumsTrack {
             &mut self.moment_c,
             &mut self.moment_n,
             &mut self.power,
-        ] {
+        ]
+    }
+
+    /// `nt` zeros in every array.
+    fn zero(&mut self, nt: usize) {
+        for v in self.arrays() {
             v.clear();
             v.resize(nt, 0.0);
         }
@@ -232,6 +237,23 @@ fn load_lanes<const K: usize>(
     }
 }
 
+/// Like [`load_lanes`], from slices.
+#[inline(always)]
+fn load_slices<const K: usize>(
+    dst: &mut [[f32; LANES]; K],
+    src: &[&[f32]; K],
+    t0: usize,
+    n: usize,
+) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        if n == LANES {
+            d.copy_from_slice(&s[t0..t0 + LANES]);
+        } else {
+            d[..n].copy_from_slice(&s[t0..t0 + n]);
+        }
+    }
+}
+
 /// The first `n` lanes of `src` into `dst[t0 .. t0 + n]` (like [`load_lanes`]).
 #[inline(always)]
 fn store_lanes(dst: &mut [f32], src: &[f32; LANES], t0: usize, n: usize) {
@@ -242,12 +264,15 @@ fn store_lanes(dst: &mut [f32], src: &[f32; LANES], t0: usize, n: usize) {
     }
 }
 
-/// `nt` zeros in every array of `v`.
+/// `nt` entries in every array of `v`, for a loop that writes them all (no zeroing when the
+/// length is already right).
 #[inline(always)]
-fn zeros<'a>(v: impl IntoIterator<Item = &'a mut Vec<f32>>, nt: usize) {
+fn fit<'a>(v: impl IntoIterator<Item = &'a mut Vec<f32>>, nt: usize) {
     for v in v {
-        v.clear();
-        v.resize(nt, 0.0);
+        if v.len() != nt {
+            v.clear();
+            v.resize(nt, 0.0);
+        }
     }
 }
 
@@ -275,8 +300,6 @@ struct Ctx {
     section_key: [f32; 11],
     /// Both wings' element sums at every time sample (scratch).
     sums: [SumsTrack; 2],
-    /// Both wings' force, torque, power and |force| at every time sample (scratch).
-    totals: [Vec<f32>; 8],
     quarter_pi_rho: f32,
     sixteenth_pi_rho_cbar: f32,
 }
@@ -295,7 +318,6 @@ impl Ctx {
             sections: Default::default(),
             section_key: [f32::NAN; 11],
             sums: Default::default(),
-            totals: Default::default(),
             quarter_pi_rho: 0.0,
             sixteenth_pi_rho_cbar: 0.0,
         }
@@ -325,7 +347,7 @@ impl Ctx {
             .extend([p[Slot::Family], p[Slot::Frequency], time_samples as f32]);
         self.pose_key.extend(slots.iter().map(|s| p[*s]));
         let period = kinematics::period(p);
-        zeros(&mut self.pose, time_samples);
+        fit(&mut self.pose, time_samples);
         // Kinematics and poses [`LANES`] instants at a time (the last lanes past the end are
         // computed and dropped).
         let mut t = [0f32; LANES];
@@ -377,7 +399,7 @@ impl Ctx {
         let mut pose = [[0f32; LANES]; POSE];
         let mut lanes = [[0f32; LANES]; TIP];
         for s in self.sections.iter_mut() {
-            zeros(s.arrays(), nt);
+            fit(s.arrays(), nt);
         }
         for t0 in (0..nt).step_by(LANES) {
             let n = LANES.min(nt - t0);
@@ -496,7 +518,7 @@ fn collapsed_sums<const TR: usize, const RO: usize, const SP: bool>(
     out: &mut SumsTrack,
 ) {
     let nt = s.a0.len();
-    out.zero(nt);
+    fit(out.arrays(), nt);
     let o = options::<TR, RO, SP>();
     let (len, cbar) = (k.length, k.mean_chord);
     let half_rho = 0.5 * k.rho;
@@ -580,10 +602,7 @@ fn wing_force(
     (force, if cop { at_cop } else { integrated })
 }
 
-/// A wing's sums at every instant as slices of one length (so the loops over them have no
-/// bounds checks), in [`SumsTrack`]'s field order. (`element_sums` and `collapsed_sums` take
-/// their mutable slices field by field: one array of them, made with `.map`, measured 20 %
-/// slower in the element loop.)
+/// A wing's sums at every instant as slices of one length, in [`SumsTrack`]'s field order.
 #[inline(always)]
 fn sums_slices(s: &SumsTrack, nt: usize) -> [&[f32]; 7] {
     [
@@ -621,74 +640,55 @@ struct Stroke {
 }
 
 /// Both wings' force and torque from their sums at every instant (`model::wing_instant`, the
-/// left wing mirrored), summed over the stroke. The per-instant values go to `ctx.totals`
-/// first (a loop the vectoriser takes: its outputs are separate `&mut` slices), and are then
-/// summed in [`LANES`] independent partial sums.
+/// left wing mirrored; `TWO`: there is one), summed over the stroke [`LANES`] instants at a
+/// time in independent lane accumulators, as are the power and the peak |force|.
 #[inline(always)]
-fn assemble(ctx: &mut Ctx, k: &Consts<f32>) -> Stroke {
+fn assemble<const TWO: bool>(ctx: &Ctx, k: &Consts<f32>) -> Stroke {
     let nt = ctx.nt();
-    for v in ctx.totals.iter_mut() {
-        v.clear();
-        v.resize(nt, 0.0);
+    let (h, cop) = (k.hinge, k.centre_of_pressure);
+    let lever = CH10_CENTRE_OF_PRESSURE as f32 * k.length;
+    let axes_src: [&[f32]; 9] = std::array::from_fn(|i| &ctx.pose[i][..nt]);
+    let right_src = sums_slices(&ctx.sums[0], nt);
+    let left_src = sums_slices(&ctx.sums[1], if TWO { nt } else { 0 });
+    let mut axes = [[0f32; LANES]; 9];
+    let (mut right, mut left) = ([[0f32; LANES]; 7], [[0f32; LANES]; 7]);
+    // Σ F (x, y, z), Σ τ (x, y, z), Σ P, and the peak |F|, per lane.
+    let mut acc = [[0f32; LANES]; 8];
+    for t0 in (0..nt).step_by(LANES) {
+        let n = LANES.min(nt - t0);
+        load_slices(&mut axes, &axes_src, t0, n);
+        load_slices(&mut right, &right_src, t0, n);
+        if TWO {
+            load_slices(&mut left, &left_src, t0, n);
+        }
+        for l in 0..LANES {
+            let v = |i: usize| Vec3::new(axes[i][l], axes[i + 1][l], axes[i + 2][l]);
+            let ax = (v(0), v(3), v(6));
+            let part =
+                |s: &[[f32; LANES]; 7]| (s[0][l], s[1][l] + s[2][l] + s[3][l], s[4][l], s[5][l]);
+            let (mut f, mut t) = wing_force(part(&right), ax, h, cop, lever);
+            let mut pw = right[6][l];
+            if TWO {
+                // The left wing is the mirror image: force (x, −y, z), torque −(x, −y, z).
+                let (f1, t1) = wing_force(part(&left), ax, h, cop, lever);
+                f = Vec3::new(f.x + f1.x, f.y - f1.y, f.z + f1.z);
+                t = Vec3::new(t.x - t1.x, t.y + t1.y, t.z - t1.z);
+                pw += left[6][l];
+            }
+            // Lanes past the end hold stale values: they add nothing.
+            let live = |x: f32| if l < n { x } else { 0.0 };
+            for (a, x) in acc.iter_mut().zip([f.x, f.y, f.z, t.x, t.y, t.z, pw]) {
+                a[l] += live(x);
+            }
+            acc[7][l] = acc[7][l].max(live(f.length()));
+        }
     }
-    let ax = &ctx.pose;
-    let xyz = |i: usize| [&ax[3 * i][..nt], &ax[3 * i + 1][..nt], &ax[3 * i + 2][..nt]];
-    let [fx, fy, fz, tx, ty, tz, pw, fm] = &mut ctx.totals;
-    assemble_into(
-        [xyz(0), xyz(1), xyz(2)],
-        [sums_slices(&ctx.sums[0], nt), sums_slices(&ctx.sums[1], nt)],
-        (
-            k.hinge,
-            k.centre_of_pressure,
-            CH10_CENTRE_OF_PRESSURE as f32 * k.length,
-        ),
-        [fx, fy, fz, tx, ty, tz, pw, fm],
-    );
-    let [fx, fy, fz, tx, ty, tz, pw, fm] = &ctx.totals;
+    let sum = |a: &[f32; LANES]| a.iter().sum::<f32>();
     Stroke {
-        force: Vec3::new(lane_sum(fx), lane_sum(fy), lane_sum(fz)),
-        torque: Vec3::new(lane_sum(tx), lane_sum(ty), lane_sum(tz)),
-        power: lane_sum(pw),
-        peak: lane_max_abs(fm),
-    }
-}
-
-/// [`assemble`]'s loop: from the axes ê_s, ĉ, n̂ (x, y, z slices), both wings' sums
-/// ([`sums_slices`]) and (hinge, centre-of-pressure torque, lever arm) to each instant's
-/// force, torque, power and |force| in `out`.
-#[inline(always)]
-fn assemble_into(
-    axes: [[&[f32]; 3]; 3],
-    sums: [[&[f32]; 7]; 2],
-    (h, cop, lever): (Vec3<f32>, bool, f32),
-    out: [&mut Vec<f32>; 8],
-) {
-    let [fx, fy, fz, tx, ty, tz, pw, fm] = out;
-    let nt = fx.len();
-    let (fx, fy, fz, tx) = (&mut fx[..nt], &mut fy[..nt], &mut fz[..nt], &mut tx[..nt]);
-    let (ty, tz, pw, fm) = (&mut ty[..nt], &mut tz[..nt], &mut pw[..nt], &mut fm[..nt]);
-    let [sp, ch, no] = axes.map(|a| a.map(|v| &v[..nt]));
-    let [r, l] = sums.map(|s| s.map(|v| &v[..nt]));
-    for t in 0..nt {
-        let axes = (
-            Vec3::new(sp[0][t], sp[1][t], sp[2][t]),
-            Vec3::new(ch[0][t], ch[1][t], ch[2][t]),
-            Vec3::new(no[0][t], no[1][t], no[2][t]),
-        );
-        let right = (r[0][t], r[1][t] + r[2][t] + r[3][t], r[4][t], r[5][t]);
-        let left = (l[0][t], l[1][t] + l[2][t] + l[3][t], l[4][t], l[5][t]);
-        let (f0, t0) = wing_force(right, axes, h, cop, lever);
-        let (f1, t1) = wing_force(left, axes, h, cop, lever);
-        // The left wing is the mirror image: force (x, −y, z), torque −(x, −y, z).
-        let f = Vec3::new(f0.x + f1.x, f0.y - f1.y, f0.z + f1.z);
-        fx[t] = f.x;
-        fy[t] = f.y;
-        fz[t] = f.z;
-        tx[t] = t0.x - t1.x;
-        ty[t] = t0.y + t1.y;
-        tz[t] = t0.z - t1.z;
-        pw[t] = r[6][t] + l[6][t];
-        fm[t] = f.length();
+        force: Vec3::new(sum(&acc[0]), sum(&acc[1]), sum(&acc[2])),
+        torque: Vec3::new(sum(&acc[3]), sum(&acc[4]), sum(&acc[5])),
+        power: sum(&acc[6]),
+        peak: acc[7].iter().fold(0f32, |m, x| m.max(*x)),
     }
 }
 
@@ -759,7 +759,7 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
     for (w, out) in sums.iter_mut().enumerate() {
         let s = &ctx.sections[w];
         if w == 1 && k.wings != 2 {
-            out.zero(time_samples);
+            break;
         } else if let Some(m) = &k.collapse {
             collapsed_sums::<TR, RO, SP>(&k, m, s, out);
         } else {
@@ -767,7 +767,11 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
         }
     }
     ctx.sums = sums;
-    let st = assemble(ctx, &k);
+    let st = if k.wings == 2 {
+        assemble::<true>(ctx, &k)
+    } else {
+        assemble::<false>(ctx, &k)
+    };
     let right = &ctx.sections[0];
     let inv_n = 1.0 / time_samples as f32;
     Summary::from_stroke(

@@ -7,13 +7,13 @@
 //! and each contribution, a product of O(30) roundings, carries ≤ 30u of its own size. The
 //! transcendental functions add their own error. WGSL (after Vulkan) specifies sin and cos only
 //! to 2⁻¹¹ absolute and atan2 to 4096 ULP — lavapipe does use that freedom (≈ 4·10⁻⁴) — so the
-//! kernel evaluates sin, cos, atan and asin with its own polynomials (`real::poly_sin_cyc`,
+//! kernel evaluates sin, cos, atan and asin with its own polynomials (`real::poly_sin_cos_cyc`,
 //! `real::poly_atan_unit`: truncation < 2·10⁻⁹, below f32's ulp), the same ones the CPU f32
-//! mirror runs. The built-ins left are sqrt (≤ 2.5 ULP), tanh (Berman–Wang rotation; inherited
-//! from sinh/cosh, ≤ 3 + 2|x| ULP for |x| ≤ 20, so ≤ 43 ULP) and exp/log (log-axis sampling
-//! only): δ = 64u covers each function value. Each contribution depends on at most a dozen such
-//! values with a unit-bounded sensitivity relative to its own size (16 paths). So for an output
-//! whose reference run accumulates S = Σ|contributions| (computed alongside in f64):
+//! mirror runs, and so are tanh and e^x (`real::poly_tanh`, `real::poly_exp`). The built-ins
+//! left are sqrt (≤ 2.5 ULP) and exp/log (log-axis sampling only): δ = 64u covers each
+//! function value. Each contribution depends on at most a dozen such values with a
+//! unit-bounded sensitivity relative to its own size (16 paths). So for an output whose
+//! reference run accumulates S = Σ|contributions| (computed alongside in f64):
 //!
 //!   bound = [(N_e + N_t + 2 + 30)·u + 16·64u] · S
 //!
@@ -21,7 +21,7 @@
 //! values) S is the value itself. The report gives the worst observed error as a fraction of
 //! this bound (pass: ≤ 1), and, separately, how far the GPU is from the CPU f32 mirror of the
 //! same kernel in ULPs of each output's scale S (the two use the same formulas in the same
-//! order and differ only by the libraries' sqrt/tanh and fused operations). That is a few ULP
+//! order and differ only by the libraries' sqrt and fused operations). That is a few ULP
 //! for every output but ω̂_peak, which at a symmetric stroke reversal is a ratio of vanishing
 //! quantities: there the two f32 paths each stay within the bound but can sit on opposite
 //! sides of the reference, hundreds of ULP of S apart (tests/gpu_parity.rs states the bounds).

@@ -13,7 +13,7 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn k(x: f64) -> Self;
     /// Widens to f64 (exact for f32 and f64).
     fn f64(self) -> f64;
-    /// sin(2πx) for |x| ≤ 1/2 cycle (already reduced). f64: the library; f32: [`poly_sin_cyc`],
+    /// sin(2πx) for |x| ≤ 1/2 cycle (already reduced). f64: the library; f32: [`poly_sin_cos_cyc`],
     /// the polynomial the kernel evaluates, so the CPU f32 path mirrors the GPU's arithmetic.
     fn sin_reduced(x: Self) -> Self;
     /// cos(2πx) for |x| ≤ 1/2 cycle.
@@ -75,11 +75,11 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn sin_reduced(x: Self) -> Self {
-        poly_sin_cyc(x)
+        poly_sin_cos_cyc(x).0
     }
     #[inline(always)]
     fn cos_reduced(x: Self) -> Self {
-        poly_sin_cyc(x + 0.25 - poly_floor(x + 0.25 + 0.5))
+        poly_sin_cos_cyc(x).1
     }
     #[inline(always)]
     fn atan_unit(z: Self) -> Self {
@@ -319,11 +319,13 @@ pub fn poly_tanh(u: f32) -> f32 {
     t.copysign(u)
 }
 
-/// The kernel's sine: sin(2πx) for |x| ≤ 1/2, by quadrant reduction to |θ| ≤ π/4 and Taylor
-/// polynomials of degree 9 (sin) and 10 (cos), truncation error < 2·10⁻⁹ (below f32's ulp).
-/// WGSL twin: `poly_sin_cyc` in shaders/common.wgsl, the same operations in the same order.
+/// The kernel's sine and cosine: sin(2πx) and cos(2πx) for |x| ≤ 1/2, by one quadrant
+/// reduction to |θ| ≤ π/4 and Taylor polynomials of degree 9 (sin) and 10 (cos), truncation
+/// error < 2·10⁻⁹ (below f32's ulp). The sine and the cosine of one angle share the reduction and
+/// the polynomials (the compiler merges the two calls). WGSL twin: `poly_sin_cos_cyc` in
+/// shaders/common.wgsl, the same operations in the same order.
 #[inline(always)]
-pub fn poly_sin_cyc(x: f32) -> f32 {
+pub fn poly_sin_cos_cyc(x: f32) -> (f32, f32) {
     let q = poly_floor(4.0 * x + 0.5);
     let t = std::f32::consts::TAU * (x - 0.25 * q);
     let t2 = t * t;
@@ -336,13 +338,13 @@ pub fn poly_sin_cyc(x: f32) -> f32 {
             + t2 * (1.0 / 24.0
                 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
     // q ∈ {−2, −1, 0, 1, 2}: sin(θ + qπ/2) is ±c for odd q, ±s for even q, negative for
-    // q ∈ {−2, −1, 2}; chosen with float compares (two selects, no branch, no integers).
-    let v = if q.abs() == 1.0 { c } else { s };
-    if !(-0.5..=1.5).contains(&q) {
-        -v
-    } else {
-        v
-    }
+    // q ∈ {−2, −1, 2}; cos(θ + qπ/2) is ±s for odd q, ±c for even q, negative for
+    // q ∈ {−2, 1, 2}. Chosen with float compares (selects, no branch, no integers).
+    let odd = q.abs() == 1.0;
+    let (sv, cv) = if odd { (c, s) } else { (s, c) };
+    let sin = if !(-0.5..=1.5).contains(&q) { -sv } else { sv };
+    let cos = if !(-1.5..=0.5).contains(&q) { -cv } else { cv };
+    (sin, cos)
 }
 
 /// The kernel's arctangent on [0, 1]: atan z = π/4 + atan((z − 1)/(z + 1)) above tan(π/8), and a
@@ -446,7 +448,7 @@ mod tests {
         let mut worst_a = 0f64;
         for i in -100_000..=100_000 {
             let x = i as f32 * 5e-6; // [−0.5, 0.5] cycles
-            let e = (poly_sin_cyc(x) as f64 - (std::f64::consts::TAU * x as f64).sin()).abs();
+            let e = (f32::sin_reduced(x) as f64 - (std::f64::consts::TAU * x as f64).sin()).abs();
             worst_s = worst_s.max(e);
             let ec = (f32::cos_reduced(x) as f64 - (std::f64::consts::TAU * x as f64).cos()).abs();
             worst_s = worst_s.max(ec);
