@@ -23,7 +23,9 @@
 //!   The fast path changes the loop order, not the formulas (but for `RECIPROCAL_U`: it
 //!   multiplies by 1/U where the reference divides by U, one division instead of four).
 //! * **Wide instructions where the CPU has them.** On x86-64 with AVX2 + FMA (checked at run
-//!   time) the loops are compiled for those; elsewhere for the baseline.
+//!   time) the loops are compiled for those, and `real`'s polynomials take one fused
+//!   multiply-add per Horner step (`real::horner`); elsewhere for the baseline (where an x86-64
+//!   CPU without FMA computes each fused step in the C library, exactly but slowly).
 //! * **The span-moment collapse** (`model::span_moment_sums`) where it is exact, as in the
 //!   reference and the kernel.
 //! * **All cores**, in rayon tasks of [`TASK_ROWS`] combinations that reuse their buffers.

@@ -258,6 +258,16 @@ pub fn poly_asin(u: f32) -> f32 {
     atan2_pos(a, w).copysign(u)
 }
 
+/// c₀ + x(c₁ + x(c₂ + …)) by Horner's rule, each step one fused multiply-add (WGSL `fma`): the
+/// kernel's polynomials, half the instructions of a multiply and an add.
+#[inline(always)]
+pub fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
+    c.iter()
+        .rev()
+        .skip(1)
+        .fold(c[N - 1], |p, &ci| p.mul_add(x, ci))
+}
+
 /// floor(x), exact for every f32 and branch-free: rounds |x| to an integer by adding and
 /// subtracting 2²³ (exact for |x| < 2²³, where the f32 spacing is ≤ 1), gives it the sign of
 /// x (so floor(−0) = −0), steps down where that rounded up, and keeps x where |x| ≥ 2²³
@@ -287,13 +297,22 @@ pub const LN2_LO: f32 = -2.121_944_4e-4;
 pub fn poly_exp(x: f32) -> f32 {
     let k = poly_floor(x * std::f32::consts::LOG2_E + 0.5);
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let e = 1.0
-        + r * (1.0
-            + r * (1.0 / 2.0
-                + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0
-                        + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
-    e * f32::from_bits(((k as i32 + 127) as u32) << 23)
+    let e = horner(
+        r,
+        [
+            1.0,
+            1.0,
+            1.0 / 2.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5040.0,
+        ],
+    );
+    // 2^k from its bits: k + 127 is the biased exponent, 1 ≤ k + 127 ≤ 254, read from the low
+    // bits of k + 127 + 2²³ (exact: no float-to-integer conversion, which would not vectorise).
+    e * f32::from_bits((k + 8_388_735.0).to_bits() << 23)
 }
 
 /// The kernel's tanh: its Taylor polynomial to u¹⁵ below |u| = 1/2 (truncation < 10⁻⁸
@@ -305,15 +324,19 @@ pub fn poly_tanh(u: f32) -> f32 {
     let a = u.abs();
     let a = if a > 10.0 { 10.0 } else { a };
     let a2 = a * a;
-    let series = a
-        * (1.0
-            + a2 * (-1.0 / 3.0
-                + a2 * (2.0 / 15.0
-                    + a2 * (-17.0 / 315.0
-                        + a2 * (62.0 / 2835.0
-                            + a2 * (-1382.0 / 155_925.0
-                                + a2 * (21_844.0 / 6_081_075.0
-                                    + a2 * (-929_569.0 / 638_512_875.0))))))));
+    let series = a * horner(
+        a2,
+        [
+            1.0,
+            -1.0 / 3.0,
+            2.0 / 15.0,
+            -17.0 / 315.0,
+            62.0 / 2835.0,
+            -1382.0 / 155_925.0,
+            21_844.0 / 6_081_075.0,
+            -929_569.0 / 638_512_875.0,
+        ],
+    );
     let far = 1.0 - 2.0 / (poly_exp(2.0 * a) + 1.0);
     let t = if a < 0.5 { series } else { far };
     t.copysign(u)
@@ -329,14 +352,21 @@ pub fn poly_sin_cos_cyc(x: f32) -> (f32, f32) {
     let q = poly_floor(4.0 * x + 0.5);
     let t = std::f32::consts::TAU * (x - 0.25 * q);
     let t2 = t * t;
-    let s = t
-        * (1.0
-            + t2 * (-1.0 / 6.0
-                + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362880.0)))));
-    let c = 1.0
-        + t2 * (-0.5
-            + t2 * (1.0 / 24.0
-                + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
+    let s = t * horner(
+        t2,
+        [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0],
+    );
+    let c = horner(
+        t2,
+        [
+            1.0,
+            -0.5,
+            1.0 / 24.0,
+            -1.0 / 720.0,
+            1.0 / 40320.0,
+            -1.0 / 3628800.0,
+        ],
+    );
     // q ∈ {−2, −1, 0, 1, 2}: sin(θ + qπ/2) is ±c for odd q, ±s for even q, negative for
     // q ∈ {−2, −1, 2}; cos(θ + qπ/2) is ±s for odd q, ±c for even q, negative for
     // q ∈ {−2, 1, 2}. Chosen with float compares (selects, no branch, no integers).
@@ -355,13 +385,19 @@ pub fn poly_atan_unit(z: f32) -> f32 {
     let hi = z > 0.414_213_57;
     let w = if hi { (z - 1.0) / (z + 1.0) } else { z };
     let w2 = w * w;
-    let p = w
-        * (1.0
-            + w2 * (-1.0 / 3.0
-                + w2 * (1.0 / 5.0
-                    + w2 * (-1.0 / 7.0
-                        + w2 * (1.0 / 9.0
-                            + w2 * (-1.0 / 11.0 + w2 * (1.0 / 13.0 + w2 * (-1.0 / 15.0))))))));
+    let p = w * horner(
+        w2,
+        [
+            1.0,
+            -1.0 / 3.0,
+            1.0 / 5.0,
+            -1.0 / 7.0,
+            1.0 / 9.0,
+            -1.0 / 11.0,
+            1.0 / 13.0,
+            -1.0 / 15.0,
+        ],
+    );
     if hi {
         std::f32::consts::FRAC_PI_4 + p
     } else {
