@@ -221,49 +221,34 @@ fn tip_lanes(
     }
 }
 
-/// Lanes `t0 .. t0 + n` of `src` (n ≤ [`LANES`]) into `dst` (the rest of each lane row kept).
-/// A full row is a copy of constant size (vector moves, no `memcpy` call).
+/// Lanes `t0 .. t0 + LANES` of each array of `src` into `dst` (the arrays are padded to whole
+/// blocks of lanes, [`padded`], so every copy has the constant size of a vector register).
 #[inline(always)]
-fn load_lanes<const K: usize>(
-    dst: &mut [[f32; LANES]; K],
-    src: &[Vec<f32>; K],
-    t0: usize,
-    n: usize,
-) {
+fn load_lanes<const K: usize>(dst: &mut [[f32; LANES]; K], src: &[Vec<f32>; K], t0: usize) {
     for (d, s) in dst.iter_mut().zip(src) {
-        if n == LANES {
-            d.copy_from_slice(&s[t0..t0 + LANES]);
-        } else {
-            d[..n].copy_from_slice(&s[t0..t0 + n]);
-        }
+        d.copy_from_slice(&s[t0..t0 + LANES]);
     }
 }
 
 /// Like [`load_lanes`], from slices.
 #[inline(always)]
-fn load_slices<const K: usize>(
-    dst: &mut [[f32; LANES]; K],
-    src: &[&[f32]; K],
-    t0: usize,
-    n: usize,
-) {
+fn load_slices<const K: usize>(dst: &mut [[f32; LANES]; K], src: &[&[f32]; K], t0: usize) {
     for (d, s) in dst.iter_mut().zip(src) {
-        if n == LANES {
-            d.copy_from_slice(&s[t0..t0 + LANES]);
-        } else {
-            d[..n].copy_from_slice(&s[t0..t0 + n]);
-        }
+        d.copy_from_slice(&s[t0..t0 + LANES]);
     }
 }
 
-/// The first `n` lanes of `src` into `dst[t0 .. t0 + n]` (like [`load_lanes`]).
+/// `src` into `dst[t0 .. t0 + LANES]` (like [`load_lanes`]).
 #[inline(always)]
-fn store_lanes(dst: &mut [f32], src: &[f32; LANES], t0: usize, n: usize) {
-    if n == LANES {
-        dst[t0..t0 + LANES].copy_from_slice(src);
-    } else {
-        dst[t0..t0 + n].copy_from_slice(&src[..n]);
-    }
+fn store_lanes(dst: &mut [f32], src: &[f32; LANES], t0: usize) {
+    dst[t0..t0 + LANES].copy_from_slice(src);
+}
+
+/// `nt` time samples rounded up to whole blocks of [`LANES`]: the length of the per-instant
+/// arrays (the instants past the end are computed, and left out of the stroke sums).
+#[inline(always)]
+fn padded(nt: usize) -> usize {
+    nt.div_ceil(LANES) * LANES
 }
 
 /// `nt` entries in every array of `v`, for a loop that writes them all (no zeroing when the
@@ -295,6 +280,8 @@ struct Ctx {
     /// share their kinematics, and the poses are then reused instead of recomputed.
     pose: [Vec<f32>; POSE],
     pose_key: Vec<f32>,
+    /// The time samples of the caches (their arrays are [`padded`]).
+    nt: usize,
     /// Both wings' section velocities at every time sample (right, left), made from `poses`
     /// and the slots in `section_key` (hinge, body velocity and rate, wing length, wings): like the
     /// poses, reused while consecutive combinations share them.
@@ -317,6 +304,7 @@ impl Ctx {
             x0: vec![0.0; n],
             pose: Default::default(),
             pose_key: Vec::new(),
+            nt: 0,
             sections: Default::default(),
             section_key: [f32::NAN; 11],
             sums: Default::default(),
@@ -349,21 +337,20 @@ impl Ctx {
             .extend([p[Slot::Family], p[Slot::Frequency], time_samples as f32]);
         self.pose_key.extend(slots.iter().map(|s| p[*s]));
         let period = kinematics::period(p);
-        fit(&mut self.pose, time_samples);
-        // Kinematics and poses [`LANES`] instants at a time (the last lanes past the end are
-        // computed and dropped).
+        self.nt = time_samples;
+        fit(&mut self.pose, padded(time_samples));
+        // Kinematics and poses [`LANES`] instants at a time.
         let mut t = [0f32; LANES];
         let mut ang = [[0f32; LANES]; 9];
         let mut pose = [[0f32; LANES]; POSE];
         for t0 in (0..time_samples).step_by(LANES) {
-            let n = LANES.min(time_samples - t0);
             for (l, tl) in t.iter_mut().enumerate() {
                 *tl = model::sample_time(period, t0 + l, time_samples);
             }
             kinematics::angles_lanes(p, fourier, &t, &mut ang);
             pose_lanes(&ang, &mut pose);
             for (d, s) in self.pose.iter_mut().zip(&pose) {
-                store_lanes(d, s, t0, n);
+                store_lanes(d, s, t0);
             }
         }
         true
@@ -372,7 +359,7 @@ impl Ctx {
     /// Time samples in the caches.
     #[inline(always)]
     fn nt(&self) -> usize {
-        self.pose[0].len()
+        self.nt
     }
 
     /// Makes `sections` those of `k` on `poses` (recomputed when the poses were, or when a
@@ -393,24 +380,23 @@ impl Ctx {
             k.length,
             k.wings as f32,
         ];
-        if !poses_changed && self.sections[0].a0.len() == self.nt() && key == self.section_key {
+        let len = padded(self.nt());
+        if !poses_changed && self.sections[0].a0.len() == len && key == self.section_key {
             return;
         }
         self.section_key = key;
-        let nt = self.nt();
         let mut pose = [[0f32; LANES]; POSE];
         let mut lanes = [[0f32; LANES]; TIP];
         for s in self.sections.iter_mut() {
-            fit(s.arrays(), nt);
+            fit(s.arrays(), len);
         }
-        for t0 in (0..nt).step_by(LANES) {
-            let n = LANES.min(nt - t0);
-            load_lanes(&mut pose, &self.pose, t0, n);
+        for t0 in (0..len).step_by(LANES) {
+            load_lanes(&mut pose, &self.pose, t0);
             // The left wing only where there is one (its sums are zeros otherwise).
             for (w, s) in self.sections.iter_mut().enumerate().take(k.wings.min(2)) {
                 tip_lanes(k, &pose, w == 1, &mut lanes);
                 for (d, l) in s.arrays().into_iter().zip(&lanes) {
-                    store_lanes(d, l, t0, n);
+                    store_lanes(d, l, t0);
                 }
             }
         }
@@ -647,21 +633,22 @@ struct Stroke {
 #[inline(always)]
 fn assemble<const TWO: bool>(ctx: &Ctx, k: &Consts<f32>) -> Stroke {
     let nt = ctx.nt();
+    let len = padded(nt);
     let (h, cop) = (k.hinge, k.centre_of_pressure);
     let lever = CH10_CENTRE_OF_PRESSURE as f32 * k.length;
-    let axes_src: [&[f32]; 9] = std::array::from_fn(|i| &ctx.pose[i][..nt]);
-    let right_src = sums_slices(&ctx.sums[0], nt);
-    let left_src = sums_slices(&ctx.sums[1], if TWO { nt } else { 0 });
+    let axes_src: [&[f32]; 9] = std::array::from_fn(|i| &ctx.pose[i][..len]);
+    let right_src = sums_slices(&ctx.sums[0], len);
+    let left_src = sums_slices(&ctx.sums[1], if TWO { len } else { 0 });
     let mut axes = [[0f32; LANES]; 9];
     let (mut right, mut left) = ([[0f32; LANES]; 7], [[0f32; LANES]; 7]);
     // Σ F (x, y, z), Σ τ (x, y, z), Σ P, and the peak |F|, per lane.
     let mut acc = [[0f32; LANES]; 8];
     for t0 in (0..nt).step_by(LANES) {
         let n = LANES.min(nt - t0);
-        load_slices(&mut axes, &axes_src, t0, n);
-        load_slices(&mut right, &right_src, t0, n);
+        load_slices(&mut axes, &axes_src, t0);
+        load_slices(&mut right, &right_src, t0);
         if TWO {
-            load_slices(&mut left, &left_src, t0, n);
+            load_slices(&mut left, &left_src, t0);
         }
         for l in 0..LANES {
             let v = |i: usize| Vec3::new(axes[i][l], axes[i + 1][l], axes[i + 2][l]);
@@ -677,7 +664,7 @@ fn assemble<const TWO: bool>(ctx: &Ctx, k: &Consts<f32>) -> Stroke {
                 t = Vec3::new(t.x - t1.x, t.y + t1.y, t.z - t1.z);
                 pw += left[6][l];
             }
-            // Lanes past the end hold stale values: they add nothing.
+            // Instants past the end (the padding) add nothing.
             let live = |x: f32| if l < n { x } else { 0.0 };
             for (a, x) in acc.iter_mut().zip([f.x, f.y, f.z, t.x, t.y, t.z, pw]) {
                 a[l] += live(x);
@@ -782,8 +769,8 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
         st.torque * inv_n,
         st.power * inv_n,
         st.peak,
-        lane_max_abs(&right.rate_tip),
-        lane_sum(&right.u_tip) * inv_n,
+        lane_max_abs(&right.rate_tip[..time_samples]),
+        lane_sum(&right.u_tip[..time_samples]) * inv_n,
     )
 }
 
