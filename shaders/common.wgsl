@@ -63,15 +63,16 @@ fn rad(deg: f32) -> f32 {
 }
 
 // Twin: real::poly_sin_cos_cyc — sin(2πx) and cos(2πx) for |x| ≤ 1/2 by one quadrant
-// reduction and Taylor polynomials on |θ| ≤ π/4, Horner steps by `fma` (real::horner). The
-// kernel uses no built-in sin/cos: WGSL specifies them only to 2⁻¹¹ absolute, and this way the
-// CPU f32 mirror computes the same numbers.
+// reduction and Taylor polynomials on |θ| ≤ π/4. The kernel uses no built-in sin/cos: WGSL
+// specifies them only to 2⁻¹¹ absolute, and this way the CPU f32 mirror computes the same numbers.
+// The Horner steps are written a·b + c, which WGSL lets the driver fuse as real::horner does:
+// the `fma` built-in ran 10× slower on lavapipe (Vulkan).
 fn poly_sin_cos_cyc(x: f32) -> vec2<f32> {
     let q = floor(4.0 * x + 0.5);
     let t = TAU * (x - 0.25 * q);
     let t2 = t * t;
-    let s = t * fma(t2, fma(t2, fma(t2, fma(t2, 1.0 / 362880.0, -1.0 / 5040.0), 1.0 / 120.0), -1.0 / 6.0), 1.0);
-    let c = fma(t2, fma(t2, fma(t2, fma(t2, fma(t2, -1.0 / 3628800.0, 1.0 / 40320.0), -1.0 / 720.0), 1.0 / 24.0), -0.5), 1.0);
+    let s = t * (1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (1.0 / 362880.0)))));
+    let c = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40320.0 + t2 * (-1.0 / 3628800.0)))));
     let odd = abs(q) == 1.0;
     let sv = select(s, c, odd);
     let cv = select(c, s, odd);
@@ -103,7 +104,7 @@ fn poly_atan_unit(z: f32) -> f32 {
     let hi = z > 0.41421357;
     let w = select(z, (z - 1.0) / (z + 1.0), hi);
     let w2 = w * w;
-    let p = w * fma(w2, fma(w2, fma(w2, fma(w2, fma(w2, fma(w2, fma(w2, -1.0 / 15.0, 1.0 / 13.0), -1.0 / 11.0), 1.0 / 9.0), -1.0 / 7.0), 1.0 / 5.0), -1.0 / 3.0), 1.0);
+    let p = w * (1.0 + w2 * (-1.0 / 3.0 + w2 * (1.0 / 5.0 + w2 * (-1.0 / 7.0 + w2 * (1.0 / 9.0 + w2 * (-1.0 / 11.0 + w2 * (1.0 / 13.0 + w2 * (-1.0 / 15.0))))))));
     return select(p, PI / 4.0 + p, hi);
 }
 
@@ -133,7 +134,7 @@ fn asin_(u: f32) -> f32 {
 fn poly_exp(x: f32) -> f32 {
     let k = floor(x * LOG2E + 0.5);
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let e = fma(r, fma(r, fma(r, fma(r, fma(r, fma(r, fma(r, 1.0 / 5040.0, 1.0 / 720.0), 1.0 / 120.0), 1.0 / 24.0), 1.0 / 6.0), 1.0 / 2.0), 1.0), 1.0);
+    let e = 1.0 + r * (1.0 + r * (1.0 / 2.0 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
     return ldexp(e, i32(k));
 }
 
@@ -142,7 +143,7 @@ fn poly_exp(x: f32) -> f32 {
 fn poly_tanh(u: f32) -> f32 {
     let a = select(abs(u), 10.0, abs(u) > 10.0);
     let a2 = a * a;
-    let series = a * fma(a2, fma(a2, fma(a2, fma(a2, fma(a2, fma(a2, fma(a2, -929569.0 / 638512875.0, 21844.0 / 6081075.0), -1382.0 / 155925.0), 62.0 / 2835.0), -17.0 / 315.0), 2.0 / 15.0), -1.0 / 3.0), 1.0);
+    let series = a * (1.0 + a2 * (-1.0 / 3.0 + a2 * (2.0 / 15.0 + a2 * (-17.0 / 315.0 + a2 * (62.0 / 2835.0 + a2 * (-1382.0 / 155925.0 + a2 * (21844.0 / 6081075.0 + a2 * (-929569.0 / 638512875.0))))))));
     let far = 1.0 - 2.0 / (poly_exp(2.0 * a) + 1.0);
     return copysign_(select(far, series, a < 0.5), u);
 }

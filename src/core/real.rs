@@ -258,8 +258,9 @@ pub fn poly_asin(u: f32) -> f32 {
     atan2_pos(a, w).copysign(u)
 }
 
-/// c₀ + x(c₁ + x(c₂ + …)) by Horner's rule, each step one fused multiply-add (WGSL `fma`): the
-/// kernel's polynomials, half the instructions of a multiply and an add.
+/// c₀ + x(c₁ + x(c₂ + …)) by Horner's rule, each step one fused multiply-add: the kernel's
+/// polynomials, half the instructions of a multiply and an add. (The kernel writes each step
+/// a·b + c, which a GPU compiler may fuse; within the validation bound either way.)
 #[inline(always)]
 pub fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
     c.iter()

@@ -60,17 +60,18 @@ pub enum Per {
     Element,
 }
 
-/// The fast path's flops, counted from the code (module doc): (what, per, flops).
+/// The fast path's flops, counted from the code (module doc; a fused multiply-add counts as
+/// two): (what, per, flops).
 pub const COUNT: &[(&str, Per, u32)] = &[
     (
-        "kinematics::angles, berman-wang: 3 harmonics (cos_cyc ≈ 30 + sin_cyc ≈ 27 each), asinc(K cos) and asinc(K) (asin = atan2_pos + √ ≈ 26 each), tanh(C sin) and tanh C (real::poly_tanh, both halves ≈ 41 each), the jets",
+        "kinematics::angles, berman-wang: 3 harmonics (cosine and sine of one angle, real::poly_sin_cos_cyc: one reduction, ≈ 29 each), asinc(K cos) and asinc(K) (asin = atan2_pos + √ ≈ 26 each), tanh(C sin) and tanh C (real::poly_tanh, both halves ≈ 41 each), the jets",
         Per::Instant,
-        422,
+        338,
     ),
     (
-        "model::pose: sin_rad and cos_rad of φ, θ, ψ (≈ 29 each), ê_s, ĉ, n̂, ω_w, ω̇_w",
+        "model::pose: sine and cosine of φ, θ, ψ (one real::poly_sin_cos_cyc each, ≈ 29), ê_s, ĉ, n̂, ω_w, ω̇_w",
         Per::Instant,
-        267,
+        180,
     ),
     (
         "model::wing_section: u0, u1, du1 (6 cross products), A, B, Ȧ, Ḃ, ω_s, ω̇_s (12 dot products)",
