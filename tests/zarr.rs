@@ -23,7 +23,8 @@ fn spec() -> String {
 
 const CHUNK: &str = "4";
 
-fn sweep(d: &Path, out: &str, backend: &str, extra: &[&str]) {
+/// `flapsweep sweep s.toml --out OUT --backend BACKEND` with the test's chunk size, then `extra`.
+fn sweep_args<'a>(out: &'a str, backend: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec![
         "sweep",
         "s.toml",
@@ -31,12 +32,15 @@ fn sweep(d: &Path, out: &str, backend: &str, extra: &[&str]) {
         out,
         "--backend",
         backend,
-        "-q",
         "--zarr-chunk-kib",
         CHUNK,
     ];
     args.extend_from_slice(extra);
-    run_ok(d, &args);
+    args
+}
+
+fn sweep(d: &Path, out: &str, backend: &str, extra: &[&str]) {
+    run_ok(d, &sweep_args(out, backend, &[extra, &["-q"]].concat()));
 }
 
 fn json(p: &Path) -> serde_json::Value {
@@ -200,36 +204,10 @@ fn merge_refuses_a_store_with_a_shard_missing_and_resume_finishes_it() {
     sweep(&d, "map.zarr", "cpu", &["--shard", "2/4", "--resume"]);
     let rerun = run_ok(
         &d,
-        &[
-            "sweep",
-            "s.toml",
-            "--out",
-            "map.zarr",
-            "--backend",
-            "cpu",
-            "--zarr-chunk-kib",
-            CHUNK,
-            "--shard",
-            "3/4",
-            "--resume",
-        ],
+        &sweep_args("map.zarr", "cpu", &["--shard", "3/4", "--resume"]),
     );
     assert!(rerun.contains("nothing to do"), "{rerun}");
-    let e = run_err(
-        &d,
-        &[
-            "sweep",
-            "s.toml",
-            "--out",
-            "map.zarr",
-            "--backend",
-            "cpu",
-            "--zarr-chunk-kib",
-            CHUNK,
-            "--shard",
-            "3/4",
-        ],
-    );
+    let e = run_err(&d, &sweep_args("map.zarr", "cpu", &["--shard", "3/4"]));
     assert!(e.contains("--resume") && e.contains("--force"), "{e}");
     // A shard of another chunking does not fit the store.
     let e = run_err(

@@ -224,17 +224,13 @@ fn tip_lanes(
 /// Lanes `t0 .. t0 + LANES` of each array of `src` into `dst` (the arrays are padded to whole
 /// blocks of lanes, [`padded`], so every copy has the constant size of a vector register).
 #[inline(always)]
-fn load_lanes<const K: usize>(dst: &mut [[f32; LANES]; K], src: &[Vec<f32>; K], t0: usize) {
+fn load_lanes<const K: usize, S: AsRef<[f32]>>(
+    dst: &mut [[f32; LANES]; K],
+    src: &[S; K],
+    t0: usize,
+) {
     for (d, s) in dst.iter_mut().zip(src) {
-        d.copy_from_slice(&s[t0..t0 + LANES]);
-    }
-}
-
-/// Like [`load_lanes`], from slices.
-#[inline(always)]
-fn load_slices<const K: usize>(dst: &mut [[f32; LANES]; K], src: &[&[f32]; K], t0: usize) {
-    for (d, s) in dst.iter_mut().zip(src) {
-        d.copy_from_slice(&s[t0..t0 + LANES]);
+        d.copy_from_slice(&s.as_ref()[t0..t0 + LANES]);
     }
 }
 
@@ -645,10 +641,10 @@ fn assemble<const TWO: bool>(ctx: &Ctx, k: &Consts<f32>) -> Stroke {
     let mut acc = [[0f32; LANES]; 8];
     for t0 in (0..nt).step_by(LANES) {
         let n = LANES.min(nt - t0);
-        load_slices(&mut axes, &axes_src, t0);
-        load_slices(&mut right, &right_src, t0);
+        load_lanes(&mut axes, &axes_src, t0);
+        load_lanes(&mut right, &right_src, t0);
         if TWO {
-            load_slices(&mut left, &left_src, t0);
+            load_lanes(&mut left, &left_src, t0);
         }
         for l in 0..LANES {
             let v = |i: usize| Vec3::new(axes[i][l], axes[i + 1][l], axes[i + 2][l]);
@@ -745,11 +741,9 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
     let poses_changed = ctx.poses_for(p, fourier, time_samples);
     ctx.sections_for(&k, poses_changed);
     let mut sums = std::mem::take(&mut ctx.sums);
-    for (w, out) in sums.iter_mut().enumerate() {
-        let s = &ctx.sections[w];
-        if w == 1 && k.wings != 2 {
-            break;
-        } else if let Some(m) = &k.collapse {
+    // The left wing only where there is one (`assemble` reads its sums only then).
+    for (out, s) in sums.iter_mut().zip(&ctx.sections).take(k.wings.min(2)) {
+        if let Some(m) = &k.collapse {
             collapsed_sums::<TR, RO, SP>(&k, m, s, out);
         } else {
             element_sums::<TR, RO, SP>(ctx, &k, s, out);
