@@ -8,7 +8,7 @@
 //! * **Time samples in the lanes.** The kinematics, pose and section velocities of every time
 //!   sample are computed [`LANES`] instants at a time (the reference's own generic functions
 //!   in f32, through `kinematics::angles_lanes`; branch-free, with the polynomial tanh, asin,
-//!   sin, cos and floor of `real`, so the compiler vectorises them) into arrays over the time
+//!   sin and cos of `real` and the CPU's floor, so the compiler vectorises them) into arrays over the time
 //!   samples, and reused while consecutive combinations share them (in a grid the
 //!   model axes vary fastest). The element loop then runs elements outside and time samples
 //!   inside, [`LANES`] instants per instruction with no loop-carried dependence; the

@@ -24,9 +24,6 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn asin_of(u: Self) -> Self;
     /// tanh(u). f64: the library; f32: [`poly_tanh`].
     fn tanh_of(u: Self) -> Self;
-    /// floor(x), exact. f64: the library; f32: [`poly_floor`] (no library call where the CPU
-    /// has no rounding instruction, so the fast path's lanes stay vectorised).
-    fn floor_of(x: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -58,10 +55,6 @@ impl Real for f64 {
     fn tanh_of(u: Self) -> Self {
         u.tanh()
     }
-    #[inline(always)]
-    fn floor_of(x: Self) -> Self {
-        x.floor()
-    }
 }
 
 impl Real for f32 {
@@ -92,10 +85,6 @@ impl Real for f32 {
     #[inline(always)]
     fn tanh_of(u: Self) -> Self {
         poly_tanh(u)
-    }
-    #[inline(always)]
-    fn floor_of(x: Self) -> Self {
-        poly_floor(x)
     }
 }
 
@@ -219,10 +208,13 @@ pub fn atan2_pos<T: Real>(y: T, x: T) -> T {
     }
 }
 
-/// floor(x) ([`Real::floor_of`]; the kernel's built-in `floor` is exact too).
+/// floor(x), exact: the CPU's rounding instruction (`vroundps` in the fast path's AVX2 lanes,
+/// `frintm` on aarch64; a library call only on x86-64 without SSE4.1, where the fast path's
+/// baseline build also calls the library for `mul_add`). The kernel's built-in `floor` is exact
+/// too.
 #[inline(always)]
 pub fn floor<T: Real>(x: T) -> T {
-    T::floor_of(x)
+    x.floor()
 }
 
 /// asin(u) for |u| ≤ 1 ([`Real::asin_of`]); WGSL twin `asin_`.
@@ -269,22 +261,6 @@ pub fn horner<const N: usize>(x: f32, c: [f32; N]) -> f32 {
         .fold(c[N - 1], |p, &ci| p.mul_add(x, ci))
 }
 
-/// floor(x), exact for every f32 and branch-free: rounds |x| to an integer by adding and
-/// subtracting 2²³ (exact for |x| < 2²³, where the f32 spacing is ≤ 1), gives it the sign of
-/// x (so floor(−0) = −0), steps down where that rounded up, and keeps x where |x| ≥ 2²³
-/// (already an integer) or x is not finite. The kernel uses WGSL's exact `floor`.
-#[inline(always)]
-pub fn poly_floor(x: f32) -> f32 {
-    const M: f32 = 8_388_608.0; // 2²³
-    let n = ((x.abs() + M) - M).copysign(x);
-    let f = if n > x { n - 1.0 } else { n };
-    if x.abs() < M {
-        f
-    } else {
-        x
-    }
-}
-
 /// ln 2 in two parts for [`poly_exp`]'s reduction: 355/512 (k·LN2_HI is exact for |k| < 2¹⁵)
 /// and the rest, ln 2 − 355/512 (`0.693_359_4` is 355/512 in f32, asserted below).
 pub const LN2_HI: f32 = 0.693_359_4;
@@ -296,7 +272,7 @@ pub const LN2_LO: f32 = -2.121_944_4e-4;
 /// Branch-free. WGSL twin: `poly_exp` (2^k by `ldexp`).
 #[inline(always)]
 pub fn poly_exp(x: f32) -> f32 {
-    let k = poly_floor(x * std::f32::consts::LOG2_E + 0.5);
+    let k = floor(x * std::f32::consts::LOG2_E + 0.5);
     let r = (x - k * LN2_HI) - k * LN2_LO;
     let e = horner(
         r,
@@ -350,7 +326,7 @@ pub fn poly_tanh(u: f32) -> f32 {
 /// shaders/common.wgsl, the same operations in the same order.
 #[inline(always)]
 pub fn poly_sin_cos_cyc(x: f32) -> (f32, f32) {
-    let q = poly_floor(4.0 * x + 0.5);
+    let q = floor(4.0 * x + 0.5);
     let t = std::f32::consts::TAU * (x - 0.25 * q);
     let t2 = t * t;
     let s = t * horner(
@@ -442,8 +418,7 @@ mod tests {
     }
 
     /// The new polynomials against f64 libm over their whole domains, in f32 ulps: tanh on
-    /// every 256th f32 in [10⁻³⁰, 30] (and its oddness), e^x on [−87, 88], asin on [10⁻³⁰, 1],
-    /// and floor exact (bit for bit, −0 included) on every 97th f32.
+    /// every 256th f32 in [10⁻³⁰, 30] (and its oddness), e^x on [−87, 88], asin on [10⁻³⁰, 1].
     #[test]
     fn new_polynomials_are_within_a_few_ulps() {
         let (t, at) = worst(floats(1e-30, 30.0, 256), poly_tanh, f64::tanh);
@@ -465,17 +440,6 @@ mod tests {
         assert_eq!(LN2_HI, 355.0 / 512.0);
         assert!((LN2_HI as f64 + LN2_LO as f64 - std::f64::consts::LN_2).abs() < 1e-11);
         assert!(poly_tanh(f32::NAN).is_nan() && poly_exp(f32::NAN).is_nan());
-        for b in (0..=u32::MAX)
-            .step_by(97)
-            .chain([0x8000_0000, 0x3f80_0000, 0xbf80_0000])
-        {
-            let x = f32::from_bits(b);
-            let (got, want) = (poly_floor(x), x.floor());
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "floor({x}) = {got}, not {want}"
-            );
-        }
     }
 
     /// The f32 polynomials are within a few f32 ulps of the f64 library functions everywhere.
