@@ -99,21 +99,21 @@ fn cos_rad(x: f32) -> f32 {
     return cos_cyc(x * (1.0 / TAU));
 }
 
-// Twin: real::poly_atan_unit — atan z for 0 ≤ z ≤ 1.
-fn poly_atan_unit(z: f32) -> f32 {
-    let hi = z > 0.41421357;
-    let w = select(z, (z - 1.0) / (z + 1.0), hi);
+// Twin: real::poly_atan_ratio — atan(lo / hi) for 0 ≤ lo ≤ hi (0 when hi = 0), one division.
+fn poly_atan_ratio(lo: f32, hi: f32) -> f32 {
+    let big = lo > 0.41421357 * hi;
+    let num = select(lo, lo - hi, big);
+    let den = select(hi, lo + hi, big);
+    let w = select(0.0, num / den, den > 0.0);
     let w2 = w * w;
     let p = w * (1.0 + w2 * (-1.0 / 3.0 + w2 * (1.0 / 5.0 + w2 * (-1.0 / 7.0 + w2 * (1.0 / 9.0 + w2 * (-1.0 / 11.0 + w2 * (1.0 / 13.0 + w2 * (-1.0 / 15.0))))))));
-    return select(p, PI / 4.0 + p, hi);
+    return select(p, PI / 4.0 + p, big);
 }
 
-// Twin: real::atan2_pos — atan2(y, x) for y, x ≥ 0.
+// Twin: real::atan2_pos — atan2(y, x) for y, x ≥ 0 (0 at the origin).
 fn atan2_pos(y: f32, x: f32) -> f32 {
-    if y <= x {
-        return poly_atan_unit(y / x);
-    }
-    return PI / 2.0 - poly_atan_unit(x / y);
+    let a = poly_atan_ratio(min(y, x), max(y, x));
+    return select(PI / 2.0 - a, a, y <= x);
 }
 
 // |t| with the sign of u (twin: f32::copysign for t ≥ 0).

@@ -8,7 +8,7 @@
 //! transcendental functions add their own error. WGSL (after Vulkan) specifies sin and cos only
 //! to 2⁻¹¹ absolute and atan2 to 4096 ULP — lavapipe does use that freedom (≈ 4·10⁻⁴) — so the
 //! kernel evaluates sin, cos, atan and asin with its own polynomials (`real::poly_sin_cos_cyc`,
-//! `real::poly_atan_unit`: truncation < 2·10⁻⁹, below f32's ulp), the same ones the CPU f32
+//! `real::poly_atan_ratio`: truncation < 2·10⁻⁹, below f32's ulp), the same ones the CPU f32
 //! mirror runs, and so are tanh and e^x (`real::poly_tanh`, `real::poly_exp`). The built-ins
 //! left are sqrt (≤ 2.5 ULP) and exp/log (log-axis sampling only): δ = 64u covers each
 //! function value. Each contribution depends on at most a dozen such values with a

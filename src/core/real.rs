@@ -18,8 +18,8 @@ pub trait Real: Float + FloatConst + Debug + Default + Send + Sync + 'static {
     fn sin_reduced(x: Self) -> Self;
     /// cos(2πx) for |x| ≤ 1/2 cycle.
     fn cos_reduced(x: Self) -> Self;
-    /// atan(z) for 0 ≤ z ≤ 1.
-    fn atan_unit(z: Self) -> Self;
+    /// atan(lo / hi) for 0 ≤ lo ≤ hi (0 when hi = 0). f64: the library; f32: [`poly_atan_ratio`].
+    fn atan_ratio(lo: Self, hi: Self) -> Self;
     /// asin(u) for |u| ≤ 1. f64: [`asin_atan2`] (the reference's formula); f32: [`poly_asin`].
     fn asin_of(u: Self) -> Self;
     /// tanh(u). f64: the library; f32: [`poly_tanh`].
@@ -44,8 +44,12 @@ impl Real for f64 {
         (std::f64::consts::TAU * x).cos()
     }
     #[inline(always)]
-    fn atan_unit(z: Self) -> Self {
-        z.atan()
+    fn atan_ratio(lo: Self, hi: Self) -> Self {
+        if hi > 0.0 {
+            (lo / hi).atan()
+        } else {
+            0.0
+        }
     }
     #[inline(always)]
     fn asin_of(u: Self) -> Self {
@@ -75,8 +79,8 @@ impl Real for f32 {
         poly_sin_cos_cyc(x).1
     }
     #[inline(always)]
-    fn atan_unit(z: Self) -> Self {
-        poly_atan_unit(z)
+    fn atan_ratio(lo: Self, hi: Self) -> Self {
+        poly_atan_ratio(lo, hi)
     }
     #[inline(always)]
     fn asin_of(u: Self) -> Self {
@@ -197,10 +201,7 @@ pub fn cos_rad<T: Real>(x: T) -> T {
 /// kernel's `atan2_pos` gives the same values.
 #[inline(always)]
 pub fn atan2_pos<T: Real>(y: T, x: T) -> T {
-    let lo = y.min(x);
-    let hi = y.max(x);
-    let z = if hi > T::zero() { lo / hi } else { T::zero() };
-    let a = T::atan_unit(z);
+    let a = T::atan_ratio(y.min(x), y.max(x));
     if y <= x {
         a
     } else {
@@ -354,13 +355,15 @@ pub fn poly_sin_cos_cyc(x: f32) -> (f32, f32) {
     (sin, cos)
 }
 
-/// The kernel's arctangent on [0, 1]: atan z = π/4 + atan((z − 1)/(z + 1)) above tan(π/8), and a
-/// Taylor polynomial to w¹⁵ on |w| ≤ tan(π/8), truncation error < 2·10⁻⁸.
-/// WGSL twin: `poly_atan_unit`.
+/// The kernel's arctangent of a ratio z = lo / hi in [0, 1] (0 when hi = 0): atan z =
+/// π/4 + atan w with w = (lo − hi)/(lo + hi) = (z − 1)/(z + 1) above z = tan(π/8), else w = z, so
+/// that one division makes w; then a Taylor polynomial to w¹⁵ on |w| ≤ tan(π/8), truncation
+/// error < 2·10⁻⁸. Branch-free. WGSL twin: `poly_atan_ratio`.
 #[inline(always)]
-pub fn poly_atan_unit(z: f32) -> f32 {
-    let hi = z > 0.414_213_57;
-    let w = if hi { (z - 1.0) / (z + 1.0) } else { z };
+pub fn poly_atan_ratio(lo: f32, hi: f32) -> f32 {
+    let big = lo > 0.414_213_57 * hi;
+    let (num, den) = if big { (lo - hi, lo + hi) } else { (lo, hi) };
+    let w = if den > 0.0 { num / den } else { 0.0 };
     let w2 = w * w;
     let p = w * horner(
         w2,
@@ -375,7 +378,7 @@ pub fn poly_atan_unit(z: f32) -> f32 {
             -1.0 / 15.0,
         ],
     );
-    if hi {
+    if big {
         std::f32::consts::FRAC_PI_4 + p
     } else {
         p
@@ -454,7 +457,7 @@ mod tests {
             let ec = (f32::cos_reduced(x) as f64 - (std::f64::consts::TAU * x as f64).cos()).abs();
             worst_s = worst_s.max(ec);
             let z = (i + 100_000) as f32 / 200_000.0; // [0, 1]
-            let ea = (poly_atan_unit(z) as f64 - (z as f64).atan()).abs();
+            let ea = (poly_atan_ratio(z, 1.0) as f64 - (z as f64).atan()).abs();
             worst_a = worst_a.max(ea);
         }
         println!("max |error|: sin/cos {worst_s:.2e}, atan {worst_a:.2e}");
