@@ -428,13 +428,75 @@ fn wing_instant(k: Consts, w: Pose, is_left: bool) -> WingInstant {
     return out;
 }
 
+// The pose pre-pass's uniforms. Twin: gpu::RunUniforms.
+struct Runs {
+    // Consecutive combinations that share their kinematics (gpu::pose_run_len); 0 or 1: none
+    // share, the pre-pass is not dispatched and `poses` is not read.
+    run_len: u32,
+    // Where the dispatch's first combination is in its run (first mod run_len).
+    run_offset: u32,
+    // Runs the dispatch touches.
+    n_runs: u32,
+    _pad: u32,
+}
+
+@group(0) @binding(7) var<uniform> runs: Runs;
+// Run r's pose at instant i: POSE_FLOATS floats from (r·time_samples + i)·POSE_FLOATS.
+@group(0) @binding(8) var<storage, read_write> poses: array<f32>;
+
+// The run of combination `gid` of this dispatch: (run_offset + gid) / run_len without the sum
+// (which may not fit in u32). Twin: gpu::Runs::run_of.
+fn run_of(gid: u32) -> u32 {
+    let head = runs.run_len - runs.run_offset;
+    if gid < head {
+        return 0u;
+    }
+    return (gid - head) / runs.run_len + 1u;
+}
+
+// The first combination of run `r` in this dispatch. Twin: gpu::Runs::first_gid.
+fn run_first(r: u32) -> u32 {
+    if r == 0u {
+        return 0u;
+    }
+    return r * runs.run_len - runs.run_offset;
+}
+
+fn store3(o: u32, v: vec3<f32>) {
+    poses[o] = v.x;
+    poses[o + 1u] = v.y;
+    poses[o + 2u] = v.z;
+}
+
+fn load3(o: u32) -> vec3<f32> {
+    return vec3(poses[o], poses[o + 1u], poses[o + 2u]);
+}
+
+// Stores pose `w` at entry `k` (= r·time_samples + i) of `poses`, in the field order of Pose.
+fn store_pose(k: u32, w: Pose) {
+    let o = k * POSE_FLOATS;
+    store3(o, w.span);
+    store3(o + 3u, w.chord);
+    store3(o + 6u, w.normal);
+    store3(o + 9u, w.omega);
+    store3(o + 12u, w.omega_dot);
+}
+
+// The pose stored at entry `k` by `store_pose`.
+fn load_pose(k: u32) -> Pose {
+    let o = k * POSE_FLOATS;
+    return Pose(load3(o), load3(o + 3u), load3(o + 6u), load3(o + 9u), load3(o + 12u));
+}
+
 // Twin: model::sample_time.
 fn sample_time(period_s: f32, i: u32, n: u32) -> f32 {
     return period_s * (f32(i) + 0.5) / f32(n);
 }
 
 // Twin: model::evaluate — the stroke averages and peaks (model::Summary, in its field order).
-fn evaluate() -> array<f32, N_QUANTITIES> {
+// `run`: the combination's run in this dispatch (`run_of`), whose poses the pre-pass stored
+// when `runs.run_len > 1`.
+fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
     var k = consts();
     if collapse_for(k) {
         k.collapse = true;
@@ -448,9 +510,15 @@ fn evaluate() -> array<f32, N_QUANTITIES> {
     var rate_peak = 0.0;
     var u_tip_sum = 0.0;
     for (var i = 0u; i < sweep.time_samples; i = i + 1u) {
-        let t = sample_time(period_s, i, sweep.time_samples);
-        let a = angles(t);
-        let w = pose(a);
+        var w: Pose;
+        if runs.run_len > 1u {
+            // A uniform branch: the pre-pass (`pose_main`) computed this run's poses.
+            w = load_pose(run * sweep.time_samples + i);
+        } else {
+            let t = sample_time(period_s, i, sweep.time_samples);
+            let a = angles(t);
+            w = pose(a);
+        }
         let right = wing_instant(k, w, false);
         var left = WingInstant(vec3(0.0), vec3(0.0), 0.0, 0.0, 0.0);
         if k.wings == 2u {
@@ -577,7 +645,7 @@ fn sweep_main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     decode(gid);
-    let q = evaluate();
+    let q = evaluate(run_of(gid));
     let row = gid * sweep.row_width;
     var valid = true;
     for (var i = 0u; i < N_QUANTITIES; i = i + 1u) {
@@ -590,4 +658,21 @@ fn sweep_main(@builtin(global_invocation_id) id: vec3<u32>) {
         rows[row + sweep.n_axes + i] = select(0.0, q[i], valid);
     }
     rows[row + sweep.n_axes + N_QUANTITIES] = select(0.0, 1.0, valid);
+}
+
+// The pose pre-pass: one invocation per (run, instant) of this dispatch computes the pose of
+// the run's first combination (its kinematics are every combination's of the run) with the
+// same functions on the same decoded values as `evaluate`, so the rows are bit for bit those
+// without it. Twin of the host's run rule: gpu::pose_run_len, gpu::Runs.
+@compute @workgroup_size(64)
+fn pose_main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let nt = sweep.time_samples;
+    let k = id.x;
+    if k >= runs.n_runs * nt {
+        return;
+    }
+    decode(run_first(k / nt));
+    let t = sample_time(period(), k % nt, nt);
+    let a = angles(t);
+    store_pose(k, pose(a));
 }

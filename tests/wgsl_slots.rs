@@ -5,7 +5,9 @@
 //! kinematics family is part of the kernel.
 
 use flapsweep::backend::gpu::wgsl::{self, FOURIER_STRIDE, SOBOL_OFFSET};
-use flapsweep::backend::gpu::{self, AxisGpu, ElementGpu, SweepUniforms, MAX_AXES, SHADER};
+use flapsweep::backend::gpu::{
+    self, AxisGpu, ElementGpu, RunUniforms, SweepUniforms, MAX_AXES, POSE_FLOATS, SHADER,
+};
 use flapsweep::core::kinematics::{self, Fourier, MAX_FOURIER_TERMS};
 use flapsweep::core::model::{CH10_CENTRE_OF_PRESSURE, QUANTITIES, SD02_TABLE1};
 use flapsweep::core::params::{
@@ -74,7 +76,9 @@ fn the_assembled_kernel_validates() {
             e.emit_to_string(&SHADER)
         )
     });
-    assert!(m.entry_points.iter().any(|e| e.name == "sweep_main"));
+    for entry in ["sweep_main", "pose_main"] {
+        assert!(m.entry_points.iter().any(|e| e.name == entry), "{entry}");
+    }
 }
 
 #[test]
@@ -168,6 +172,18 @@ fn structs_have_the_layout_of_their_rust_twins() {
     assert_eq!(span("Sweep"), std::mem::size_of::<SweepUniforms>());
     assert_eq!(span("Axis"), std::mem::size_of::<AxisGpu>());
     assert_eq!(span("Element"), std::mem::size_of::<ElementGpu>());
+    assert_eq!(span("Runs"), std::mem::size_of::<RunUniforms>());
+    // The pre-pass stores a Pose as POSE_FLOATS floats: its vec3 members, 3 floats each.
+    let pose_members = m
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some("Pose"))
+        .map(|(_, t)| match &t.inner {
+            naga::TypeInner::Struct { members, .. } => members.len(),
+            _ => panic!("Pose is not a struct"),
+        })
+        .expect("struct Pose");
+    assert_eq!(3 * pose_members, POSE_FLOATS);
 }
 
 /// No `shaders/` file declares a constant the generator provides, and the dispatch switches

@@ -34,6 +34,118 @@ pub const WORKGROUP_SIZE: u32 = 64;
 /// `sobol::MAX_DIMS` axes (its direction numbers).
 pub const MAX_AXES: usize = N_SLOTS.div_ceil(4) * 4;
 
+/// Floats of one [`Pose`](crate::core::model::Pose) in the pose pre-pass's buffer (span,
+/// chord, normal, ω, ω̇). WGSL twin: the generated `POSE_FLOATS`.
+pub const POSE_FLOATS: usize =
+    std::mem::size_of::<crate::core::model::Pose<f32>>() / std::mem::size_of::<f32>();
+
+/// True when `slot` feeds the kinematics: the family, the frequency, or a slot that some family
+/// reads (`kinematics::family_slots`, the key of the fast path's pose cache).
+pub fn is_kinematic(slot: Slot) -> bool {
+    use crate::core::kinematics::family_slots;
+    use crate::core::params::{Choice, Family};
+    slot == Slot::Family
+        || slot == Slot::Frequency
+        || Family::ALL
+            .iter()
+            .any(|f| family_slots(f.index()).contains(&slot))
+}
+
+/// How many consecutive combinations of `spec` share their kinematics, in aligned runs
+/// (combinations `k·L .. (k + 1)·L` share them): for grid sampling, the product of the sizes of
+/// the trailing (fastest) axes that are not kinematic ([`is_kinematic`]), up to the first
+/// kinematic one from the end (and within `u32`: the product of fewer trailing axes, which
+/// also divides the runs). Random and Sobol' sampling draw every axis afresh: 1.
+pub fn pose_run_len(spec: &Spec) -> u64 {
+    if !matches!(spec.sampling, Sampling::Grid) {
+        return 1;
+    }
+    let mut len = 1u64;
+    for a in spec.axes.iter().rev() {
+        if is_kinematic(a.slot) {
+            break;
+        }
+        match len.checked_mul(a.values.len() as u64) {
+            Some(l) if l <= u32::MAX as u64 => len = l,
+            _ => break,
+        }
+    }
+    len
+}
+
+/// The runs of sharing combinations ([`pose_run_len`]) that one dispatch touches: its
+/// combination `gid` (global index `first + gid`) is in run `(offset + gid) / len`.
+/// WGSL twin: `struct Runs`, `run_of`, `run_first`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Runs {
+    /// The run length L; 1: nothing is shared (no pre-pass).
+    pub len: u64,
+    /// `first mod L`: where the dispatch's first combination is in its run.
+    pub offset: u64,
+    /// Runs the dispatch's combinations touch.
+    pub count: u64,
+}
+
+impl Runs {
+    /// No sharing: the kernel computes every pose itself.
+    pub const NONE: Runs = Runs {
+        len: 1,
+        offset: 0,
+        count: 0,
+    };
+
+    /// The runs of `count` combinations from global index `first`, runs of `len`.
+    pub fn of_chunk(len: u64, first: u64, count: u64) -> Runs {
+        let len = len.max(1);
+        let offset = first % len;
+        Runs {
+            len,
+            offset,
+            count: if count == 0 {
+                0
+            } else {
+                (offset + count - 1) / len + 1
+            },
+        }
+    }
+
+    /// The run of the dispatch's combination `gid`. WGSL twin: `run_of`.
+    pub fn run_of(&self, gid: u64) -> u64 {
+        let head = self.len - self.offset;
+        if gid < head {
+            0
+        } else {
+            (gid - head) / self.len + 1
+        }
+    }
+
+    /// The dispatch's first combination in run `r`: max(r·L − offset, 0). WGSL twin:
+    /// `run_first`.
+    pub fn first_gid(&self, r: u64) -> u64 {
+        (r * self.len).saturating_sub(self.offset)
+    }
+
+    fn uniforms(&self) -> RunUniforms {
+        RunUniforms {
+            run_len: self.len as u32,
+            run_offset: self.offset as u32,
+            n_runs: self.count as u32,
+            _pad: 0,
+        }
+    }
+}
+
+/// Uniforms of the pose pre-pass (and of the main kernel's choice to load poses). WGSL twin:
+/// `struct Runs` in `shaders/model.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct RunUniforms {
+    pub run_len: u32,
+    pub run_offset: u32,
+    pub n_runs: u32,
+    pub _pad: u32,
+}
+
 /// Uniforms of one dispatch. WGSL twin: `struct Sweep` in `shaders/common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -358,6 +470,16 @@ pub struct Gpu {
     /// dispatch then records the kernel's own duration ([`Gpu::last_kernel_seconds`]).
     pub timestamps: bool,
     last_kernel_s: Mutex<Option<f64>>,
+    /// Share the kinematics of a grid's runs ([`pose_run_len`] ≥ 2) through the pose pre-pass
+    /// (`pose_main`); false: every combination computes its own poses. The rows are the same
+    /// bit for bit either way.
+    pub share_poses: bool,
+    /// The pre-pass's pipeline (compiled on first use).
+    pose_pipeline: Mutex<Option<wgpu::ComputePipeline>>,
+    /// Bound as `poses` where nothing is shared (never read there).
+    no_poses: wgpu::Buffer,
+    /// Runs whose poses the pre-pass computed in the last [`Gpu::run_chunk`].
+    pre_pass_runs: Mutex<u64>,
 }
 
 impl Gpu {
@@ -457,6 +579,17 @@ impl Gpu {
                 storage(4, true),
                 storage(5, true),
                 storage(6, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 7,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(8, false),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -475,6 +608,12 @@ impl Gpu {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
         let max_groups = limits.max_compute_workgroups_per_dimension as u64;
+        let no_poses = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("no poses"),
+            size: (POSE_FLOATS * 4) as u64,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         Ok(Gpu {
             adapter: info,
             device,
@@ -490,6 +629,10 @@ impl Gpu {
             max_work_per_dispatch: WORK_PER_DISPATCH,
             timestamps,
             last_kernel_s: Mutex::new(None),
+            share_poses: true,
+            pose_pipeline: Mutex::new(None),
+            no_poses,
+            pre_pass_runs: Mutex::new(0),
         })
     }
 
@@ -498,6 +641,52 @@ impl Gpu {
     /// queries.
     pub fn last_kernel_seconds(&self) -> Option<f64> {
         *self.last_kernel_s.lock().unwrap()
+    }
+
+    /// Runs whose poses the pose pre-pass computed in the last [`Gpu::run_chunk`] (0: no
+    /// pre-pass was dispatched).
+    pub fn last_pre_pass_runs(&self) -> u64 {
+        *self.pre_pass_runs.lock().unwrap()
+    }
+
+    /// The pose pre-pass (`pose_main`), compiled on first use.
+    fn pose_pipeline(&self) -> Result<wgpu::ComputePipeline, String> {
+        let mut p = self.pose_pipeline.lock().unwrap();
+        if let Some(p) = p.as_ref() {
+            return Ok(p.clone());
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("poses"),
+                layout: Some(&self.pipeline_layout),
+                module: &self.module,
+                entry_point: Some("pose_main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(format!(
+                "the pose pre-pass failed to compile on {}: {e}",
+                self.adapter.name
+            ));
+        }
+        *p = Some(pipeline.clone());
+        Ok(pipeline)
+    }
+
+    /// Most combinations of one dispatch that shares runs of `run_len` over `time_samples`
+    /// instants: its poses (runs × time_samples × [`POSE_FLOATS`] f32) within the binding
+    /// size, and one pre-pass invocation per (run, instant) within the workgroup limit. `None`
+    /// when not even two runs fit.
+    pub fn shared_rows(&self, run_len: u64, time_samples: usize) -> Option<u64> {
+        let nt = time_samples.max(1) as u64;
+        let by_binding = self.max_binding / (nt * POSE_FLOATS as u64 * 4);
+        let by_groups = self.max_chunk_rows / nt;
+        let runs = by_binding.min(by_groups);
+        // A dispatch of (runs − 1)·L combinations touches at most `runs` runs.
+        (runs >= 2).then(|| (runs - 1) * run_len)
     }
 
     /// The kernel compiled for `options` (compiled on first use, then cached).
@@ -639,16 +828,33 @@ impl Gpu {
         start: u64,
         rows: u64,
     ) -> Result<Vec<f32>, GpuError> {
-        let step = self.rows_per_dispatch(spec);
+        let mut step = self.rows_per_dispatch(spec);
+        let mut run_len = if self.share_poses {
+            pose_run_len(spec)
+        } else {
+            1
+        };
+        if run_len > 1 {
+            match self.shared_rows(run_len, spec.time_samples) {
+                Some(cap) => step = step.min(cap),
+                None => run_len = 1,
+            }
+        }
         let mut out = Vec::with_capacity(rows as usize * row_width(prep.n_axes));
         *self.last_kernel_s.lock().unwrap() = None;
+        *self.pre_pass_runs.lock().unwrap() = 0;
         // Double-buffered: dispatch k + 1 is submitted before dispatch k is read back, so the
         // device computes while the host copies the previous rows out of their staging buffer.
         let mut in_flight: Option<InFlight> = None;
         let mut s = start;
         while s < start + rows {
             let k = step.min(start + rows - s);
-            let next = self.submit(spec, prep, &prep.pipeline, s, k, None)?;
+            let runs = if run_len > 1 {
+                Runs::of_chunk(run_len, s, k)
+            } else {
+                Runs::NONE
+            };
+            let next = self.submit(spec, prep, &prep.pipeline, s, k, None, runs)?;
             if let Some(done) = in_flight.replace(next) {
                 out.extend(self.finish(done)?);
             }
@@ -758,6 +964,7 @@ impl Gpu {
                 s,
                 k,
                 Some((SamplingMode::Points, &buf)),
+                Runs::NONE,
             )?;
             if let Some(done) = in_flight.replace(next) {
                 out.extend(self.finish(done)?);
@@ -780,12 +987,14 @@ impl Gpu {
         rows: u64,
         explicit: Option<(SamplingMode, &wgpu::Buffer)>,
     ) -> Result<Vec<f32>, GpuError> {
-        let pending = self.submit(spec, prep, pipeline, start, rows, explicit)?;
+        let pending = self.submit(spec, prep, pipeline, start, rows, explicit, Runs::NONE)?;
         self.finish(pending)
     }
 
     /// Submits rows `start .. start + rows` (compute pass, copy to a staging buffer, and the
-    /// request to map it) without waiting; [`Gpu::finish`] waits and reads them.
+    /// request to map it) without waiting; [`Gpu::finish`] waits and reads them. Where `runs`
+    /// share their kinematics (`runs.len > 1`), the pose pre-pass runs first in the same pass.
+    #[allow(clippy::too_many_arguments)]
     fn submit(
         &self,
         spec: &Spec,
@@ -794,6 +1003,7 @@ impl Gpu {
         start: u64,
         rows: u64,
         explicit: Option<(SamplingMode, &wgpu::Buffer)>,
+        runs: Runs,
     ) -> Result<InFlight, GpuError> {
         let fail = |message: String| GpuError {
             chunk_start: Some(start),
@@ -844,6 +1054,12 @@ impl Gpu {
             }
             _ => {}
         }
+        let shared = runs.len > 1 && runs.count > 0;
+        let pose_pipeline = if shared {
+            Some(self.pose_pipeline().map_err(fail)?)
+        } else {
+            None
+        };
         use wgpu::util::DeviceExt;
         // Validation errors (e.g. a binding over the adapter's limits) would otherwise go to
         // wgpu's uncaptured-error handler, which panics: catch them as this chunk's error.
@@ -861,6 +1077,22 @@ impl Gpu {
             size: bytes,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
+        });
+        let run_uniforms = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("runs"),
+                contents: bytemuck::bytes_of(&runs.uniforms()),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let pose_entries = runs.count * spec.time_samples as u64;
+        let poses = shared.then(|| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("poses"),
+                size: pose_entries * POSE_FLOATS as u64 * 4,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
         });
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("rows staging"),
@@ -902,6 +1134,14 @@ impl Gpu {
                     binding: 6,
                     resource: out.as_entire_binding(),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: run_uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: poses.as_ref().unwrap_or(&self.no_poses).as_entire_binding(),
+                },
             ],
         });
         let mut enc = self
@@ -939,8 +1179,15 @@ impl Gpu {
                     }
                 }),
             });
-            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind, &[]);
+            if let Some(pose_pipeline) = &pose_pipeline {
+                // One invocation per (run, instant); wgpu orders its writes before the reads
+                // of the next dispatch.
+                pass.set_pipeline(pose_pipeline);
+                pass.dispatch_workgroups(pose_entries.div_ceil(WORKGROUP_SIZE as u64) as u32, 1, 1);
+                *self.pre_pass_runs.lock().unwrap() += runs.count;
+            }
+            pass.set_pipeline(pipeline);
             pass.dispatch_workgroups(rows.div_ceil(WORKGROUP_SIZE as u64) as u32, 1, 1);
         }
         enc.copy_buffer_to_buffer(&out, 0, &staging, 0, bytes);

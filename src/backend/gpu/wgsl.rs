@@ -150,6 +150,11 @@ pub fn constants() -> Vec<Const> {
         "gpu::MAX_AXES (Sweep.start_digits)",
     ));
     out.push(uint(
+        "POSE_FLOATS",
+        super::POSE_FLOATS,
+        "gpu::POSE_FLOATS (size of model::Pose<f32>)",
+    ));
+    out.push(uint(
         "MAX_FOURIER_TERMS",
         MAX_FOURIER_TERMS,
         "kinematics::MAX_FOURIER_TERMS",
