@@ -1,4 +1,5 @@
-//! The pose pre-pass (`Gpu::share_poses`): where consecutive combinations of a grid share their
+//! The pose pre-pass (`Gpu::share_poses`, on by default only on hardware adapters, so these
+//! tests switch it on and off for lavapipe): where consecutive combinations of a grid share their
 //! kinematics (`gpu::pose_run_len`: the fastest axes are not kinematic), `pose_main` computes
 //! each run's poses once and the kernel loads them; every row is bit for bit the row without
 //! sharing. Checked with chunks (and dispatches) that start and end mid-run, where sharing
@@ -44,6 +45,7 @@ fn small(text: &str, time_samples: usize, elements: usize) -> Spec {
 /// Rows `start .. start + n` in chunks of `chunk`, sharing or not; with the runs the
 /// pre-pass computed.
 fn rows(g: &mut Gpu, share: bool, spec: &Spec, start: u64, n: u64, chunk: u64) -> (Vec<f32>, u64) {
+    let before = g.share_poses;
     g.share_poses = share;
     let prep = g.prepare(spec).expect("prepare");
     let mut out = Vec::new();
@@ -55,7 +57,7 @@ fn rows(g: &mut Gpu, share: bool, spec: &Spec, start: u64, n: u64, chunk: u64) -
         pre_pass += g.last_pre_pass_runs();
         s += k;
     }
-    g.share_poses = true;
+    g.share_poses = before;
     assert_eq!(out.len(), n as usize * row_width(spec.axes.len()));
     (out, pre_pass)
 }

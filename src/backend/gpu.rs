@@ -472,7 +472,7 @@ pub struct Gpu {
     last_kernel_s: Mutex<Option<f64>>,
     /// Share the kinematics of a grid's runs ([`pose_run_len`] ≥ 2) through the pose pre-pass
     /// (`pose_main`); false: every combination computes its own poses. The rows are the same
-    /// bit for bit either way.
+    /// bit for bit either way. On by default on hardware adapters only (see `benches/gpu_poses.rs`).
     pub share_poses: bool,
     /// The pre-pass's pipeline (compiled on first use).
     pose_pipeline: Mutex<Option<wgpu::ComputePipeline>>,
@@ -615,7 +615,7 @@ impl Gpu {
             mapped_at_creation: false,
         });
         Ok(Gpu {
-            adapter: info,
+            adapter: info.clone(),
             device,
             queue,
             module,
@@ -629,7 +629,9 @@ impl Gpu {
             max_work_per_dispatch: WORK_PER_DISPATCH,
             timestamps,
             last_kernel_s: Mutex::new(None),
-            share_poses: true,
+            // On lavapipe (2 cores) the pre-pass made the hover map 2.6× slower (benches/gpu_poses.rs):
+            // loading a pose costs more there than computing it.
+            share_poses: !info.is_software(),
             pose_pipeline: Mutex::new(None),
             no_poses,
             pre_pass_runs: Mutex::new(0),
