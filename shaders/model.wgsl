@@ -7,6 +7,9 @@
 override TRANSLATIONAL: u32 = DYNAMIC;
 override ROTATIONAL: u32 = DYNAMIC;
 override ROTATION_RATE: u32 = DYNAMIC;
+// True in the pipeline that loads the poses of the pre-pass (`pose_main`, gpu::Options::
+// share_poses); false: the load path folds away and every combination computes its poses.
+override SHARE_POSES: bool = false;
 
 // `fixed` if the pipeline fixes the option, else the combination's choice in slot `s`.
 fn option(fixed: u32, s: u32) -> u32 {
@@ -511,7 +514,7 @@ fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
     var u_tip_sum = 0.0;
     for (var i = 0u; i < sweep.time_samples; i = i + 1u) {
         var w: Pose;
-        if runs.run_len > 1u {
+        if SHARE_POSES && runs.run_len > 1u {
             // A uniform branch: the pre-pass (`pose_main`) computed this run's poses.
             w = load_pose(run * sweep.time_samples + i);
         } else {

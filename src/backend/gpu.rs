@@ -376,6 +376,9 @@ pub struct Options {
     pub translational: u32,
     pub rotational: u32,
     pub rotation_rate: u32,
+    /// The kernel loads the pose pre-pass's poses (WGSL twin: `override SHARE_POSES`); false,
+    /// the pipeline of every sweep that does not share: the load path folds away.
+    pub share_poses: bool,
 }
 
 impl Options {
@@ -386,6 +389,7 @@ impl Options {
         translational: Self::DYNAMIC,
         rotational: Self::DYNAMIC,
         rotation_rate: Self::DYNAMIC,
+        share_poses: false,
     };
     const SLOTS: [Slot; 3] = [Slot::Translational, Slot::Rotational, Slot::RotationRate];
 
@@ -395,6 +399,7 @@ impl Options {
             translational,
             rotational,
             rotation_rate,
+            share_poses: false,
         }
     }
 
@@ -434,6 +439,7 @@ fn compile(
         ("TRANSLATIONAL", options.translational as f64),
         ("ROTATIONAL", options.rotational as f64),
         ("ROTATION_RATE", options.rotation_rate as f64),
+        ("SHARE_POSES", options.share_poses as u32 as f64),
     ];
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("sweep"),
@@ -799,8 +805,10 @@ impl Gpu {
                     usage: wgpu::BufferUsages::STORAGE,
                 })
         };
+        let options = Options::of_spec(spec);
         Ok(Prepared {
-            pipeline: self.pipeline_for(Options::of_spec(spec))?,
+            pipeline: self.pipeline_for(options)?,
+            options,
             base: mk("base", bytemuck::cast_slice(&base)),
             axes: mk("axes", bytemuck::cast_slice(&axes)),
             values: mk("axis_values", bytemuck::cast_slice(&values)),
@@ -842,6 +850,20 @@ impl Gpu {
                 None => run_len = 1,
             }
         }
+        // The kernel that loads the poses where they are shared (compiled on first use).
+        let shared_pipeline = if run_len > 1 {
+            let options = Options {
+                share_poses: true,
+                ..prep.options
+            };
+            Some(self.pipeline_for(options).map_err(|message| GpuError {
+                chunk_start: Some(start),
+                message,
+            })?)
+        } else {
+            None
+        };
+        let pipeline = shared_pipeline.as_ref().unwrap_or(&prep.pipeline);
         let mut out = Vec::with_capacity(rows as usize * row_width(prep.n_axes));
         *self.last_kernel_s.lock().unwrap() = None;
         *self.pre_pass_runs.lock().unwrap() = 0;
@@ -856,7 +878,7 @@ impl Gpu {
             } else {
                 Runs::NONE
             };
-            let next = self.submit(spec, prep, &prep.pipeline, s, k, None, runs)?;
+            let next = self.submit(spec, prep, pipeline, s, k, None, runs)?;
             if let Some(done) = in_flight.replace(next) {
                 out.extend(self.finish(done)?);
             }
@@ -1333,6 +1355,7 @@ pub fn fourier_flat(f: &crate::core::kinematics::Fourier<f64>) -> Vec<f32> {
 pub struct Prepared {
     /// The kernel for this sweep's fixed options ([`Options::of_spec`]).
     pipeline: wgpu::ComputePipeline,
+    options: Options,
     base: wgpu::Buffer,
     axes: wgpu::Buffer,
     values: wgpu::Buffer,
