@@ -635,8 +635,9 @@ impl Gpu {
             max_work_per_dispatch: WORK_PER_DISPATCH,
             timestamps,
             last_kernel_s: Mutex::new(None),
-            // On lavapipe (2 cores) the pre-pass made the hover map 2.6× slower (benches/gpu_poses.rs):
-            // loading a pose costs more there than computing it.
+            // On lavapipe (2 cores) the pre-pass made the hover map 1.9–2.6× slower and the
+            // forward workload 1.1× slower (benches/gpu_poses.rs): loading a pose costs more
+            // there than computing it.
             share_poses: !info.is_software(),
             pose_pipeline: Mutex::new(None),
             no_poses,
