@@ -46,6 +46,7 @@ use std::path::Path;
 use std::time::Instant;
 
 mod design;
+mod kernel;
 mod storage;
 
 /// The standard workload's spec text.
@@ -411,6 +412,12 @@ fn machine(gpus: &[(Api, gpu::AdapterSummary)]) -> serde_json::Value {
     })
 }
 
+/// The workload name of the hover map measured with the pose pre-pass switched `on` (or off)
+/// against the adapter's default.
+fn pre_pass_workload(on: bool) -> String {
+    format!("hover (pose pre-pass {})", if on { "on" } else { "off" })
+}
+
 /// Runs the whole bench.
 pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
     let fwd = load(FORWARD_SPEC, "examples/bench-forward.toml")?;
@@ -489,7 +496,7 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
         let label = format!("gpu:{} ({})", ad.name, api.name());
         progress(&label);
         match Gpu::open(*api, Some(&ad.name)) {
-            Ok(g) => {
+            Ok(mut g) => {
                 let detail = format!(
                     "{} {}, workgroup {}",
                     ad.device_type,
@@ -511,6 +518,20 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
                         Err(e) => notes.push(format!("{label}: {name} failed: {e}")),
                     }
                 }
+                // The hover map again with the pose pre-pass switched the other way from this
+                // adapter's default (`Gpu::share_poses`), side by side in the same run.
+                let default = g.share_poses;
+                g.share_poses = !default;
+                let name = pre_pass_workload(!default);
+                match gpu_path(a, &g, &hover) {
+                    Ok((r, k)) => {
+                        let mut m = measurement(&name, &label, detail.clone(), &hover, r);
+                        m.device_kernel_combinations_per_s = k;
+                        ms.push(m);
+                    }
+                    Err(e) => notes.push(format!("{label}: {name} failed: {e}")),
+                }
+                g.share_poses = default;
                 let d = design::gpu_measurements(a, &g, &label, &detail, &designs, &mut notes);
                 ms.extend(d);
                 engines.push((label, Engine::Gpu(Box::new(g))));
@@ -854,7 +875,7 @@ pub fn render_markdown(b: &Bench) -> String {
     }
     if let Some(c) = get("forward", "cpu") {
         let threads = b.machine["rayon_threads"].as_u64().unwrap_or(1).max(1) as f64;
-        let _ = writeln!(o, "- **CPU fast path**: {:.1} ns per element evaluation per thread ({} threads on a shared machine). Time samples run in the 8 lanes: the kinematics (real's branch-free polynomials), the pose, the section velocities, the element loop, the collapse, the force and torque assembly and the stroke sums are all vector code; poses and sections are also cached across combinations that share them. Compute-bound on the cores it gets: per element evaluation one square root, three divisions, an arctangent and two sine polynomials (≈ 125 vector operations per 8 lanes).", 1e9 * threads / c.element_evals_per_s, threads);
+        let _ = writeln!(o, "- **CPU fast path**: {:.1} ns per element evaluation per thread ({} threads on a shared machine). Time samples run in the 8 lanes: the kinematics (real's branch-free polynomials), the pose, the section velocities, the element loop, the collapse, the force and torque assembly and the stroke sums are all vector code; poses and sections are also cached across combinations that share them. Compute-bound on the cores it gets: per element evaluation ≈ {:.0} flops (`bench::design::COUNT`): one square root, one division for the arctangent's ratio (`real::poly_atan_ratio`) and one for 1/U where the options read it, an arctangent polynomial and the sine and cosine polynomials of dickinson1999, each with one rounding instruction for its reduction.", 1e9 * threads / c.element_evals_per_s, threads, design::flops(design::Per::Element));
     }
     for m in b
         .measurements
@@ -863,6 +884,22 @@ pub fn render_markdown(b: &Bench) -> String {
     {
         let launch = m.device_kernel_combinations_per_s.map(|k| format!("the compute pass alone runs at {:.3e} combinations/s (timestamps), so dispatch, copy and readback cost {:.0} %", k, 100.0 * (1.0 - m.combinations_per_s / k).max(0.0))).unwrap_or_else(|| "no timestamps".into());
         let _ = writeln!(o, "- **{}**: {:.3e} element evaluations/s; {}. A software rasteriser runs the kernel on the same CPU cores (SIMD across invocations), so it is compute-bound on them and cannot beat a CPU path written for them; 1e9/s needs a hardware GPU.", m.path, m.element_evals_per_s, launch);
+    }
+    if let Ok(hover) = load(HOVER_SPEC, "examples/hover-map.toml") {
+        let _ = writeln!(o, "{}", kernel::kernel_paragraph(&hover));
+    }
+    for m in b
+        .measurements
+        .iter()
+        .filter(|m| m.workload == "hover" && m.path.starts_with("gpu:"))
+    {
+        let toggled = b.measurements.iter().find(|t| {
+            t.path == m.path
+                && (t.workload == pre_pass_workload(true) || t.workload == pre_pass_workload(false))
+        });
+        if let Some(t) = toggled {
+            let _ = writeln!(o, "- **Pose pre-pass, measured on {}**: the hover map at {:.3e} combinations/s as the adapter runs it by default, {:.3e} with the pre-pass switched the other way ({}): {:.2}×.", m.path, m.combinations_per_s, t.combinations_per_s, t.workload, t.combinations_per_s / m.combinations_per_s);
+        }
     }
     if let (Some(h), Some(f)) = (
         get("hover", "reference"),
