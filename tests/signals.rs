@@ -161,20 +161,28 @@ fn term_then_resume(
 
 #[test]
 fn sigterm_mid_chunk_on_the_cpu_keeps_the_finished_rows() {
-    let spec = heavy();
-    // One chunk of every row: the stop lands inside it, between slices.
-    let total = "3600";
-    let (_, kept) = term_then_resume(&spec, "cpu", &["--chunk-rows", total], libc::SIGTERM, 0);
-    assert!(kept < 3600, "the chunk finished before the signal");
+    // One chunk of every row: the stop lands inside it, between slices (120² rows, several
+    // times what the fast path does before the signal comes).
+    let n = 120;
+    let spec = heavy_of(n);
+    let total = (n * n).to_string();
+    let (_, kept) = term_then_resume(&spec, "cpu", &["--chunk-rows", &total], libc::SIGTERM, 0);
+    assert!(
+        kept < (n * n) as u64,
+        "the chunk finished before the signal"
+    );
     // SIGINT and SIGUSR1 too, and the f64 reference.
     term_then_resume(
         &spec,
         "reference",
-        &["--chunk-rows", total],
+        &["--chunk-rows", &total],
         libc::SIGINT,
         0,
     );
-    term_then_resume(&spec, "cpu", &[], libc::SIGUSR1, 1);
+    // Small chunks, each followed by a pause, so that the signal lands mid-run however fast
+    // the fast path is.
+    let slow = ["--chunk-rows", "256", "--test-faults", "chunk-delay-ms=100"];
+    term_then_resume(&heavy(), "cpu", &slow, libc::SIGUSR1, 1);
 }
 
 #[test]
@@ -188,7 +196,8 @@ fn sigterm_on_the_gpu_keeps_the_finished_chunks() {
 
 #[test]
 fn sigkill_loses_at_most_one_time_sized_chunk() {
-    let spec = heavy_of(150);
+    // 300² rows: several seconds of the fast path's work, so that the kill lands mid-sweep.
+    let spec = heavy_of(300);
     let out = "o.npy";
     let want = clean(&spec, out, "cpu");
     let d = TempDir::new("signals-kill");
