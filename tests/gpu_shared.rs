@@ -269,3 +269,62 @@ fn design_rows_never_share_and_are_the_same() {
     assert_eq!(pose_run_len(&spec), 1);
     assert_eq!(assert_same(&mut g, &spec, 77, 2 * 513 + 3, 513), 0);
 }
+
+/// `sweep --pose-pre-pass on|off` on the GPU: the same bytes either way, and the first line
+/// says which way it ran; on the CPU the flag is said to have no effect.
+#[test]
+fn the_cli_switch_gives_the_same_file_and_says_which_way_it_ran() {
+    let Some(backend) = common::gpu_backend() else {
+        return;
+    };
+    let text = flapsweep::spec::HOVER_MAP
+        .replace(
+            "stroke_amplitude_deg = { from = 60, to = 180, steps = 25 }",
+            "stroke_amplitude_deg = [90.0, 150.0]",
+        )
+        .replace("time_samples = 128", "time_samples = 24")
+        .replace("blade_elements = 16", "blade_elements = 4");
+    assert!(pose_run_len(&common::spec(&text)) >= 2, "the spec shares");
+    let d = common::TempDir::new("pose-pre-pass");
+    std::fs::write(d.path().join("s.toml"), &text).unwrap();
+    let mut bytes = Vec::new();
+    for way in ["on", "off"] {
+        let out = format!("{way}.npy");
+        let o = common::run_in(
+            d.path(),
+            &[
+                "sweep",
+                "s.toml",
+                "--backend",
+                &backend,
+                "--pose-pre-pass",
+                way,
+                "--out",
+                &out,
+            ],
+            &[],
+        );
+        let err = common::stderr(&o);
+        assert!(o.status.success(), "{err}");
+        assert!(err.contains(&format!("pose pre-pass {way}")), "{err}");
+        bytes.push(std::fs::read(d.path().join(&out)).unwrap());
+    }
+    assert!(bytes[0] == bytes[1], "the pre-pass changed the output");
+    let o = common::run_in(
+        d.path(),
+        &[
+            "sweep",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "--pose-pre-pass",
+            "on",
+            "--out",
+            "c.npy",
+        ],
+        &[],
+    );
+    let err = common::stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("--pose-pre-pass has no effect here"), "{err}");
+}

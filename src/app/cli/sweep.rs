@@ -80,6 +80,13 @@ pub struct SweepArgs {
     /// store must use the same).
     #[arg(long, value_name = "KIB")]
     pub zarr_chunk_kib: Option<u64>,
+    /// The GPU's pose pre-pass: where the fastest axes of a grid are not kinematic (x̂0, force
+    /// sets, body rates), compute each run's kinematics and wing poses once and let its
+    /// combinations load them (the rows are bit for bit the same either way). auto: on hardware
+    /// adapters, off on software ones such as lavapipe, where it is slower (`flapsweep bench`
+    /// measures both ways). No effect on the CPU backends.
+    #[arg(long, value_enum, default_value_t = PosePrePass::Auto)]
+    pub pose_pre_pass: PosePrePass,
     /// What to do when the GPU fails mid-sweep.
     #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
     pub on_device_error: OnDeviceError,
@@ -108,6 +115,41 @@ pub struct SweepArgs {
     /// Injected faults for the tests (`sweep::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
     #[arg(long, hide = true, value_name = "FAULTS")]
     pub test_faults: Option<sweep::FaultPlan>,
+}
+
+/// `--pose-pre-pass`: the GPU shares a grid's kinematics across runs of combinations or not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PosePrePass {
+    /// The adapter's default (`Gpu::share_poses`: on for hardware, off for software).
+    Auto,
+    /// Wherever a grid's runs of shared kinematics are 2 or more combinations long.
+    On,
+    /// Never: every combination computes its own poses.
+    Off,
+}
+
+/// Opens the backend of `a` with its `--pose-pre-pass` choice applied; the line says which
+/// backend runs and, on a GPU, whether the pre-pass does.
+fn open_engine(a: &SweepArgs) -> Result<(Engine, String), String> {
+    let (mut engine, mut line) = Engine::open(a.backend, a.adapter.as_deref())?;
+    match &mut engine {
+        Engine::Gpu(g) => {
+            match a.pose_pre_pass {
+                PosePrePass::Auto => {}
+                PosePrePass::On => g.share_poses = true,
+                PosePrePass::Off => g.share_poses = false,
+            }
+            line += &format!(
+                "; pose pre-pass {} where a grid's fastest axes are not kinematic",
+                if g.share_poses { "on" } else { "off" }
+            );
+        }
+        _ if a.pose_pre_pass != PosePrePass::Auto => {
+            line += "; --pose-pre-pass has no effect here (it is the GPU's)";
+        }
+        _ => {}
+    }
+    Ok((engine, line))
 }
 
 pub fn run(a: SweepArgs) -> Result<(), String> {
@@ -178,7 +220,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
     }
     sweep::stop::install()?;
-    let (mut engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
+    let (mut engine, line) = open_engine(&a)?;
     if !a.quiet {
         eprintln!("{line}");
         let wings = if spec.axes.iter().any(|a| a.slot == Slot::Wings) {
@@ -292,7 +334,7 @@ fn run_reduced(
     }
     sweep::reduced::check_folder(&out, a.force)?;
     sweep::stop::install()?;
-    let (mut engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
+    let (mut engine, line) = open_engine(a)?;
     if !a.quiet {
         eprintln!("{line}");
         eprintln!(
