@@ -17,6 +17,13 @@ struct Sweep {
     index_hi: u32,
     axis_line: u32,
     fourier_terms: u32,
+    // The pose pre-pass's runs (gpu::Runs): consecutive combinations that share their
+    // kinematics (gpu::pose_run_len; 0 or 1: none share, `poses` is not read), where the
+    // dispatch's first combination is in its run (first mod run_len), and the runs it touches.
+    run_len: u32,
+    run_offset: u32,
+    n_runs: u32,
+    _pad: u32,
     start_digits: array<vec4<u32>, MAX_AXES / 4u>,
 }
 
@@ -48,6 +55,9 @@ struct Element {
 // Fourier coefficients (f32 bits), then the Sobol' direction numbers.
 @group(0) @binding(5) var<storage, read> tables: array<u32>;
 @group(0) @binding(6) var<storage, read_write> rows: array<f32>;
+// The pose pre-pass's poses: run r's at instant i are POSE_FLOATS floats from
+// (r·time_samples + i)·POSE_FLOATS (`pose_main`, `load_pose`).
+@group(0) @binding(7) var<storage, read_write> poses: array<f32>;
 
 // This invocation's parameter vector (twin: params::Params<f32>).
 var<private> p: array<f32, N_SLOTS>;

@@ -431,30 +431,15 @@ fn wing_instant(k: Consts, w: Pose, is_left: bool) -> WingInstant {
     return out;
 }
 
-// The pose pre-pass's uniforms. Twin: gpu::RunUniforms.
-struct Runs {
-    // Consecutive combinations that share their kinematics (gpu::pose_run_len); 0 or 1: none
-    // share, the pre-pass is not dispatched and `poses` is not read.
-    run_len: u32,
-    // Where the dispatch's first combination is in its run (first mod run_len).
-    run_offset: u32,
-    // Runs the dispatch touches.
-    n_runs: u32,
-    _pad: u32,
-}
-
-@group(0) @binding(7) var<uniform> runs: Runs;
-// Run r's pose at instant i: POSE_FLOATS floats from (r·time_samples + i)·POSE_FLOATS.
-@group(0) @binding(8) var<storage, read_write> poses: array<f32>;
 
 // The run of combination `gid` of this dispatch: (run_offset + gid) / run_len without the sum
 // (which may not fit in u32). Twin: gpu::Runs::run_of.
 fn run_of(gid: u32) -> u32 {
-    let head = runs.run_len - runs.run_offset;
+    let head = sweep.run_len - sweep.run_offset;
     if gid < head {
         return 0u;
     }
-    return (gid - head) / runs.run_len + 1u;
+    return (gid - head) / sweep.run_len + 1u;
 }
 
 // The first combination of run `r` in this dispatch. Twin: gpu::Runs::first_gid.
@@ -462,7 +447,7 @@ fn run_first(r: u32) -> u32 {
     if r == 0u {
         return 0u;
     }
-    return r * runs.run_len - runs.run_offset;
+    return r * sweep.run_len - sweep.run_offset;
 }
 
 fn store3(o: u32, v: vec3<f32>) {
@@ -498,7 +483,7 @@ fn sample_time(period_s: f32, i: u32, n: u32) -> f32 {
 
 // Twin: model::evaluate — the stroke averages and peaks (model::Summary, in its field order).
 // `run`: the combination's run in this dispatch (`run_of`), whose poses the pre-pass stored
-// when `runs.run_len > 1`.
+// in the pipeline that shares them (SHARE_POSES).
 fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
     var k = consts();
     if collapse_for(k) {
@@ -514,8 +499,8 @@ fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
     var u_tip_sum = 0.0;
     for (var i = 0u; i < sweep.time_samples; i = i + 1u) {
         var w: Pose;
-        if SHARE_POSES && runs.run_len > 1u {
-            // A uniform branch: the pre-pass (`pose_main`) computed this run's poses.
+        if SHARE_POSES {
+            // The pre-pass (`pose_main`) computed this run's poses.
             w = load_pose(run * sweep.time_samples + i);
         } else {
             let t = sample_time(period_s, i, sweep.time_samples);
@@ -671,7 +656,7 @@ fn sweep_main(@builtin(global_invocation_id) id: vec3<u32>) {
 fn pose_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let nt = sweep.time_samples;
     let k = id.x;
-    if k >= runs.n_runs * nt {
+    if k >= sweep.n_runs * nt {
         return;
     }
     decode(run_first(k / nt));

@@ -6,7 +6,7 @@
 
 use flapsweep::backend::gpu::wgsl::{self, FOURIER_STRIDE, SOBOL_OFFSET};
 use flapsweep::backend::gpu::{
-    self, AxisGpu, ElementGpu, RunUniforms, SweepUniforms, MAX_AXES, POSE_FLOATS, SHADER,
+    self, AxisGpu, ElementGpu, SweepUniforms, MAX_AXES, POSE_FLOATS, SHADER,
 };
 use flapsweep::core::kinematics::{self, Fourier, MAX_FOURIER_TERMS};
 use flapsweep::core::model::{CH10_CENTRE_OF_PRESSURE, QUANTITIES, SD02_TABLE1};
@@ -172,7 +172,6 @@ fn structs_have_the_layout_of_their_rust_twins() {
     assert_eq!(span("Sweep"), std::mem::size_of::<SweepUniforms>());
     assert_eq!(span("Axis"), std::mem::size_of::<AxisGpu>());
     assert_eq!(span("Element"), std::mem::size_of::<ElementGpu>());
-    assert_eq!(span("Runs"), std::mem::size_of::<RunUniforms>());
     // The pre-pass stores a Pose as POSE_FLOATS floats: its vec3 members, 3 floats each.
     let pose_members = m
         .types

@@ -75,7 +75,7 @@ pub fn pose_run_len(spec: &Spec) -> u64 {
 
 /// The runs of sharing combinations ([`pose_run_len`]) that one dispatch touches: its
 /// combination `gid` (global index `first + gid`) is in run `(offset + gid) / len`.
-/// WGSL twin: `struct Runs`, `run_of`, `run_first`.
+/// WGSL twin: `Sweep.run_len`, `run_offset`, `n_runs`, and `run_of`, `run_first`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Runs {
     /// The run length L; 1: nothing is shared (no pre-pass).
@@ -124,26 +124,6 @@ impl Runs {
     pub fn first_gid(&self, r: u64) -> u64 {
         (r * self.len).saturating_sub(self.offset)
     }
-
-    fn uniforms(&self) -> RunUniforms {
-        RunUniforms {
-            run_len: self.len as u32,
-            run_offset: self.offset as u32,
-            n_runs: self.count as u32,
-            _pad: 0,
-        }
-    }
-}
-
-/// Uniforms of the pose pre-pass (and of the main kernel's choice to load poses). WGSL twin:
-/// `struct Runs` in `shaders/model.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct RunUniforms {
-    pub run_len: u32,
-    pub run_offset: u32,
-    pub n_runs: u32,
-    pub _pad: u32,
 }
 
 /// Uniforms of one dispatch. WGSL twin: `struct Sweep` in `shaders/common.wgsl`.
@@ -166,6 +146,12 @@ pub struct SweepUniforms {
     /// 1 when the elements carry their own axis position x̂0(r) (an axis line or `x_le_m`).
     pub axis_line: u32,
     pub fourier_terms: u32,
+    /// The pose pre-pass's runs ([`Runs`]): their length L (0 or 1: nothing is shared), where
+    /// the chunk's first combination is in its run, and how many runs the chunk touches.
+    pub run_len: u32,
+    pub run_offset: u32,
+    pub n_runs: u32,
+    pub _pad: u32,
     /// Mixed-radix digits of the chunk's first index, per axis (grid sampling).
     pub start_digits: [u32; MAX_AXES],
 }
@@ -585,17 +571,7 @@ impl Gpu {
                 storage(4, true),
                 storage(5, true),
                 storage(6, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 7,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage(8, false),
+                storage(7, false),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -1053,6 +1029,9 @@ impl Gpu {
             index_hi: (start >> 32) as u32,
             axis_line: prep.axis_varies as u32,
             fourier_terms: spec.fourier.terms as u32,
+            run_len: runs.len as u32,
+            run_offset: runs.offset as u32,
+            n_runs: runs.count as u32,
             ..Default::default()
         };
         let mode = explicit.map_or(SamplingMode::of(&spec.sampling), |(m, _)| m);
@@ -1103,13 +1082,6 @@ impl Gpu {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let run_uniforms = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("runs"),
-                contents: bytemuck::bytes_of(&runs.uniforms()),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
         let pose_entries = runs.count * spec.time_samples as u64;
         let poses = shared.then(|| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -1161,10 +1133,6 @@ impl Gpu {
                 },
                 wgpu::BindGroupEntry {
                     binding: 7,
-                    resource: run_uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 8,
                     resource: poses.as_ref().unwrap_or(&self.no_poses).as_entire_binding(),
                 },
             ],
