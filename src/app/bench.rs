@@ -508,28 +508,23 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
                         "{label}: no timestamp queries (Features::TIMESTAMP_QUERY): its kernel time is dispatch + readback"
                     ));
                 }
-                for (name, sp) in [("forward", &fwd), ("hover", &hover)] {
+                // The hover map a second time with the pose pre-pass switched the other way from
+                // this adapter's default (`Gpu::share_poses`), side by side in the same run.
+                let default = g.share_poses;
+                for (name, sp, share) in [
+                    ("forward".to_string(), &fwd, default),
+                    ("hover".to_string(), &hover, default),
+                    (pre_pass_workload(!default), &hover, !default),
+                ] {
+                    g.share_poses = share;
                     match gpu_path(a, &g, sp) {
                         Ok((r, k)) => {
-                            let mut m = measurement(name, &label, detail.clone(), sp, r);
+                            let mut m = measurement(&name, &label, detail.clone(), sp, r);
                             m.device_kernel_combinations_per_s = k;
                             ms.push(m);
                         }
                         Err(e) => notes.push(format!("{label}: {name} failed: {e}")),
                     }
-                }
-                // The hover map again with the pose pre-pass switched the other way from this
-                // adapter's default (`Gpu::share_poses`), side by side in the same run.
-                let default = g.share_poses;
-                g.share_poses = !default;
-                let name = pre_pass_workload(!default);
-                match gpu_path(a, &g, &hover) {
-                    Ok((r, k)) => {
-                        let mut m = measurement(&name, &label, detail.clone(), &hover, r);
-                        m.device_kernel_combinations_per_s = k;
-                        ms.push(m);
-                    }
-                    Err(e) => notes.push(format!("{label}: {name} failed: {e}")),
                 }
                 g.share_poses = default;
                 let d = design::gpu_measurements(a, &g, &label, &detail, &designs, &mut notes);

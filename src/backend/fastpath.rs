@@ -317,7 +317,6 @@ impl Ctx {
         let slots = kinematics::family_slots(family);
         let key_len = 3 + slots.len();
         let same = self.pose_key.len() == key_len
-            && self.nt() == time_samples
             && self.pose_key[0] == p[Slot::Family]
             && self.pose_key[1] == p[Slot::Frequency]
             && self.pose_key[2] == time_samples as f32

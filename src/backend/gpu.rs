@@ -414,11 +414,16 @@ impl Options {
     }
 }
 
-/// The kernel's pipeline with `options` compiled in.
+/// The kernel's entry points: the sweep, and the pose pre-pass.
+const SWEEP_MAIN: &str = "sweep_main";
+const POSE_MAIN: &str = "pose_main";
+
+/// The pipeline of the kernel's `entry` point with `options` compiled in.
 fn compile(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     layout: &wgpu::PipelineLayout,
+    entry: &str,
     options: Options,
 ) -> wgpu::ComputePipeline {
     let constants = [
@@ -428,10 +433,10 @@ fn compile(
         ("SHARE_POSES", options.share_poses as u32 as f64),
     ];
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("sweep"),
+        label: Some(entry),
         layout: Some(layout),
         module,
-        entry_point: Some("sweep_main"),
+        entry_point: Some(entry),
         compilation_options: wgpu::PipelineCompilationOptions {
             constants: &constants,
             ..Default::default()
@@ -447,8 +452,9 @@ pub struct Gpu {
     queue: wgpu::Queue,
     module: wgpu::ShaderModule,
     pipeline_layout: wgpu::PipelineLayout,
-    /// The kernel compiled for each set of fixed options used so far ([`Options`]).
-    pipelines: Mutex<Vec<(Options, wgpu::ComputePipeline)>>,
+    /// The kernel's entry points compiled for each set of fixed options used so far
+    /// ([`Options`]).
+    pipelines: Mutex<Vec<((&'static str, Options), wgpu::ComputePipeline)>>,
     layout: wgpu::BindGroupLayout,
     /// Largest chunk (combinations) for one dispatch.
     max_chunk_rows: u64,
@@ -466,8 +472,6 @@ pub struct Gpu {
     /// (`pose_main`); false: every combination computes its own poses. The rows are the same
     /// bit for bit either way. On by default on hardware adapters only (see `benches/gpu_poses.rs`).
     pub share_poses: bool,
-    /// The pre-pass's pipeline (compiled on first use).
-    pose_pipeline: Mutex<Option<wgpu::ComputePipeline>>,
     /// Bound as `poses` where nothing is shared (never read there).
     no_poses: wgpu::Buffer,
     /// Runs whose poses the pre-pass computed in the last [`Gpu::run_chunk`].
@@ -579,7 +583,13 @@ impl Gpu {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = compile(&device, &module, &pipeline_layout, Options::NONE_FIXED);
+        let pipeline = compile(
+            &device,
+            &module,
+            &pipeline_layout,
+            SWEEP_MAIN,
+            Options::NONE_FIXED,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(format!(
                 "the kernel failed to compile on {}: {e}",
@@ -602,7 +612,7 @@ impl Gpu {
             queue,
             module,
             pipeline_layout,
-            pipelines: Mutex::new(vec![(Options::NONE_FIXED, pipeline)]),
+            pipelines: Mutex::new(vec![((SWEEP_MAIN, Options::NONE_FIXED), pipeline)]),
             layout,
             max_chunk_rows: max_groups * WORKGROUP_SIZE as u64,
             max_binding,
@@ -615,7 +625,6 @@ impl Gpu {
             // forward workload 1.1× slower (benches/gpu_poses.rs): loading a pose costs more
             // there than computing it.
             share_poses: !info.is_software(),
-            pose_pipeline: Mutex::new(None),
             no_poses,
             pre_pass_runs: Mutex::new(0),
         })
@@ -634,33 +643,6 @@ impl Gpu {
         *self.pre_pass_runs.lock().unwrap()
     }
 
-    /// The pose pre-pass (`pose_main`), compiled on first use.
-    fn pose_pipeline(&self) -> Result<wgpu::ComputePipeline, String> {
-        let mut p = self.pose_pipeline.lock().unwrap();
-        if let Some(p) = p.as_ref() {
-            return Ok(p.clone());
-        }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let pipeline = self
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("poses"),
-                layout: Some(&self.pipeline_layout),
-                module: &self.module,
-                entry_point: Some("pose_main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!(
-                "the pose pre-pass failed to compile on {}: {e}",
-                self.adapter.name
-            ));
-        }
-        *p = Some(pipeline.clone());
-        Ok(pipeline)
-    }
-
     /// Most combinations of one dispatch that shares runs of `run_len` over `time_samples`
     /// instants: its poses (runs × time_samples × [`POSE_FLOATS`] f32) within the binding
     /// size, and one pre-pass invocation per (run, instant) within the workgroup limit. `None`
@@ -676,19 +658,34 @@ impl Gpu {
 
     /// The kernel compiled for `options` (compiled on first use, then cached).
     fn pipeline_for(&self, options: Options) -> Result<wgpu::ComputePipeline, String> {
+        self.entry_pipeline(SWEEP_MAIN, options)
+    }
+
+    /// The pipeline of `entry` for `options` (compiled on first use, then cached).
+    fn entry_pipeline(
+        &self,
+        entry: &'static str,
+        options: Options,
+    ) -> Result<wgpu::ComputePipeline, String> {
         let mut cache = self.pipelines.lock().unwrap();
-        if let Some((_, p)) = cache.iter().find(|(o, _)| *o == options) {
+        if let Some((_, p)) = cache.iter().find(|(k, _)| *k == (entry, options)) {
             return Ok(p.clone());
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let p = compile(&self.device, &self.module, &self.pipeline_layout, options);
+        let p = compile(
+            &self.device,
+            &self.module,
+            &self.pipeline_layout,
+            entry,
+            options,
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(format!(
-                "the kernel failed to compile for {options:?} on {}: {e}",
+                "the kernel's {entry} failed to compile for {options:?} on {}: {e}",
                 self.adapter.name
             ));
         }
-        cache.push((options, p.clone()));
+        cache.push(((entry, options), p.clone()));
         Ok(p)
     }
 
@@ -1060,7 +1057,11 @@ impl Gpu {
         }
         let shared = runs.len > 1 && runs.count > 0;
         let pose_pipeline = if shared {
-            Some(self.pose_pipeline().map_err(fail)?)
+            // The pre-pass reads no fixed option.
+            Some(
+                self.entry_pipeline(POSE_MAIN, Options::NONE_FIXED)
+                    .map_err(fail)?,
+            )
         } else {
             None
         };
