@@ -11,7 +11,7 @@
 //! * [`io`]: NPY and CSV reading and writing, atomic files;
 //! * [`backend`]: the f64 reference, the CPU fast path and the GPU kernel, and their validation;
 //! * [`reduce`]: reductions of the row stream — filters, top K, Pareto fronts, summaries;
-//! * [`sweep`]: a whole sweep — chunks, manifest, resume, sidecar;
+//! * [`run`]: a whole sweep — chunks, manifest, resume, sidecar;
 //! * [`table`]: force-map lookup and inversion;
 //! * [`fit`]: coefficients fitted to measured forces, and the residual (wake capture);
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced.
@@ -22,7 +22,7 @@ pub mod core;
 pub mod fit;
 pub mod io;
 pub mod reduce;
+pub mod run;
 pub mod sampling;
 pub mod spec;
-pub mod sweep;
 pub mod table;

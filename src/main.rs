@@ -2,7 +2,6 @@
 
 use clap::{Parser, Subcommand};
 use flapsweep::app::{bench, cli, plot, reproduce};
-use flapsweep::table;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -43,7 +42,7 @@ enum Command {
     /// Fit the model's linear coefficients to measured forces, or write the residual (wake capture).
     Fit(cli::fit::FitArgs),
     /// Look up a force map by interpolation (`table query`) or invert it (`table invert`).
-    Table(table::TableArgs),
+    Table(cli::table::TableArgs),
     /// Draw a force map as a heat map with contours, or force traces by component (PNG/SVG).
     Plot(plot::PlotArgs),
     /// Regenerate a reproduced paper result in results/NAME (spec, sweep, CSV, figures, README).
@@ -65,7 +64,7 @@ impl Command {
             Command::Adapters(a) => cli::adapters::run(a),
             Command::Params(a) => cli::params::run(a),
             Command::Fit(a) => cli::fit::run(a),
-            Command::Table(a) => table::run(a),
+            Command::Table(a) => cli::table::run(a),
             Command::Plot(a) => plot::run(a),
             Command::Reproduce(a) => reproduce::cmd(a),
             Command::Bench(a) => bench::run(a),

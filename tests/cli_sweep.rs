@@ -164,7 +164,7 @@ fn sweep_writes_npy_rows_and_a_sidecar() {
             .collect();
         assert_eq!(vals, s.values, "{}: its values", s.name());
     }
-    let (names, units) = flapsweep::sweep::columns(&spec);
+    let (names, units) = flapsweep::io::columns(&spec);
     let columns = meta["columns"].as_array().unwrap();
     assert_eq!(columns.len(), cols);
     for ((c, n), u) in columns.iter().zip(&names).zip(&units) {
@@ -231,7 +231,7 @@ fn sweep_writes_csv_with_a_header() {
     let mut lines = text.lines();
     let header = lines.next().unwrap();
     let spec = small_spec();
-    let (names, _) = flapsweep::sweep::columns(&spec);
+    let (names, _) = flapsweep::io::columns(&spec);
     let head: Vec<&str> = header.split(',').collect();
     assert_eq!(head.len(), names.len());
     for (h, n) in head.iter().zip(&names) {

@@ -452,8 +452,8 @@ fn a_four_task_array_writes_one_zarr_store_and_the_merge_job_verifies_it() {
             "task {i} of {array}"
         );
     }
-    let (_, a) = flapsweep::sweep::zarr::read_columns(&d.join("whole.zarr")).unwrap();
-    let (_, b) = flapsweep::sweep::zarr::read_columns(&d.join("map.zarr")).unwrap();
+    let (_, a) = flapsweep::io::zarr::read_columns(&d.join("whole.zarr")).unwrap();
+    let (_, b) = flapsweep::io::zarr::read_columns(&d.join("map.zarr")).unwrap();
     assert!(
         a == b,
         "the store the array wrote differs from the unsharded store"

@@ -253,8 +253,8 @@ blade_elements = 6
     let out = dir.path().join("m.npy");
     let (mut engine, _) =
         flapsweep::backend::Engine::open(flapsweep::backend::BackendKind::Reference, None).unwrap();
-    let opts = flapsweep::sweep::Options::replacing(out.clone());
-    flapsweep::sweep::run(&spec, &mut engine, &opts, serde_json::json!(null)).unwrap();
+    let opts = flapsweep::run::Options::replacing(out.clone());
+    flapsweep::run::run(&spec, &mut engine, &opts, serde_json::json!(null)).unwrap();
     let m = ForceMap::load(&out).unwrap();
     assert_eq!(m.axes.len(), 3);
     assert!(m.axes[2].categorical, "translational is categorical");
@@ -321,11 +321,11 @@ fn every_sweep_sidecar_in_results_reads_back_byte_for_byte() {
     {
         let text = std::fs::read_to_string(json).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        if v["format"] != flapsweep::sweep::sidecar::FORMAT {
+        if v["format"] != flapsweep::io::sidecar::FORMAT {
             continue;
         }
         sweeps += 1;
-        let side = flapsweep::sweep::Sidecar::parse(&text, json)
+        let side = flapsweep::io::Sidecar::parse(&text, json)
             .unwrap_or_else(|e| panic!("{}: {e}", json.display()));
         assert!(
             side.to_json() == v,
@@ -365,7 +365,7 @@ fn every_sweep_sidecar_in_results_reads_back_byte_for_byte() {
     {
         let side = npy.with_extension("json");
         assert!(
-            flapsweep::sweep::Sidecar::read(&side).is_ok(),
+            flapsweep::io::Sidecar::read(&side).is_ok(),
             "{}: no sweep sidecar beside it",
             npy.display()
         );

@@ -4,7 +4,7 @@
 //! query` reads a store as it reads the NPY; a random sample is refused.
 
 use flapsweep::io::read_npy;
-use flapsweep::sweep::zarr::read_columns;
+use flapsweep::io::zarr::read_columns;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -27,7 +27,7 @@
 //! fraction of the flop limit: [`design`].
 //!
 //! # End to end
-//! A whole sweep (`sweep::run`: spec → NPY + sidecar on disk, chunked, synced, manifest) of a
+//! A whole sweep (`run::run`: spec → NPY + sidecar on disk, chunked, synced, manifest) of a
 //! subset of the forward workload (`--e2e-rows` combinations: its leading axes trimmed) is
 //! timed against the same rows produced by the path alone in the same chunks (kernel time).
 //!
@@ -39,8 +39,8 @@ use crate::backend::Engine;
 use crate::backend::{fastpath, validate};
 use crate::core::model::{self, Integration};
 use crate::core::params::Params;
+use crate::run;
 use crate::spec::Spec;
-use crate::sweep;
 use clap::Args;
 use std::path::Path;
 use std::time::Instant;
@@ -113,10 +113,10 @@ pub struct EndToEnd {
     pub rows: u64,
     pub chunk_rows: u64,
     pub bytes: u64,
-    /// Median over reps of the whole `sweep::run`, and of the path alone in the same chunks.
+    /// Median over reps of the whole `run::run`, and of the path alone in the same chunks.
     pub end_to_end_s: f64,
     pub kernel_s: f64,
-    /// Of the end-to-end run: time producing rows and writing them (sweep::Report).
+    /// Of the end-to-end run: time producing rows and writing them (run::Report).
     pub compute_s: f64,
     pub write_s: f64,
     pub ratio: f64,
@@ -259,7 +259,7 @@ fn fast(a: &BenchArgs, spec: &Spec) -> Result<(u64, Vec<f64>), String> {
 /// The GPU path: one dispatch (in chunks the device allows) plus readback. Also returns the
 /// device-timestamp kernel rate (median), where the adapter has timestamp queries.
 fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>), String> {
-    let prep = g.prepare(spec)?;
+    let prep = g.prepare(spec).map_err(|e| e.to_string())?;
     let chunk = g.chunk_rows(crate::backend::row_width(spec.axes.len()), 1 << 20);
     let max = spec.combinations();
     let mut kernel: Vec<Option<f64>> = Vec::new();
@@ -325,21 +325,21 @@ fn end_to_end(
         "bench-{}.{ext}",
         label.replace([':', ' ', '/', '(', ')', ','], "_")
     ));
-    let opts = sweep::Options {
+    let opts = run::Options {
         chunk_rows: Some(chunk),
-        ..sweep::Options::replacing(out.clone())
+        ..run::Options::replacing(out.clone())
     };
     let reps = a.reps.clamp(1, 3);
     let (mut e2e, mut kern, mut comp, mut wr) = (vec![], vec![], vec![], vec![]);
     let el = s.elements();
     let prep = match engine {
-        Engine::Gpu(g) => Some(g.prepare(&s)?),
+        Engine::Gpu(g) => Some(g.prepare(&s).map_err(|e| e.to_string())?),
         _ => None,
     };
     let mut bytes = 0;
     for _ in 0..reps {
         let t = Instant::now();
-        let r = sweep::run(&s, engine, &opts, validate::Tolerance::default().describe())?;
+        let r = run::run(&s, engine, &opts, validate::Tolerance::default().describe())?;
         e2e.push(t.elapsed().as_secs_f64());
         comp.push(r.compute.as_secs_f64());
         wr.push(r.write.as_secs_f64());

@@ -2,16 +2,19 @@
 //! the WGSL kernel through wgpu ([`gpu`]), behind one [`Engine`]; [`validate`] holds the f32
 //! paths against the reference. Every backend produces rows of the same layout ([`row_width`]).
 
+pub mod error;
 pub mod fastpath;
 pub mod gpu;
 pub mod reference;
 pub mod validate;
 
-use crate::core::model::QUANTITIES;
+use crate::core::row::RowLayout;
+pub use crate::io::sidecar::{AdapterSummary, BackendInfo};
 use crate::io::{Dtype, TableWriter};
-use gpu::{AdapterSummary, Api, Gpu};
+use gpu::{Api, Gpu};
 use std::path::PathBuf;
 
+pub use error::{DeviceError, Error, Fault};
 pub use reference::{cpu_rows, row};
 
 /// The `--backend` choices.
@@ -82,16 +85,14 @@ impl Engine {
                 );
                 Ok((Engine::Gpu(Box::new(g)), line))
             }
-            Err(gpu::OpenError::NoAdapter(_)) if kind == BackendKind::Auto && adapter.is_none() => {
-                Ok((
-                    Engine::Cpu,
-                    format!(
-                        "backend: cpu (f32, all cores) — notice: no GPU adapter found, running on \
+            Err(Error::NoAdapter(_)) if kind == BackendKind::Auto && adapter.is_none() => Ok((
+                Engine::Cpu,
+                format!(
+                    "backend: cpu (f32, all cores) — notice: no GPU adapter found, running on \
                          the CPU instead; for a GPU, {}",
-                        gpu::install_hint(Api::Any)
-                    ),
-                ))
-            }
+                    gpu::install_hint(Api::Any)
+                ),
+            )),
             Err(e) => Err(e.to_string()),
         }
     }
@@ -138,7 +139,7 @@ impl<'a> Points<'a> {
     /// Prepares `engine` for points of `spec` (uploads the GPU's buffers once).
     pub fn new(engine: &'a Engine, spec: &'a crate::spec::Spec) -> Result<Points<'a>, String> {
         let prep = match engine {
-            Engine::Gpu(g) => Some(g.prepare(spec)?),
+            Engine::Gpu(g) => Some(g.prepare(spec).map_err(|e| e.to_string())?),
             _ => None,
         };
         Ok(Points {
@@ -170,28 +171,6 @@ impl<'a> Points<'a> {
                 &self.elements,
                 points,
             )),
-        }
-    }
-}
-
-/// A backend as the sidecar records it: `{"kind": "gpu", "adapter": {…}}`, `{"kind": "cpu",
-/// "precision": "f32"}` or `{"kind": "reference", "precision": "f64"}`.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase")]
-pub enum BackendInfo {
-    Gpu { adapter: AdapterSummary },
-    Cpu { precision: String },
-    Reference { precision: String },
-}
-
-impl BackendInfo {
-    /// What a partial or complete output must have been made by to be resumed: the kind, and
-    /// for a GPU the adapter's name.
-    pub fn short_name(&self) -> String {
-        match self {
-            BackendInfo::Gpu { adapter } => format!("gpu:{}", adapter.name),
-            BackendInfo::Cpu { .. } => "cpu".into(),
-            BackendInfo::Reference { .. } => "reference".into(),
         }
     }
 }
@@ -244,7 +223,7 @@ impl Rows {
     }
 }
 
-/// Columns of a sweep row: the axes, then [`QUANTITIES`], then `valid`.
+/// Columns of a sweep row: the axes, then `QUANTITIES`, then `valid` ([`RowLayout`]).
 pub fn row_width(n_axes: usize) -> usize {
-    n_axes + QUANTITIES.len() + 1
+    RowLayout::new(n_axes).width()
 }

@@ -334,7 +334,7 @@ pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Resu
     // The path under test.
     let tested: Vec<([f64; N_QUANTITIES], bool)> = match engine {
         Engine::Gpu(g) => {
-            let prep = g.prepare(spec)?;
+            let prep = g.prepare(spec).map_err(|e| e.to_string())?;
             let width = row_width(spec.axes.len());
             let mut out = Vec::with_capacity(params.len());
             for block in f32_params.chunks(1 << 16) {

@@ -9,11 +9,13 @@ pub mod atomic;
 pub mod csv;
 pub mod lock;
 pub mod npy;
+pub mod sidecar;
 pub mod zarr;
 
 pub use atomic::{check_target, is_special, resolve, temp_path, write_atomic};
 pub use lock::OutputLock;
 pub use npy::{npy_header, npy_len, read_npy};
+pub use sidecar::{columns, Sidecar};
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};

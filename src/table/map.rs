@@ -4,8 +4,8 @@
 
 use crate::core::params::{Kind, Slot};
 use crate::io::read_npy;
+use crate::io::Sidecar;
 use crate::sampling::Sampling;
-use crate::sweep::Sidecar;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -171,7 +171,7 @@ impl ForceMap {
     /// written by `flapsweep sweep`).
     pub fn load(path: &Path) -> Result<ForceMap, String> {
         if crate::io::zarr::is_store(path) {
-            let (meta, cols) = crate::sweep::zarr::read_columns(path)?;
+            let (meta, cols) = crate::io::zarr::read_columns(path)?;
             let rows = meta.rows as usize;
             let mut data = Vec::with_capacity(rows * cols.len());
             for i in 0..rows {

@@ -1,5 +1,5 @@
 //! Grid force maps: lookup by multilinear interpolation ([`map`]), inverse lookup ([`invert`]),
-//! and the `flapsweep table` command ([`cmd`]).
+//! (the `flapsweep table` command is `app::cli::table`).
 //!
 //! A [`ForceMap`] is the NPY + JSON sidecar that `flapsweep sweep` writes for a grid spec: one
 //! row per combination in C order over the sidecar's `axes` (last axis fastest), the columns
@@ -20,10 +20,8 @@
 //! Residuals are measured in units of each quantity's range over the map (max − min), times its
 //! weight, so quantities of different size count alike.
 
-pub mod cmd;
 pub mod invert;
 pub mod map;
 
-pub use cmd::{run, InvertArgs, QueryArgs, TableArgs, TableCommand};
 pub use invert::{Inversion, InvertOptions, Solution};
 pub use map::{parse_assignments, ForceMap, MapAxis};

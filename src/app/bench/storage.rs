@@ -4,17 +4,17 @@
 //!
 //! * **Sharding overhead**: the sum of the times of 4 shards (`sweep --shard I/4`, one after
 //!   another) against one unsharded run of the same rows. The brief's target is ≤ 1.1×.
-//! * **Merge throughput**: `sweep::merge::merge` of those 4 shards, bytes written per second.
+//! * **Merge throughput**: `run::merge::merge` of those 4 shards, bytes written per second.
 //! * **Zarr against NPY**: the whole sweep to a `.zarr` store and to an `.npy` file: the run's
-//!   time, the time spent writing (`sweep::Report::write`), the uncompressed bytes written per
+//!   time, the time spent writing (`run::Report::write`), the uncompressed bytes written per
 //!   second of it, and the bytes on disk.
 //!
 //! Each figure is the median of `--reps` runs (at most 3). Nothing is asserted.
 
 use super::{load, median, subset, BenchArgs, HOVER_SPEC};
 use crate::backend::Engine;
+use crate::run::{self, merge, Shard};
 use crate::spec::Spec;
-use crate::sweep::{self, merge, Shard};
 use std::path::Path;
 use std::time::Instant;
 
@@ -79,12 +79,12 @@ fn sweep_once(
     engine: &mut Engine,
     out: &Path,
     shard: Option<Shard>,
-) -> Result<sweep::Report, String> {
-    let opts = sweep::Options {
+) -> Result<run::Report, String> {
+    let opts = run::Options {
         shard,
-        ..sweep::Options::replacing(out.to_path_buf())
+        ..run::Options::replacing(out.to_path_buf())
     };
-    sweep::run(spec, engine, &opts, serde_json::Value::Null)
+    run::run(spec, engine, &opts, serde_json::Value::Null)
 }
 
 /// Measures the storage figures.

@@ -1,6 +1,6 @@
 //! `flapsweep merge`: a sharded sweep's shards → the file one unsharded run writes.
 
-use crate::sweep::merge;
+use crate::run::merge;
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -40,7 +40,7 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
                 a.out.display()
             ));
         }
-        let v = crate::sweep::zarr::verify(&a.out)?;
+        let v = crate::io::zarr::verify(&a.out)?;
         let how = match v.shards {
             0 => "written in one run".to_string(),
             n => format!("all {n} shards finished"),
@@ -49,7 +49,7 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
             "{} is complete: {} combinations, {how}, spec hash {}",
             a.out.display(),
             v.rows,
-            crate::sweep::shard::spec_hash(&v.side.spec)
+            crate::sampling::shard::spec_hash(&v.side.spec)
         );
         return Ok(());
     }

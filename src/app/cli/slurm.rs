@@ -3,9 +3,9 @@
 //! array (`--dependency=afterok`).
 
 use crate::backend::BackendKind;
+use crate::run::stop::EXIT_STOPPED;
+use crate::run::Shard;
 use crate::spec::Spec;
-use crate::sweep::stop::EXIT_STOPPED;
-use crate::sweep::Shard;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -271,12 +271,12 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         }
     }
     let n = spec.combinations();
-    let blocks = n.div_ceil(crate::sweep::shard::ALIGN);
+    let blocks = n.div_ceil(crate::sampling::shard::ALIGN);
     if a.tasks > blocks && !a.out.as_deref().is_some_and(crate::io::zarr::is_store) {
         eprintln!(
             "note: {n} combinations make {blocks} blocks of {} rows, fewer than --tasks {}: some \
              shards are empty",
-            crate::sweep::shard::ALIGN,
+            crate::sampling::shard::ALIGN,
             a.tasks
         );
     }
@@ -290,7 +290,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             .unwrap_or_else(|| "map.npy".into()),
     };
     if crate::io::zarr::is_store(&out) {
-        crate::sweep::zarr::layout(&spec, crate::io::Dtype::F32, crate::io::zarr::CHUNK_BYTES)?;
+        crate::io::zarr::layout(&spec, crate::io::Dtype::F32, crate::io::zarr::CHUNK_BYTES)?;
     } else if crate::io::Format::from_path(&out)? != crate::io::Format::Npy {
         return Err(format!(
             "--out {}: a sharded sweep writes .npy (the shards merge into one NPY) or .zarr \

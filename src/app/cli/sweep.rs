@@ -6,8 +6,8 @@ use crate::core::model;
 use crate::core::params::Slot;
 use crate::io;
 use crate::reduce::{Reducer, Request};
+use crate::run::{self, OnDeviceError};
 use crate::spec::Spec;
-use crate::sweep::{self, OnDeviceError};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -75,7 +75,7 @@ pub struct SweepArgs {
     /// --out NAME.zarr every shard writes its own chunks of the one store, all at once, and
     /// `flapsweep merge --out NAME.zarr` only checks that every shard finished.
     #[arg(long, value_name = "I/N|slurm")]
-    pub shard: Option<sweep::ShardArg>,
+    pub shard: Option<run::ShardArg>,
     /// Uncompressed size of a chunk of each array of a .zarr output, in KiB (all shards of a
     /// store must use the same).
     #[arg(long, value_name = "KIB")]
@@ -112,9 +112,9 @@ pub struct SweepArgs {
     /// marginal mean and max (summary.json).
     #[arg(long, help_heading = "Reductions")]
     pub summary: bool,
-    /// Injected faults for the tests (`sweep::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
+    /// Injected faults for the tests (`run::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
     #[arg(long, hide = true, value_name = "FAULTS")]
-    pub test_faults: Option<sweep::FaultPlan>,
+    pub test_faults: Option<run::FaultPlan>,
 }
 
 /// `--pose-pre-pass`: the GPU shares a grid's kinematics across runs of combinations or not.
@@ -219,7 +219,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     if a.chunk_rows == Some(0) {
         return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
     }
-    sweep::stop::install()?;
+    run::stop::install()?;
     let (mut engine, line) = open_engine(&a)?;
     if !a.quiet {
         eprintln!("{line}");
@@ -248,14 +248,14 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             );
         }
     }
-    let opts = sweep::Options {
+    let opts = run::Options {
         shard,
         zarr_chunk_bytes: chunk_bytes,
         ..options(&a, &out)
     };
     let tol = validate::Tolerance::default().describe();
     let faults = a.test_faults.unwrap_or_default();
-    let r = sweep::run_with_faults(&spec, &mut engine, &opts, tol, &faults)?;
+    let r = run::run_with_faults(&spec, &mut engine, &opts, tol, &faults)?;
     if r.already_complete {
         if !a.quiet {
             eprintln!(
@@ -279,9 +279,9 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             "stopped by {sig}: {} of {n} rows of {} are saved; `--resume` continues from there (exit status {})",
             r.rows,
             out.display(),
-            sweep::stop::EXIT_STOPPED
+            run::stop::EXIT_STOPPED
         );
-        std::process::exit(sweep::stop::EXIT_STOPPED.into());
+        std::process::exit(run::stop::EXIT_STOPPED.into());
     }
     if !a.quiet {
         let secs = r.elapsed.as_secs_f64();
@@ -330,10 +330,10 @@ fn run_reduced(
         return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
     }
     if a.resume {
-        return Err(sweep::reduced::RESUME_REFUSED.into());
+        return Err(run::reduced::RESUME_REFUSED.into());
     }
-    sweep::reduced::check_folder(&out, a.force)?;
-    sweep::stop::install()?;
+    run::reduced::check_folder(&out, a.force)?;
+    run::stop::install()?;
     let (mut engine, line) = open_engine(a)?;
     if !a.quiet {
         eprintln!("{line}");
@@ -347,15 +347,15 @@ fn run_reduced(
         "tolerance": validate::Tolerance::default().describe(),
     });
     let opts = options(a, &out);
-    let r = sweep::reduced::run_reduced(spec, &mut engine, &opts, &mut reducer, record)?;
+    let r = run::reduced::run_reduced(spec, &mut engine, &opts, &mut reducer, record)?;
     if let Some(sig) = r.stopped {
         eprintln!(
             "stopped by {sig} after {} of {n} rows: a reduced sweep keeps nothing partial, so {} is left as it was; run it again (exit status {})",
             r.rows,
             out.display(),
-            sweep::stop::EXIT_STOPPED
+            run::stop::EXIT_STOPPED
         );
-        std::process::exit(sweep::stop::EXIT_STOPPED.into());
+        std::process::exit(run::stop::EXIT_STOPPED.into());
     }
     if !a.quiet {
         let secs = r.elapsed.as_secs_f64();
@@ -384,7 +384,7 @@ fn run_reduced(
 fn shard_range(
     spec: &Spec,
     engine: &Engine,
-    s: sweep::Shard,
+    s: run::Shard,
     zarr: bool,
     chunk_bytes: Option<u64>,
 ) -> Result<std::ops::Range<u64>, String> {
@@ -392,12 +392,12 @@ fn shard_range(
         return Ok(s.range(spec.combinations()));
     }
     let bytes = chunk_bytes.unwrap_or(io::zarr::CHUNK_BYTES);
-    let (grid, _) = sweep::zarr::layout(spec, engine.dtype(), bytes)?;
-    Ok(sweep::zarr::shard_range(&grid, s))
+    let (grid, _) = crate::io::zarr::layout(spec, engine.dtype(), bytes)?;
+    Ok(crate::io::zarr::shard_range(&grid, s))
 }
 
-fn options(a: &SweepArgs, out: &std::path::Path) -> sweep::Options {
-    sweep::Options {
+fn options(a: &SweepArgs, out: &std::path::Path) -> run::Options {
+    run::Options {
         out: out.to_path_buf(),
         force: a.force,
         resume: a.resume,

@@ -7,8 +7,8 @@ use crate::app::plot;
 use crate::backend::{cpu_rows, BackendKind, Engine};
 use crate::core::model::QUANTITIES;
 use crate::reduce::{sensitivity, Reducer};
+use crate::run;
 use crate::spec::Spec;
-use crate::sweep;
 
 const SPEC: &str = include_str!("../../../examples/design-space.toml");
 /// Base points of the Sobol' indices.
@@ -19,8 +19,8 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
     let spec = Spec::parse(SPEC, "design-space.toml", &out.dir).map_err(|e| e.to_string())?;
     let mut reducer = Reducer::new(&spec, &spec.output)?;
     let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
-    let opts = sweep::Options::replacing(out.dir.clone());
-    let r = sweep::reduced::run_reduced(
+    let opts = run::Options::replacing(out.dir.clone());
+    let r = run::reduced::run_reduced(
         &spec,
         &mut engine,
         &opts,

@@ -15,8 +15,8 @@ mod sd2002_rotational;
 
 use crate::backend::{BackendKind, Engine};
 use crate::io::{self, Dtype, TableWriter};
+use crate::run;
 use crate::spec::Spec;
-use crate::sweep;
 use crate::table::ForceMap;
 use std::path::{Path, PathBuf};
 
@@ -109,8 +109,8 @@ impl Out {
         let npy = self.path(&format!("{stem}.npy"));
         self.files.push(io::sidecar_path(&npy));
         let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
-        let opts = sweep::Options::replacing(npy.clone());
-        sweep::run(&spec, &mut engine, &opts, serde_json::Value::Null)?;
+        let opts = run::Options::replacing(npy.clone());
+        run::run(&spec, &mut engine, &opts, serde_json::Value::Null)?;
         ForceMap::load(&npy)
     }
 

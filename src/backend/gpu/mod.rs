@@ -8,8 +8,10 @@
 //! fit the adapter's binding size and workgroup-count limits; every wait on the device has a
 //! timeout, and a lost device, a failed pipeline or a timeout is an error naming the chunk.
 
+use super::error::{DeviceError, Error, Fault};
 use super::row_width;
 use crate::core::params::{Params, Slot, N_SLOTS};
+pub use crate::io::sidecar::AdapterSummary;
 use crate::spec::{Sampling, Spec};
 use bytemuck::{Pod, Zeroable};
 use std::sync::{Arc, LazyLock, Mutex};
@@ -266,29 +268,14 @@ pub fn install_hint(api: Api) -> &'static str {
     }
 }
 
-/// An adapter as reported to the user and stored in the sidecar.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct AdapterSummary {
-    pub name: String,
-    pub backend: String,
-    pub device_type: String,
-    pub driver: String,
-    pub driver_info: String,
-}
-
-impl AdapterSummary {
-    fn of(info: &wgpu::AdapterInfo) -> Self {
-        AdapterSummary {
-            name: info.name.clone(),
-            backend: format!("{:?}", info.backend).to_lowercase(),
-            device_type: format!("{:?}", info.device_type),
-            driver: info.driver.clone(),
-            driver_info: info.driver_info.clone(),
-        }
-    }
-    /// True for a software rasteriser (lavapipe, llvmpipe, WARP, SwiftShader).
-    pub fn is_software(&self) -> bool {
-        self.device_type == "Cpu"
+/// The sidecar's record of an adapter.
+pub(crate) fn summary_of(info: &wgpu::AdapterInfo) -> AdapterSummary {
+    AdapterSummary {
+        name: info.name.clone(),
+        backend: format!("{:?}", info.backend).to_lowercase(),
+        device_type: format!("{:?}", info.device_type),
+        driver: info.driver.clone(),
+        driver_info: info.driver_info.clone(),
     }
 }
 
@@ -306,51 +293,11 @@ pub fn adapters(api: Api) -> Vec<AdapterSummary> {
     let inst = instance(api);
     let mut list: Vec<_> = pollster::block_on(inst.enumerate_adapters(api.backends()))
         .iter()
-        .map(|a| AdapterSummary::of(&a.get_info()))
+        .map(|a| summary_of(&a.get_info()))
         .filter(|a| a.backend != "noop")
         .collect();
     list.sort_by_key(|a| a.is_software());
     list
-}
-
-/// A sweep that failed on the device.
-#[derive(Debug)]
-pub struct GpuError {
-    /// The chunk that failed (index of its first combination), if one did.
-    pub chunk_start: Option<u64>,
-    pub message: String,
-}
-
-impl std::fmt::Display for GpuError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.chunk_start {
-            Some(c) => write!(
-                f,
-                "GPU error in the chunk starting at combination {c}: {}",
-                self.message
-            ),
-            None => write!(f, "GPU error: {}", self.message),
-        }
-    }
-}
-
-impl std::error::Error for GpuError {}
-
-/// Why a GPU could not be opened.
-#[derive(Debug)]
-pub enum OpenError {
-    /// No adapter of the requested API (or name): `auto` may fall back to the CPU.
-    NoAdapter(String),
-    /// An adapter exists but the device or the kernel failed: always an error.
-    Failed(String),
-}
-
-impl std::fmt::Display for OpenError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            OpenError::NoAdapter(m) | OpenError::Failed(m) => f.write_str(m),
-        }
-    }
 }
 
 /// The element loop's options a pipeline may compile in (WGSL twins: the `override`
@@ -481,13 +428,13 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the first adapter of `api` whose name contains `name` (case-insensitive), hardware
     /// before software; `None` takes the first.
-    pub fn open(api: Api, name: Option<&str>) -> Result<Gpu, OpenError> {
+    pub fn open(api: Api, name: Option<&str>) -> Result<Gpu, Error> {
         let inst = instance(api);
         let mut found = pollster::block_on(inst.enumerate_adapters(api.backends()));
         found.retain(|a| a.get_info().backend != wgpu::Backend::Noop);
         found.sort_by_key(|a| a.get_info().device_type == wgpu::DeviceType::Cpu);
         if found.is_empty() {
-            return Err(OpenError::NoAdapter(format!(
+            return Err(Error::NoAdapter(format!(
                 "no {} adapter found: {}",
                 api.name(),
                 install_hint(api)
@@ -501,7 +448,7 @@ impl Gpu {
                     .into_iter()
                     .find(|a| a.get_info().name.to_lowercase().contains(&n.to_lowercase()))
                     .ok_or_else(|| {
-                        OpenError::NoAdapter(format!(
+                        Error::NoAdapter(format!(
                             "no {} adapter matches --adapter {n:?}; found: {}",
                             api.name(),
                             names.join(", ")
@@ -509,11 +456,11 @@ impl Gpu {
                     })?
             }
         };
-        Gpu::from_adapter(adapter).map_err(OpenError::Failed)
+        Gpu::from_adapter(adapter).map_err(Error::Open)
     }
 
     fn from_adapter(adapter: wgpu::Adapter) -> Result<Gpu, String> {
-        let info = AdapterSummary::of(&adapter.get_info());
+        let info = summary_of(&adapter.get_info());
         let limits = adapter.limits();
         let mut required = wgpu::Limits::downlevel_defaults();
         required.max_storage_buffer_binding_size = limits.max_storage_buffer_binding_size;
@@ -697,22 +644,22 @@ impl Gpu {
     }
 
     /// Device-side inputs of a sweep, uploaded once.
-    pub fn prepare(&self, spec: &Spec) -> Result<Prepared, String> {
+    pub fn prepare(&self, spec: &Spec) -> Result<Prepared, Error> {
         use wgpu::util::DeviceExt;
         if spec.axes.len() > MAX_AXES {
-            return Err(format!(
+            return Err(Error::Unsupported(format!(
                 "the GPU path takes at most {MAX_AXES} axes; this spec has {}",
                 spec.axes.len()
-            ));
+            )));
         }
         if matches!(spec.sampling, Sampling::Sobol { .. })
             && spec.axes.len() > crate::sampling::sobol::MAX_DIMS
         {
-            return Err(format!(
+            return Err(Error::Unsupported(format!(
                 "sampling.mode = \"sobol\" takes at most {} axes (its direction numbers); this spec has {}: use mode = \"random\"",
                 crate::sampling::sobol::MAX_DIMS,
                 spec.axes.len()
-            ));
+            )));
         }
         let base: Vec<f32> = spec.base.0.iter().map(|v| *v as f32).collect();
         debug_assert_eq!(base.len(), N_SLOTS);
@@ -781,7 +728,7 @@ impl Gpu {
         };
         let options = Options::of_spec(spec);
         Ok(Prepared {
-            pipeline: self.pipeline_for(options)?,
+            pipeline: self.pipeline_for(options).map_err(Error::Open)?,
             options,
             base: mk("base", bytemuck::cast_slice(&base)),
             axes: mk("axes", bytemuck::cast_slice(&axes)),
@@ -811,7 +758,7 @@ impl Gpu {
         prep: &Prepared,
         start: u64,
         rows: u64,
-    ) -> Result<Vec<f32>, GpuError> {
+    ) -> Result<Vec<f32>, DeviceError> {
         let mut step = self.rows_per_dispatch(spec);
         let mut run_len = if self.share_poses {
             pose_run_len(spec)
@@ -830,10 +777,10 @@ impl Gpu {
                 share_poses: true,
                 ..prep.options
             };
-            Some(self.pipeline_for(options).map_err(|message| GpuError {
-                chunk_start: Some(start),
-                message,
-            })?)
+            Some(
+                self.pipeline_for(options)
+                    .map_err(|m| DeviceError::at(start, Fault::Rejected, m))?,
+            )
         } else {
             None
         };
@@ -878,7 +825,7 @@ impl Gpu {
         spec: &Spec,
         prep: &Prepared,
         params: &[Params<f32>],
-    ) -> Result<Vec<f32>, GpuError> {
+    ) -> Result<Vec<f32>, DeviceError> {
         use wgpu::util::DeviceExt;
         let step = self.rows_per_dispatch(spec) as usize;
         let mut out = Vec::with_capacity(params.len() * row_width(prep.n_axes));
@@ -896,10 +843,7 @@ impl Gpu {
             // checks the kernel that sweeps run).
             let pipeline = self
                 .pipeline_for(Options::of_params(block))
-                .map_err(|message| GpuError {
-                    chunk_start: Some(start),
-                    message,
-                })?;
+                .map_err(|m| DeviceError::at(start, Fault::Rejected, m))?;
             let rows = block.len() as u64;
             out.extend(self.dispatch(
                 spec,
@@ -923,12 +867,13 @@ impl Gpu {
         spec: &Spec,
         prep: &Prepared,
         values: &[f32],
-    ) -> Result<Vec<f32>, GpuError> {
+    ) -> Result<Vec<f32>, DeviceError> {
         use wgpu::util::DeviceExt;
         let d = prep.n_axes;
         if d == 0 || values.len() % d != 0 {
-            return Err(GpuError {
+            return Err(DeviceError {
                 chunk_start: None,
+                fault: Fault::Rejected,
                 message: format!(
                     "points need {d} values a row (the spec's axes), and {} were given",
                     values.len()
@@ -984,7 +929,7 @@ impl Gpu {
         start: u64,
         rows: u64,
         explicit: Option<(SamplingMode, &wgpu::Buffer)>,
-    ) -> Result<Vec<f32>, GpuError> {
+    ) -> Result<Vec<f32>, DeviceError> {
         let pending = self.submit(spec, prep, pipeline, start, rows, explicit, Runs::NONE)?;
         self.finish(pending)
     }
@@ -1002,13 +947,10 @@ impl Gpu {
         rows: u64,
         explicit: Option<(SamplingMode, &wgpu::Buffer)>,
         runs: Runs,
-    ) -> Result<InFlight, GpuError> {
-        let fail = |message: String| GpuError {
-            chunk_start: Some(start),
-            message,
-        };
+    ) -> Result<InFlight, DeviceError> {
+        let fail = |fault: Fault, message: String| DeviceError::at(start, fault, message);
         if let Some(msg) = self.lost.lock().unwrap().clone() {
-            return Err(fail(msg));
+            return Err(fail(Fault::Lost, msg));
         }
         if rows == 0 {
             // Nothing to run (and wgpu cannot map an empty buffer).
@@ -1060,7 +1002,7 @@ impl Gpu {
             // The pre-pass reads no fixed option.
             Some(
                 self.entry_pipeline(POSE_MAIN, Options::NONE_FIXED)
-                    .map_err(fail)?,
+                    .map_err(|m| fail(Fault::Rejected, m))?,
             )
         } else {
             None
@@ -1193,10 +1135,16 @@ impl Gpu {
         let oom = pollster::block_on(scope.pop());
         let invalid = pollster::block_on(invalid_scope.pop());
         if let Some(e) = oom {
-            return Err(fail(format!("out of device memory: {e}")));
+            return Err(fail(
+                Fault::OutOfMemory,
+                format!("out of device memory: {e}"),
+            ));
         }
         if let Some(e) = invalid {
-            return Err(fail(format!("the device rejected the dispatch: {e}")));
+            return Err(fail(
+                Fault::Rejected,
+                format!("the device rejected the dispatch: {e}"),
+            ));
         }
         let (tx, rx) = std::sync::mpsc::channel();
         staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
@@ -1221,12 +1169,9 @@ impl Gpu {
 
     /// Waits for a submitted dispatch and reads its rows back (and its kernel time, where the
     /// adapter has timestamps).
-    fn finish(&self, pending: InFlight) -> Result<Vec<f32>, GpuError> {
+    fn finish(&self, pending: InFlight) -> Result<Vec<f32>, DeviceError> {
         let start = pending.start;
-        let fail = |message: String| GpuError {
-            chunk_start: Some(start),
-            message,
-        };
+        let fail = |fault: Fault, message: String| DeviceError::at(start, fault, message);
         let Some(Work {
             index,
             staging,
@@ -1242,24 +1187,34 @@ impl Gpu {
         }) {
             Ok(_) => {}
             Err(wgpu::PollError::Timeout) => {
-                return Err(fail(format!(
-                    "the device did not finish within {:?}",
-                    self.timeout
-                )))
+                return Err(fail(
+                    Fault::Timeout,
+                    format!("the device did not finish within {:?}", self.timeout),
+                ))
             }
-            Err(e) => return Err(fail(format!("poll failed: {e}"))),
+            Err(e) => return Err(fail(Fault::Lost, format!("poll failed: {e}"))),
         }
         match rx.recv_timeout(self.timeout) {
             Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(fail(format!("reading the results back failed: {e}"))),
-            Err(_) => return Err(fail("reading the results back timed out".into())),
+            Ok(Err(e)) => {
+                return Err(fail(
+                    Fault::Readback,
+                    format!("reading the results back failed: {e}"),
+                ))
+            }
+            Err(_) => {
+                return Err(fail(
+                    Fault::Timeout,
+                    "reading the results back timed out".into(),
+                ))
+            }
         }
         if let Some(msg) = self.lost.lock().unwrap().clone() {
-            return Err(fail(msg));
+            return Err(fail(Fault::Lost, msg));
         }
         let view = staging
             .get_mapped_range(..)
-            .map_err(|e| fail(format!("mapping the results failed: {e}")))?;
+            .map_err(|e| fail(Fault::Readback, format!("mapping the results failed: {e}")))?;
         let data: Vec<f32> = bytemuck::cast_slice(&view).to_vec();
         drop(view);
         staging.unmap();

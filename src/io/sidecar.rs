@@ -5,11 +5,11 @@
 //! The file is the struct through `serde_json::Value`, whose object keys are sorted, pretty
 //! printed; the fields are declared in that (alphabetical) order too.
 
-use super::shard::ShardRecord;
-use crate::backend::{BackendInfo, Engine};
 use crate::core::model::{self, QUANTITIES};
 use crate::core::params::{Kind, Slot};
 use crate::core::wing::Morphology;
+use crate::io::Dtype;
+use crate::sampling::shard::ShardRecord;
 use crate::sampling::Sampling;
 use crate::spec::Spec;
 use serde::{Deserialize, Serialize};
@@ -123,6 +123,45 @@ pub struct WingRecord {
     pub name: String,
 }
 
+/// A backend as the sidecar records it: `{"kind": "gpu", "adapter": {…}}`, `{"kind": "cpu",
+/// "precision": "f32"}` or `{"kind": "reference", "precision": "f64"}`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum BackendInfo {
+    Gpu { adapter: AdapterSummary },
+    Cpu { precision: String },
+    Reference { precision: String },
+}
+
+impl BackendInfo {
+    /// What a partial or complete output must have been made by to be resumed: the kind, and
+    /// for a GPU the adapter's name.
+    pub fn short_name(&self) -> String {
+        match self {
+            BackendInfo::Gpu { adapter } => format!("gpu:{}", adapter.name),
+            BackendInfo::Cpu { .. } => "cpu".into(),
+            BackendInfo::Reference { .. } => "reference".into(),
+        }
+    }
+}
+
+/// An adapter as reported to the user and stored in the sidecar.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+    pub driver_info: String,
+}
+
+impl AdapterSummary {
+    /// True for a software rasteriser (lavapipe, llvmpipe, WARP, SwiftShader).
+    pub fn is_software(&self) -> bool {
+        self.device_type == "Cpu"
+    }
+}
+
 /// What the last column, `valid`, means (`backend::reference::row`).
 pub const VALID_MEANING: &str = "1 where every quantity of the combination is finite, else 0";
 
@@ -144,10 +183,11 @@ pub fn columns(spec: &Spec) -> (Vec<String>, Vec<String>) {
 }
 
 impl Sidecar {
-    /// The sidecar of a finished sweep of `spec` on `engine`.
+    /// The sidecar of a finished sweep of `spec` on `backend`, rows of `dtype`.
     pub fn new(
         spec: &Spec,
-        engine: &Engine,
+        backend: BackendInfo,
+        dtype: Dtype,
         fallback: Option<Fallback>,
         tolerance: Option<ToleranceRecord>,
     ) -> Sidecar {
@@ -183,7 +223,7 @@ impl Sidecar {
             .collect();
         Sidecar {
             axes,
-            backend: engine.describe(),
+            backend,
             blade_elements: spec.blade_elements,
             columns: names
                 .into_iter()
@@ -192,7 +232,7 @@ impl Sidecar {
                 .collect(),
             crate_version: env!("CARGO_PKG_VERSION").to_string(),
             device_error_fallback: fallback,
-            dtype: engine.dtype().descr().to_string(),
+            dtype: dtype.descr().to_string(),
             fixed_parameters,
             format: FORMAT.to_string(),
             quantities: QUANTITIES

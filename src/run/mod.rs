@@ -16,23 +16,22 @@ pub mod faults;
 pub mod manifest;
 pub mod merge;
 pub mod reduced;
-pub mod shard;
-pub mod sidecar;
 pub mod stop;
 pub mod zarr;
 
+pub use crate::io::sidecar::{columns, span_integration, Sidecar};
+pub use crate::sampling::{Shard, ShardArg};
 pub use faults::FaultPlan;
 pub use manifest::manifest_path;
-pub use shard::{Shard, ShardArg};
-pub use sidecar::{columns, span_integration, Sidecar};
 
-use crate::backend::gpu::{GpuError, Prepared};
+use crate::backend::gpu::Prepared;
 use crate::backend::{cpu_rows, Engine, Rows};
+use crate::backend::{DeviceError, Fault};
 use crate::core::wing::Element;
+use crate::io::sidecar::{Fallback, ToleranceRecord};
 use crate::io::{self, TableWriter};
 use crate::spec::Spec;
 use manifest::{Found, Manifest};
-use sidecar::{Fallback, ToleranceRecord};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -310,7 +309,7 @@ pub fn run_with_faults(
         chunks_on_cpu: report.fallback_chunks,
         reason,
     });
-    let mut side = Sidecar::new(spec, engine, fallback, tolerance);
+    let mut side = Sidecar::new(spec, engine.describe(), engine.dtype(), fallback, tolerance);
     if let Some(r) = shard_record {
         side = side.for_shard(r);
     }
@@ -343,7 +342,7 @@ pub(crate) enum Chunk {
     /// `n` rows (fewer than asked when a stop came between CPU slices; 0: none).
     Rows(Rows, u64),
     /// The device failed and the remaining chunks go to the CPU path; nothing was produced.
-    FellBack(GpuError),
+    FellBack(DeviceError),
 }
 
 impl<'a> Producer<'a> {
@@ -357,7 +356,10 @@ impl<'a> Producer<'a> {
         on_cpu: bool,
     ) -> Result<Producer<'a>, String> {
         let (prepared, most) = match engine {
-            Engine::Gpu(g) => (Some(g.prepare(spec)?), g.chunk_rows(width, 1 << 20)),
+            Engine::Gpu(g) => (
+                Some(g.prepare(spec).map_err(|e| e.to_string())?),
+                g.chunk_rows(width, 1 << 20),
+            ),
             _ => (None, 1 << 20),
         };
         Ok(Producer {
@@ -379,15 +381,16 @@ impl<'a> Producer<'a> {
         end: u64,
         on_device_error: OnDeviceError,
         injected: bool,
-    ) -> Result<Chunk, GpuError> {
+    ) -> Result<Chunk, DeviceError> {
         let n = self.sizer.next().min(end - start);
         match (self.engine, self.on_cpu) {
             (Engine::Gpu(g), false) => {
                 let result = if injected {
-                    Err(GpuError {
-                        chunk_start: Some(start),
-                        message: "injected fault (--test-faults fail-chunk)".into(),
-                    })
+                    Err(DeviceError::at(
+                        start,
+                        Fault::Injected,
+                        "injected fault (--test-faults fail-chunk)",
+                    ))
                 } else {
                     g.run_chunk(self.spec, self.prepared.as_ref().unwrap(), start, n)
                 };
@@ -409,7 +412,7 @@ impl<'a> Producer<'a> {
 }
 
 /// The line printed when a device error moves the rest of a sweep to the CPU path.
-pub(crate) fn fallback_notice(e: &GpuError) -> String {
+pub(crate) fn fallback_notice(e: &DeviceError) -> String {
     format!("{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)")
 }
 

@@ -1,6 +1,6 @@
 //! The `flapsweep table` command: `query` (a point, or every point of a CSV) and `invert`.
 
-use super::{parse_assignments, ForceMap, InvertOptions, Solution};
+use crate::table::{parse_assignments, ForceMap, InvertOptions, Solution};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

@@ -8,6 +8,12 @@
 //! Metadata files are created if absent, each through an exclusive link, so several writers
 //! starting together agree on one copy ([`create_file`]).
 
+pub mod layout;
+pub mod verify;
+
+pub use layout::{layout, shard_range, SIDECAR_KEY, VALID};
+pub use verify::{read_columns, verify, Verified};
+
 use std::fs;
 use std::io;
 use std::ops::Range;

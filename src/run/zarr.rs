@@ -12,86 +12,19 @@
 //! there.
 
 use super::manifest::{self, Manifest};
-use super::shard::{spec_hash, Shard, ShardRecord};
-use super::sidecar::{Fallback, Sidecar, ToleranceRecord, VALID_MEANING};
 use super::{progress_bar, stop, Chunk, FaultPlan, Options, Producer, Report, ROWS};
 use crate::backend::{Engine, Rows};
 use crate::core::model::QUANTITIES;
-use crate::io::zarr::{self, Grid, Kind, Store, Values, Variable};
+use crate::io::sidecar::{Fallback, Sidecar, ToleranceRecord};
+use crate::io::zarr::{self, layout, shard_range, Store, Values, SIDECAR_KEY};
 use crate::io::{self, Dtype};
-use crate::sampling::Sampling;
+use crate::sampling::shard::spec_hash;
+use crate::sampling::Shard;
 use crate::spec::Spec;
 use rayon::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The root group's attribute that holds the sweep's sidecar.
-pub const SIDECAR_KEY: &str = "flapsweep";
-/// The quantity arrays' names, then the flag's.
-pub const VALID: &str = "valid";
-
-/// The grid and arrays of `spec`'s store, quantities in `dtype`, chunks of about `chunk_bytes`.
-pub fn layout(
-    spec: &Spec,
-    dtype: Dtype,
-    chunk_bytes: u64,
-) -> Result<(Grid, Vec<Variable>), String> {
-    if spec.sampling != Sampling::Grid {
-        return Err(format!(
-            "--out .zarr: the spec samples {:?}; a Zarr store is a grid over the axes, so it needs \
-             sampling = \"grid\". Write a random or Sobol' sample to an .npy (or .csv) file",
-            spec.sampling
-        ));
-    }
-    if spec.axes.is_empty() {
-        return Err(
-            "--out .zarr: the spec sweeps no axis; a Zarr store needs at least one \
-                    (write a single combination to an .npy file)"
-                .into(),
-        );
-    }
-    let shape: Vec<u64> = spec.axes.iter().map(|a| a.values.len() as u64).collect();
-    let grid = Grid::new(&shape, chunk_bytes / dtype.size() as u64);
-    let dims: Vec<String> = spec.axes.iter().map(|a| a.name().to_string()).collect();
-    let kind = match dtype {
-        Dtype::F32 => Kind::F32,
-        Dtype::F64 => Kind::F64,
-    };
-    let over_grid = |name: &str, kind, units: &str, long_name: &str| Variable {
-        name: name.to_string(),
-        kind,
-        dims: dims.clone(),
-        shape: grid.shape.clone(),
-        chunk: grid.chunk.clone(),
-        units: units.to_string(),
-        long_name: long_name.to_string(),
-    };
-    let mut vars: Vec<Variable> = QUANTITIES
-        .iter()
-        .map(|q| over_grid(q.name, kind, q.unit, q.doc))
-        .collect();
-    vars.push(over_grid(VALID, Kind::Bool, "", VALID_MEANING));
-    for a in &spec.axes {
-        let info = a.slot.info();
-        let n = a.values.len() as u64;
-        vars.push(Variable {
-            name: info.name.to_string(),
-            kind: Kind::F64,
-            dims: vec![info.name.to_string()],
-            shape: vec![n],
-            chunk: vec![n],
-            units: info.unit.to_string(),
-            long_name: info.doc.to_string(),
-        });
-    }
-    Ok((grid, vars))
-}
-
-/// The combinations shard `s` writes into a store chunked as `grid`: whole chunks.
-pub fn shard_range(grid: &Grid, s: Shard) -> std::ops::Range<u64> {
-    s.range_over(grid.chunks(), |k| grid.rows(k).start)
-}
 
 /// The files of shard `s` in `store`: (completion record, progress record, lock path); the
 /// whole sweep (`None`) has only a progress record.
@@ -174,7 +107,7 @@ pub fn run(
         None => None,
     };
     let fingerprint = manifest::fingerprint(spec, engine, out);
-    let mut side = Sidecar::new(spec, engine, None, tolerance);
+    let mut side = Sidecar::new(spec, engine.describe(), engine.dtype(), None, tolerance);
     let root_attrs = |side: &Sidecar| serde_json::json!({ SIDECAR_KEY: side.to_json() });
     // The store's metadata, created where absent and checked where present: a shard's before
     // anything of it is touched, the whole sweep's in its fresh temporary folder (below).
@@ -474,167 +407,4 @@ impl Pending {
         self.f64.iter_mut().for_each(|c| drop(c.drain(..len)));
         self.valid.drain(..len);
     }
-}
-
-/// What [`verify`] found.
-#[derive(Clone, Debug)]
-pub struct Verified {
-    /// 0: an unsharded store.
-    pub shards: u64,
-    pub rows: u64,
-    pub side: Sidecar,
-}
-
-/// Checks that the store at `root` is complete: an unsharded store renamed into place, or one
-/// whose every shard has left its completion record, all of one spec and backend, the records'
-/// ranges tiling the index space. Refusals name the missing or wrong shard and its range.
-pub fn verify(root: &Path) -> Result<Verified, String> {
-    let attrs = zarr::attributes(root)?;
-    let side: Sidecar = serde_json::from_value(attrs[SIDECAR_KEY].clone()).map_err(|e| {
-        format!(
-            "{}: the root group has no flapsweep sidecar ({e}); not a store `flapsweep sweep` wrote",
-            root.display()
-        )
-    })?;
-    let shards_dir = root.join("shards");
-    if !shards_dir.exists() {
-        if root.join("progress.json").exists() {
-            return Err(format!("{}: an unfinished sweep", root.display()));
-        }
-        return Ok(Verified {
-            shards: 0,
-            rows: side.rows,
-            side,
-        });
-    }
-    let mut records: Vec<(PathBuf, Sidecar, ShardRecord)> = Vec::new();
-    let entries =
-        fs::read_dir(&shards_dir).map_err(|e| format!("{}: {e}", shards_dir.display()))?;
-    for e in entries.flatten() {
-        let p = e.path();
-        let name = p
-            .file_name()
-            .unwrap_or_default()
-            .to_string_lossy()
-            .to_string();
-        if !name.ends_with(".json") || name.ends_with(".progress.json") || name.starts_with('.') {
-            continue;
-        }
-        let s = Sidecar::read(&p)?;
-        let r = s
-            .shard
-            .clone()
-            .ok_or_else(|| format!("{}: no shard record", p.display()))?;
-        records.push((p, s, r));
-    }
-    let Some(first) = records.first() else {
-        return Err(format!(
-            "{}: no shard has finished (no completion record in {})",
-            root.display(),
-            shards_dir.display()
-        ));
-    };
-    let count = first.2.count;
-    let total = side.rows;
-    let hash = spec_hash(&side.spec);
-    for (p, s, r) in &records {
-        if r.spec_hash != hash || r.count != count || r.total != total {
-            return Err(format!(
-                "{}: shard {} of {} is of another sweep (spec hash {}, the store's {hash}, or another shard count)",
-                p.display(),
-                r.index,
-                r.count,
-                r.spec_hash
-            ));
-        }
-        if s.backend.short_name() != side.backend.short_name() || s.dtype != side.dtype {
-            return Err(format!(
-                "{}: shard {} of {count} ran on backend {}, the store's is {}",
-                p.display(),
-                r.index,
-                s.backend.short_name(),
-                side.backend.short_name()
-            ));
-        }
-    }
-    let shape: Vec<u64> = side.axes.iter().map(|a| a.values.len() as u64).collect();
-    let chunk = zarr::chunk_shape(root, VALID)?;
-    let grid = Grid::new(&shape, chunk.iter().product());
-    if grid.chunk != chunk {
-        return Err(format!(
-            "{}: chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}",
-            root.display()
-        ));
-    }
-    for i in 0..count {
-        let want = shard_range(&grid, Shard::new(i, count)?);
-        match records.iter().find(|(_, _, r)| r.index == i) {
-            None => {
-                return Err(format!(
-                    "{}: shard {i} of {count} is missing: combinations {}..{} have no completion record ({}); run that shard (with --resume)",
-                    root.display(),
-                    want.start,
-                    want.end,
-                    shards_dir.join(format!("{i}-of-{count}.json")).display()
-                ))
-            }
-            Some((p, _, r)) if r.start != want.start || r.end != want.end => {
-                return Err(format!(
-                    "{}: shard {i} of {count} records combinations {}..{}, it must hold {}..{}",
-                    p.display(),
-                    r.start,
-                    r.end,
-                    want.start,
-                    want.end
-                ))
-            }
-            Some(_) => {}
-        }
-    }
-    Ok(Verified {
-        shards: count,
-        rows: total,
-        side,
-    })
-}
-
-/// A complete store's sidecar and its columns in row order (the axis values, the quantities,
-/// `valid`), each a whole array of f64 over the grid: what `table` and `plot` read.
-pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), String> {
-    let v = verify(root)?;
-    let store = Store::open(root)?;
-    let side = v.side;
-    let rows = side.rows as usize;
-    let f32_axes = side.dtype == Dtype::F32.descr();
-    let mut cols = Vec::with_capacity(side.columns.len());
-    // Axis columns: the node value of each row's index, as the NPY rows hold it.
-    let mut stride = rows;
-    for a in &side.axes {
-        let n = a.values.len();
-        stride /= n;
-        let col: Vec<f64> = (0..rows)
-            .map(|i| {
-                let x = a.values[(i / stride) % n];
-                if f32_axes {
-                    x as f32 as f64
-                } else {
-                    x
-                }
-            })
-            .collect();
-        cols.push(col);
-    }
-    for c in &side.columns[side.axes.len()..] {
-        let (_, v) = store.read(&c.name)?;
-        if v.len() != rows {
-            return Err(format!(
-                "{}: array {} has {} values, the grid {rows}",
-                root.display(),
-                c.name,
-                v.len()
-            ));
-        }
-        cols.push(v);
-    }
-    Ok((side, cols))
 }

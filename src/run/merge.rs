@@ -6,9 +6,9 @@
 //! its rows. Only then are the rows copied, shard after shard through a fixed buffer, into a
 //! temporary file that is renamed into place, the sidecar last.
 
-use super::shard::{Shard, ShardRecord};
-use super::sidecar::{Fallback, Sidecar};
+use crate::io::sidecar::{Fallback, Sidecar};
 use crate::io::{self, Dtype};
+use crate::sampling::shard::{Shard, ShardRecord};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};

@@ -2,10 +2,10 @@
 //! many rows are durable), and what `--resume` finds at an output — a partial run to continue,
 //! a complete output of the same spec and backend, or nothing.
 
-use super::shard::{fnv1a, ShardRecord};
-use super::sidecar::{columns, Sidecar};
 use crate::backend::Engine;
+use crate::io::sidecar::{columns, Sidecar};
 use crate::io::{self, Format};
+use crate::sampling::shard::{fnv1a, ShardRecord};
 use crate::spec::Spec;
 use std::path::{Path, PathBuf};
 

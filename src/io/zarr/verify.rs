@@ -1,0 +1,174 @@
+//! Reading a sweep's Zarr store back: [`verify`] checks that it is complete (unsharded, or
+//! every shard's completion record present and tiling the index space), [`read_columns`] reads
+//! its columns as the NPY rows hold them.
+
+use super::layout::{shard_range, SIDECAR_KEY, VALID};
+use super::{Grid, Store};
+use crate::io::sidecar::Sidecar;
+use crate::io::Dtype;
+use crate::sampling::shard::{spec_hash, Shard, ShardRecord};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// What [`verify`] found.
+#[derive(Clone, Debug)]
+pub struct Verified {
+    /// 0: an unsharded store.
+    pub shards: u64,
+    pub rows: u64,
+    pub side: Sidecar,
+}
+
+/// Checks that the store at `root` is complete: an unsharded store renamed into place, or one
+/// whose every shard has left its completion record, all of one spec and backend, the records'
+/// ranges tiling the index space. Refusals name the missing or wrong shard and its range.
+pub fn verify(root: &Path) -> Result<Verified, String> {
+    let attrs = super::attributes(root)?;
+    let side: Sidecar = serde_json::from_value(attrs[SIDECAR_KEY].clone()).map_err(|e| {
+        format!(
+            "{}: the root group has no flapsweep sidecar ({e}); not a store `flapsweep sweep` wrote",
+            root.display()
+        )
+    })?;
+    let shards_dir = root.join("shards");
+    if !shards_dir.exists() {
+        if root.join("progress.json").exists() {
+            return Err(format!("{}: an unfinished sweep", root.display()));
+        }
+        return Ok(Verified {
+            shards: 0,
+            rows: side.rows,
+            side,
+        });
+    }
+    let mut records: Vec<(PathBuf, Sidecar, ShardRecord)> = Vec::new();
+    let entries =
+        fs::read_dir(&shards_dir).map_err(|e| format!("{}: {e}", shards_dir.display()))?;
+    for e in entries.flatten() {
+        let p = e.path();
+        let name = p
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
+        if !name.ends_with(".json") || name.ends_with(".progress.json") || name.starts_with('.') {
+            continue;
+        }
+        let s = Sidecar::read(&p)?;
+        let r = s
+            .shard
+            .clone()
+            .ok_or_else(|| format!("{}: no shard record", p.display()))?;
+        records.push((p, s, r));
+    }
+    let Some(first) = records.first() else {
+        return Err(format!(
+            "{}: no shard has finished (no completion record in {})",
+            root.display(),
+            shards_dir.display()
+        ));
+    };
+    let count = first.2.count;
+    let total = side.rows;
+    let hash = spec_hash(&side.spec);
+    for (p, s, r) in &records {
+        if r.spec_hash != hash || r.count != count || r.total != total {
+            return Err(format!(
+                "{}: shard {} of {} is of another sweep (spec hash {}, the store's {hash}, or another shard count)",
+                p.display(),
+                r.index,
+                r.count,
+                r.spec_hash
+            ));
+        }
+        if s.backend.short_name() != side.backend.short_name() || s.dtype != side.dtype {
+            return Err(format!(
+                "{}: shard {} of {count} ran on backend {}, the store's is {}",
+                p.display(),
+                r.index,
+                s.backend.short_name(),
+                side.backend.short_name()
+            ));
+        }
+    }
+    let shape: Vec<u64> = side.axes.iter().map(|a| a.values.len() as u64).collect();
+    let chunk = super::chunk_shape(root, VALID)?;
+    let grid = Grid::new(&shape, chunk.iter().product());
+    if grid.chunk != chunk {
+        return Err(format!(
+            "{}: chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}",
+            root.display()
+        ));
+    }
+    for i in 0..count {
+        let want = shard_range(&grid, Shard::new(i, count)?);
+        match records.iter().find(|(_, _, r)| r.index == i) {
+            None => {
+                return Err(format!(
+                    "{}: shard {i} of {count} is missing: combinations {}..{} have no completion record ({}); run that shard (with --resume)",
+                    root.display(),
+                    want.start,
+                    want.end,
+                    shards_dir.join(format!("{i}-of-{count}.json")).display()
+                ))
+            }
+            Some((p, _, r)) if r.start != want.start || r.end != want.end => {
+                return Err(format!(
+                    "{}: shard {i} of {count} records combinations {}..{}, it must hold {}..{}",
+                    p.display(),
+                    r.start,
+                    r.end,
+                    want.start,
+                    want.end
+                ))
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(Verified {
+        shards: count,
+        rows: total,
+        side,
+    })
+}
+
+/// A complete store's sidecar and its columns in row order (the axis values, the quantities,
+/// `valid`), each a whole array of f64 over the grid: what `table` and `plot` read.
+pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), String> {
+    let v = verify(root)?;
+    let store = Store::open(root)?;
+    let side = v.side;
+    let rows = side.rows as usize;
+    let f32_axes = side.dtype == Dtype::F32.descr();
+    let mut cols = Vec::with_capacity(side.columns.len());
+    // Axis columns: the node value of each row's index, as the NPY rows hold it.
+    let mut stride = rows;
+    for a in &side.axes {
+        let n = a.values.len();
+        stride /= n;
+        let col: Vec<f64> = (0..rows)
+            .map(|i| {
+                let x = a.values[(i / stride) % n];
+                if f32_axes {
+                    x as f32 as f64
+                } else {
+                    x
+                }
+            })
+            .collect();
+        cols.push(col);
+    }
+    for c in &side.columns[side.axes.len()..] {
+        let (_, v) = store.read(&c.name)?;
+        if v.len() != rows {
+            return Err(format!(
+                "{}: array {} has {} values, the grid {rows}",
+                root.display(),
+                c.name,
+                v.len()
+            ));
+        }
+        cols.push(v);
+    }
+    Ok((side, cols))
+}
