@@ -95,7 +95,37 @@ hover map, {grouped} combinations → hover-map.npy\n  flapsweep params         
     )
 }
 
+/// Gives wgpu's drivers a private runtime folder when `XDG_RUNTIME_DIR` is not set (Mesa's
+/// Vulkan drivers complain about a missing one on every instance): `$TMPDIR/flapsweep-xdg-<uid>`,
+/// mode 0700. Runs before any wgpu instance or thread exists; an existing setting is left alone.
+fn ensure_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|v| !v.is_empty()) {
+        return;
+    }
+    if let Some(dir) = private_runtime_dir() {
+        std::env::set_var("XDG_RUNTIME_DIR", dir);
+    }
+}
+
+/// `$TMPDIR/flapsweep-xdg-<uid>`, created with mode 0700 if missing; `None` when it cannot be
+/// made or is not a folder of this user's with that mode (then the variable stays unset).
+#[cfg(unix)]
+fn private_runtime_dir() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+    let uid = std::fs::metadata("/proc/self").map(|m| m.uid()).ok()?;
+    let dir = std::env::temp_dir().join(format!("flapsweep-xdg-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    let m = std::fs::symlink_metadata(&dir).ok()?;
+    (m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700).then_some(dir)
+}
+
+#[cfg(not(unix))]
+fn private_runtime_dir() -> Option<std::path::PathBuf> {
+    None
+}
+
 fn main() -> ExitCode {
+    ensure_runtime_dir();
     match Args::parse().command.run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

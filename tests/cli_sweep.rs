@@ -399,7 +399,7 @@ fn validate_exits_zero_when_it_passes() {
     assert!(out.contains("PASS"), "{out}");
     assert!(out.contains("worst err/bound"), "{out}");
     // A failing check exits non-zero; its logic is `Report::record` / `Report::passed`, tested
-    // with synthetic cases in src/validate.rs. Here: a spec it cannot check is an error too.
+    // with synthetic cases in src/backend/validate.rs. Here: a spec it cannot check is an error too.
     std::fs::write(d.join("bad.toml"), "[model]\naxis = 99.0\n").unwrap();
     let o = run(&d, &["validate", "bad.toml", "--sample", "3"]);
     assert!(!o.status.success());

@@ -1,4 +1,4 @@
-//! The CPU fast path (src/fastpath.rs) is a real backend: `validate::run` with `Engine::Cpu`
+//! The CPU fast path (src/backend/fastpath.rs) is a real backend: `validate::run` on `FastPath`
 //! checks it against the f64 reference with the GPU's bound (validate.rs module doc), on the
 //! element loop (forward flight: u0 ≠ 0) for every coefficient set and option, with an axis
 //! line (MFI eq. 8: x̂0 per element), and on the span-moment collapse (hover).
@@ -8,7 +8,7 @@ mod common;
 use flapsweep::backend::fastpath;
 use flapsweep::backend::row_width;
 use flapsweep::backend::validate;
-use flapsweep::backend::Engine;
+use flapsweep::backend::FastPath;
 use flapsweep::core::kinematics::MAX_FOURIER_TERMS;
 use flapsweep::core::model::N_QUANTITIES;
 use flapsweep::core::params::Params;
@@ -52,7 +52,7 @@ blade_elements = 13
 "#;
 
 fn check(s: &Spec, sample: u64) -> validate::Report {
-    let r = validate::run(s, &Engine::Cpu, Some(sample), 3).expect("validation runs");
+    let r = validate::run(s, &FastPath, Some(sample), 3).expect("validation runs");
     print!("{}", r.render(3));
     assert!(r.checked >= sample * N_QUANTITIES as u64);
     assert!(

@@ -28,8 +28,9 @@
 
 mod common;
 
+use flapsweep::backend::gpu::Gpu;
 use flapsweep::backend::validate::{self, Report};
-use flapsweep::backend::Engine;
+use flapsweep::backend::FastPath;
 use flapsweep::core::kinematics::MAX_FOURIER_TERMS;
 use flapsweep::core::model::QUANTITIES;
 use flapsweep::core::params::Slot;
@@ -41,10 +42,9 @@ const MIRROR_ULPS: f64 = 256.0;
 
 /// One GPU for every test of this binary (opening lavapipe and compiling the kernel is the slow
 /// part); `None` only under `FLAPSWEEP_NO_GPU=1`.
-fn engine() -> Option<&'static Engine> {
-    static E: OnceLock<Option<Engine>> = OnceLock::new();
-    E.get_or_init(|| common::gpu("gpu_parity").map(|g| Engine::Gpu(Box::new(g))))
-        .as_ref()
+fn engine() -> Option<&'static Gpu> {
+    static E: OnceLock<Option<Gpu>> = OnceLock::new();
+    E.get_or_init(|| common::gpu("gpu_parity")).as_ref()
 }
 
 /// Every model option as a list axis (random sampling draws each independently).
@@ -443,7 +443,7 @@ fn parity_berman_wang_compiled_in_seed_54() {
         &spec,
         54,
     );
-    let cpu = validate::run(&spec, &Engine::Cpu, None, 54).expect("validation runs");
+    let cpu = validate::run(&spec, &FastPath, None, 54).expect("validation runs");
     assert!(cpu.passed(), "fast path:\n{}", cpu.render(10));
 }
 
@@ -507,7 +507,7 @@ fn points_mode_matches_the_reference_and_the_mirror() {
     use flapsweep::backend::{reference, row_width};
     use flapsweep::core::model::{self, N_QUANTITIES};
     use flapsweep::sampling::pcg::unit_hash;
-    let Some(Engine::Gpu(g)) = engine() else {
+    let Some(g) = engine() else {
         return;
     };
     for (family, seed) in [

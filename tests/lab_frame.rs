@@ -13,7 +13,7 @@
 mod common;
 
 use flapsweep::backend::validate::{self, scale, Report};
-use flapsweep::backend::{reference, Engine};
+use flapsweep::backend::{reference, Backend, FastPath};
 use flapsweep::core::model::{self, N_QUANTITIES, QUANTITIES};
 use flapsweep::core::params::Slot;
 use flapsweep::core::trace::TRACE_COLUMNS;
@@ -110,7 +110,7 @@ fn check_rotation(report: &Report, what: &str) {
 #[test]
 fn lab_columns_are_the_stroke_plane_columns_rotated_on_the_cpu() {
     let spec = common::spec(FLIGHT);
-    let report = validate::run(&spec, &Engine::Cpu, None, 5).expect("validation runs");
+    let report = validate::run(&spec, &FastPath, None, 5).expect("validation runs");
     check_rotation(&report, "fast path");
 }
 
@@ -120,7 +120,7 @@ fn lab_columns_are_the_stroke_plane_columns_rotated_on_the_gpu() {
         return;
     };
     let spec = common::spec(FLIGHT);
-    let report = validate::run(&spec, &Engine::Gpu(Box::new(gpu)), None, 5).expect("runs");
+    let report = validate::run(&spec, &gpu, None, 5).expect("runs");
     check_rotation(&report, "GPU");
 }
 
@@ -140,12 +140,12 @@ fn hover_with_a_horizontal_stroke_plane_gives_vertical_equal_lift() {
         );
     let spec = common::spec(&text);
     assert_eq!(spec.base[Slot::StrokePlaneAngle], 0.0);
-    let mut engines = vec![("fast path", Engine::Cpu)];
+    let mut engines: Vec<(&str, Box<dyn Backend>)> = vec![("fast path", Box::new(FastPath))];
     if let Some(g) = common::gpu("lab_frame hover") {
-        engines.push(("GPU", Engine::Gpu(Box::new(g))));
+        engines.push(("GPU", Box::new(g)));
     }
     for (name, engine) in &engines {
-        let report = validate::run(&spec, engine, None, 6).expect("validation runs");
+        let report = validate::run(&spec, &**engine, None, 6).expect("validation runs");
         assert!(report.passed(), "{name}\n{}", report.render(10));
         for c in &report.cases {
             for (path, row) in [

@@ -6,8 +6,10 @@
 mod common;
 
 use common::{run_in, stderr, TempDir};
-use flapsweep::backend::{row, row_width, Engine};
+use flapsweep::backend::choice::Choice;
+use flapsweep::backend::{row, row_width, Kind};
 use flapsweep::core::model::QUANTITIES;
+use flapsweep::plan::{Plan, SensitivityRequest};
 use flapsweep::reduce::sensitivity;
 
 const SPEC: &str = r#"[wing]
@@ -41,7 +43,20 @@ fn first_order_indices_match_a_dense_grid() {
         .iter()
         .map(|n| QUANTITIES.iter().position(|q| q.name == *n).unwrap())
         .collect();
-    let acc = sensitivity::run(&spec, &Engine::Reference, &outs, 1 << 13, false, 16, None).unwrap();
+    let acc = Plan::sensitivity(SensitivityRequest {
+        spec: spec.clone(),
+        outputs: vec!["lift_mean".into(), "power_mean".into()],
+        n: 1 << 13,
+        second_order: false,
+        batches: 16,
+        evaluations: None,
+        force: false,
+        backend: Choice::new(Kind::Reference, None),
+    })
+    .and_then(|p| p.open_and_run())
+    .unwrap()
+    .sobol
+    .unwrap();
     assert_eq!(acc.skipped, 0);
     // Brute force: M × M midpoints of the unit square, mapped onto the axes' ranges.
     let m = 96;

@@ -251,10 +251,15 @@ blade_elements = 6
 "#;
     let spec = flapsweep::spec::Spec::parse(spec_text, "t.toml", dir.path()).unwrap();
     let out = dir.path().join("m.npy");
-    let (mut engine, _) =
-        flapsweep::backend::Engine::open(flapsweep::backend::BackendKind::Reference, None).unwrap();
-    let opts = flapsweep::run::Options::replacing(out.clone());
-    flapsweep::run::run(&spec, &mut engine, &opts, serde_json::json!(null)).unwrap();
+    let reference =
+        flapsweep::backend::choice::Choice::new(flapsweep::backend::Kind::Reference, None);
+    flapsweep::plan::Plan::sweep(flapsweep::plan::SweepRequest::new(
+        spec,
+        out.clone(),
+        reference,
+    ))
+    .and_then(|p| p.open_and_run())
+    .unwrap();
     let m = ForceMap::load(&out).unwrap();
     assert_eq!(m.axes.len(), 3);
     assert!(m.axes[2].categorical, "translational is categorical");

@@ -27,19 +27,21 @@
 //! fraction of the flop limit: [`design`].
 //!
 //! # End to end
-//! A whole sweep (`run::run`: spec → NPY + sidecar on disk, chunked, synced, manifest) of a
+//! A whole sweep (`Plan::run`: spec → NPY + sidecar on disk, chunked, synced, manifest) of a
 //! subset of the forward workload (`--e2e-rows` combinations: its leading axes trimmed) is
 //! timed against the same rows produced by the path alone in the same chunks (kernel time).
 //!
 //! Speed is never asserted here: the figures go to the screen, `--json` or `--markdown`
 //! (`flapsweep bench --markdown > results/BENCHMARKS.md` regenerates the record).
 
+use crate::backend::choice::Choice;
 use crate::backend::gpu::{self, Api, Gpu};
-use crate::backend::Engine;
-use crate::backend::{fastpath, validate};
+use crate::backend::{fastpath, validate, Backend, Device, FastPath};
 use crate::core::model::{self, Integration};
 use crate::core::params::Params;
-use crate::run;
+use crate::core::row::RowLayout;
+use crate::plan::{Plan, SweepRequest};
+use crate::run::{Cancel, Silent};
 use crate::spec::Spec;
 use clap::Args;
 use std::path::Path;
@@ -113,10 +115,10 @@ pub struct EndToEnd {
     pub rows: u64,
     pub chunk_rows: u64,
     pub bytes: u64,
-    /// Median over reps of the whole `run::run`, and of the path alone in the same chunks.
+    /// Median over reps of the whole `Plan::run`, and of the path alone in the same chunks.
     pub end_to_end_s: f64,
     pub kernel_s: f64,
-    /// Of the end-to-end run: time producing rows and writing them (run::Report).
+    /// Of the end-to-end run: time producing rows and writing them (`run::Report`).
     pub compute_s: f64,
     pub write_s: f64,
     pub ratio: f64,
@@ -256,11 +258,26 @@ fn fast(a: &BenchArgs, spec: &Spec) -> Result<(u64, Vec<f64>), String> {
     })
 }
 
+/// Any backend through its prepared job, in the chunks it allows: what `auto` runs.
+fn through(a: &BenchArgs, backend: &dyn Backend, spec: &Spec) -> Result<Timing, String> {
+    let mut job = backend.prepare(spec).map_err(|e| e.to_string())?;
+    let chunk = backend.chunk_rows(RowLayout::new(spec.axes.len()), 1 << 20);
+    time_path(a.reps, a.seconds, 256, spec.combinations(), |n| {
+        let mut start = 0;
+        while start < n {
+            let m = chunk.min(n - start);
+            std::hint::black_box(job.range(start, m).map_err(|e| e.to_string())?);
+            start += m;
+        }
+        Ok(())
+    })
+}
+
 /// The GPU path: one dispatch (in chunks the device allows) plus readback. Also returns the
 /// device-timestamp kernel rate (median), where the adapter has timestamp queries.
 fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>), String> {
     let prep = g.prepare(spec).map_err(|e| e.to_string())?;
-    let chunk = g.chunk_rows(crate::backend::row_width(spec.axes.len()), 1 << 20);
+    let chunk = g.chunk_rows(RowLayout::new(spec.axes.len()).width(), 1 << 20);
     let max = spec.combinations();
     let mut kernel: Vec<Option<f64>> = Vec::new();
     let r = time_path(a.reps, a.seconds, 1024, max, |n| {
@@ -309,37 +326,37 @@ pub fn subset(spec: &Spec, rows: u64) -> Spec {
 fn end_to_end(
     a: &BenchArgs,
     spec: &Spec,
-    engine: &mut Engine,
+    engine: &dyn Backend,
     label: &str,
     dir: &Path,
     ext: &str,
 ) -> Result<EndToEnd, String> {
     let s = subset(spec, a.e2e_rows);
     let rows = s.combinations();
-    let width = crate::backend::row_width(s.axes.len());
-    let chunk = match engine {
-        Engine::Gpu(g) => g.chunk_rows(width, 1 << 20),
-        _ => 1 << 16,
+    let chunk = match engine.device() {
+        Device::Gpu { .. } => engine.chunk_rows(RowLayout::new(s.axes.len()), 1 << 20),
+        Device::Cpu => 1 << 16,
     };
     let out = dir.join(format!(
         "bench-{}.{ext}",
         label.replace([':', ' ', '/', '(', ')', ','], "_")
     ));
-    let opts = run::Options {
+    let plan = Plan::sweep(SweepRequest {
         chunk_rows: Some(chunk),
-        ..run::Options::replacing(out.clone())
-    };
+        tolerance: Some(validate::Tolerance::default().describe()),
+        ..SweepRequest::new(s.clone(), out.clone(), Choice::default())
+    })
+    .map_err(|e| e.to_string())?;
     let reps = a.reps.clamp(1, 3);
     let (mut e2e, mut kern, mut comp, mut wr) = (vec![], vec![], vec![], vec![]);
-    let el = s.elements();
-    let prep = match engine {
-        Engine::Gpu(g) => Some(g.prepare(&s).map_err(|e| e.to_string())?),
-        _ => None,
-    };
+    let mut job = engine.prepare(&s).map_err(|e| e.to_string())?;
     let mut bytes = 0;
     for _ in 0..reps {
         let t = Instant::now();
-        let r = run::run(&s, engine, &opts, validate::Tolerance::default().describe())?;
+        let r = plan
+            .run(engine, &Cancel::new(), &mut Silent)
+            .map_err(|e| e.to_string())?
+            .report;
         e2e.push(t.elapsed().as_secs_f64());
         comp.push(r.compute.as_secs_f64());
         wr.push(r.write.as_secs_f64());
@@ -348,14 +365,7 @@ fn end_to_end(
         let mut start = 0;
         while start < rows {
             let m = chunk.min(rows - start);
-            match (&*engine, &prep) {
-                (Engine::Gpu(g), Some(p)) => {
-                    std::hint::black_box(g.run_chunk(&s, p, start, m).map_err(|e| e.to_string())?);
-                }
-                _ => {
-                    std::hint::black_box(fastpath::rows(&s, &el, start, m));
-                }
-            }
+            std::hint::black_box(job.range(start, m).map_err(|e| e.to_string())?);
             start += m;
         }
         kern.push(t.elapsed().as_secs_f64());
@@ -491,7 +501,7 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
     ));
     let designs = design::specs()?;
     ms.extend(design::cpu_measurements(a, &designs, &progress)?);
-    let mut engines: Vec<(String, Engine)> = vec![("cpu".into(), Engine::Cpu)];
+    let mut engines: Vec<(String, Box<dyn Backend>)> = vec![("cpu".into(), Box::new(FastPath))];
     for (api, ad) in &gpus {
         let label = format!("gpu:{} ({})", ad.name, api.name());
         progress(&label);
@@ -529,7 +539,7 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
                 g.share_poses = default;
                 let d = design::gpu_measurements(a, &g, &label, &detail, &designs, &mut notes);
                 ms.extend(d);
-                engines.push((label, Engine::Gpu(Box::new(g))));
+                engines.push((label, Box::new(g)));
             }
             Err(e) => notes.push(format!("{label}: cannot open: {e}")),
         }
@@ -548,10 +558,10 @@ pub fn collect(a: &BenchArgs) -> Result<Bench, String> {
     if a.e2e_rows > 0 {
         let dir = std::env::temp_dir().join(format!("flapsweep-bench-{}", std::process::id()));
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        for (label, engine) in engines.iter_mut() {
+        for (label, engine) in &engines {
             progress(&format!("end to end, {label}"));
             for ext in ["npy", "csv"] {
-                match end_to_end(a, &fwd, engine, label, &dir, ext) {
+                match end_to_end(a, &fwd, &**engine, label, &dir, ext) {
                     Ok(r) => e2e.push(r),
                     Err(e) => notes.push(format!("{label}: end-to-end {ext} failed: {e}")),
                 }

@@ -2,8 +2,8 @@
 //! compiler's vectoriser.
 //!
 //! It computes what `model::evaluate::<f32>` computes (the kernel's mirror) and is checked
-//! against the f64 reference with the same bound as the GPU (`validate::run` with
-//! `Engine::Cpu`), but it is organised for speed:
+//! against the f64 reference with the same bound as the GPU (`validate::run` on
+//! [`FastPath`]), but it is organised for speed:
 //!
 //! * **Time samples in the lanes.** The kinematics, pose and section velocities of every time
 //!   sample are computed [`LANES`] instants at a time (the reference's own generic functions
@@ -30,15 +30,17 @@
 //!   reference and the kernel.
 //! * **All cores**, in rayon tasks of [`TASK_ROWS`] combinations that reuse their buffers.
 
-use crate::backend::row_width;
+use crate::backend::{row_width, Backend, BackendInfo, Device, Error, Job, Rows};
 use crate::core::kinematics::{self, Angles, Fourier};
 use crate::core::model::{
     self, Consts, Options, Pose, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
     ROT_MEASURED, TRANS_WANG2004, TRANS_WHITNEY_WOOD2010,
 };
-use crate::core::params::{Params, Slot};
+use crate::core::params::{Choice, Params, RotationRate, Slot};
 use crate::core::real::Vec3;
+use crate::core::row::RowLayout;
 use crate::core::wing::Element;
+use crate::io::Dtype;
 use crate::spec::Spec;
 use rayon::prelude::*;
 
@@ -697,7 +699,7 @@ fn evaluate_dispatch(
         ROT_MEASURED => 2,
         _ => 0,
     };
-    let sp = p.choice(Slot::RotationRate) == 1;
+    let sp = p.choice(Slot::RotationRate) == RotationRate::Spanwise.index();
     match (tr, ro, sp) {
         (0, 0, false) => evaluate_body::<0, 0, false>(p, fourier, lay, ctx, time_samples),
         (0, 0, true) => evaluate_body::<0, 0, true>(p, fourier, lay, ctx, time_samples),
@@ -803,7 +805,18 @@ pub fn point_rows(spec: &Spec, elements: &[Element], points: &[f64]) -> Vec<f32>
         .chunks_exact(d)
         .map(|u| spec.params_of_point(u).cast())
         .collect();
-    let sums = evaluate_params(spec, elements, &params);
+    rows_of_params(spec, elements, &params)
+}
+
+/// Rows of whole parameter vectors (rounded to f32) on all cores.
+pub fn param_rows(spec: &Spec, elements: &[Element], params: &[Params<f64>]) -> Vec<f32> {
+    let params: Vec<Params<f32>> = params.iter().map(|p| p.cast()).collect();
+    rows_of_params(spec, elements, &params)
+}
+
+/// The rows of `params`, laid out by [`write_row`].
+fn rows_of_params(spec: &Spec, elements: &[Element], params: &[Params<f32>]) -> Vec<f32> {
+    let sums = evaluate_params(spec, elements, params);
     let width = row_width(spec.axes.len());
     let mut out = vec![0f32; params.len() * width];
     for ((p, s), row) in params.iter().zip(&sums).zip(out.chunks_exact_mut(width)) {
@@ -867,6 +880,57 @@ pub fn rows(spec: &Spec, elements: &[Element], start: u64, count: u64) -> Vec<f3
         .enumerate()
         .for_each(|(ti, chunk)| task(spec, &lay, &fourier, start + (ti * TASK_ROWS) as u64, chunk));
     out
+}
+
+/// The fast path as a backend (`--backend cpu`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FastPath;
+
+impl Backend for FastPath {
+    fn info(&self) -> BackendInfo {
+        BackendInfo::Cpu {
+            precision: "f32".into(),
+        }
+    }
+
+    fn dtype(&self) -> Dtype {
+        Dtype::F32
+    }
+
+    fn device(&self) -> Device {
+        Device::Cpu
+    }
+
+    fn chunk_rows(&self, _: RowLayout, cap: u64) -> u64 {
+        cap
+    }
+
+    fn prepare<'a>(&'a self, spec: &'a Spec) -> Result<Box<dyn Job + 'a>, Error> {
+        Ok(Box::new(FastJob {
+            spec,
+            elements: spec.elements(),
+        }))
+    }
+}
+
+/// [`FastPath`] prepared for one spec.
+struct FastJob<'a> {
+    spec: &'a Spec,
+    elements: Vec<Element>,
+}
+
+impl Job for FastJob<'_> {
+    fn range(&mut self, start: u64, count: u64) -> Result<Rows, Error> {
+        Ok(Rows::F32(rows(self.spec, &self.elements, start, count)))
+    }
+
+    fn points(&mut self, points: &[f64]) -> Result<Rows, Error> {
+        Ok(Rows::F32(point_rows(self.spec, &self.elements, points)))
+    }
+
+    fn params(&mut self, params: &[Params<f64>]) -> Result<Rows, Error> {
+        Ok(Rows::F32(param_rows(self.spec, &self.elements, params)))
+    }
 }
 
 /// Stroke averages of explicit parameter vectors (validation samples) on all cores.

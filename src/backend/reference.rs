@@ -1,12 +1,13 @@
 //! The f64 reference path (and its f32 mirror, the kernel's twin on the CPU): one combination at
 //! a time through [`crate::core::model::evaluate`], rows in parallel on all cores.
 
-use super::row_width;
+use super::{row_width, Backend, BackendInfo, Device, Error, Job, Rows};
 use crate::core::model;
 use crate::core::params::Params;
 use crate::core::real::Real;
 use crate::core::trace::{self, TRACE_COLUMNS};
 use crate::core::wing::Element;
+use crate::io::Dtype;
 use crate::spec::Spec;
 use rayon::prelude::*;
 
@@ -48,6 +49,67 @@ pub fn point_rows<T: Real>(spec: &Spec, elements: &[Element], points: &[f64]) ->
     out.par_chunks_mut(width)
         .zip(points.par_chunks(d.max(1)))
         .for_each(|(r, u)| row(spec, &spec.params_of_point(u), elements, r));
+    out
+}
+
+/// The f64 reference as a backend (`--backend reference`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Reference;
+
+impl Backend for Reference {
+    fn info(&self) -> BackendInfo {
+        BackendInfo::Reference {
+            precision: "f64".into(),
+        }
+    }
+
+    fn dtype(&self) -> Dtype {
+        Dtype::F64
+    }
+
+    fn device(&self) -> Device {
+        Device::Cpu
+    }
+
+    fn chunk_rows(&self, _: crate::core::row::RowLayout, cap: u64) -> u64 {
+        cap
+    }
+
+    fn prepare<'a>(&'a self, spec: &'a Spec) -> Result<Box<dyn Job + 'a>, Error> {
+        Ok(Box::new(ReferenceJob {
+            spec,
+            elements: spec.elements(),
+        }))
+    }
+}
+
+/// [`Reference`] prepared for one spec.
+struct ReferenceJob<'a> {
+    spec: &'a Spec,
+    elements: Vec<Element>,
+}
+
+impl Job for ReferenceJob<'_> {
+    fn range(&mut self, start: u64, count: u64) -> Result<Rows, Error> {
+        Ok(Rows::F64(cpu_rows(self.spec, &self.elements, start, count)))
+    }
+
+    fn points(&mut self, points: &[f64]) -> Result<Rows, Error> {
+        Ok(Rows::F64(point_rows(self.spec, &self.elements, points)))
+    }
+
+    fn params(&mut self, params: &[Params<f64>]) -> Result<Rows, Error> {
+        Ok(Rows::F64(param_rows(self.spec, &self.elements, params)))
+    }
+}
+
+/// Rows of whole parameter vectors on the CPU (f32 mirror or f64 reference), all cores.
+pub fn param_rows<T: Real>(spec: &Spec, elements: &[Element], params: &[Params<f64>]) -> Vec<T> {
+    let width = row_width(spec.axes.len());
+    let mut out = vec![T::zero(); params.len() * width];
+    out.par_chunks_mut(width)
+        .zip(params.par_iter())
+        .for_each(|(r, p)| row(spec, p, elements, r));
     out
 }
 

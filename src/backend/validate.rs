@@ -26,12 +26,12 @@
 //! quantities: there the two f32 paths each stay within the bound but can sit on opposite
 //! sides of the reference, hundreds of ULP of S apart (tests/gpu_parity.rs states the bounds).
 
-use crate::backend::gpu;
-use crate::backend::row_width;
-use crate::backend::Engine;
+use crate::backend::{gpu, Backend, BackendInfo, Error};
 use crate::core::model::{self, ErrorScale, Quantity, Scales, N_QUANTITIES, QUANTITIES};
 use crate::core::params::{check, Params, Slot};
+use crate::core::row::RowLayout;
 use crate::core::wing::Element;
+use crate::io::sidecar::ToleranceRecord;
 use crate::sampling::pcg::unit_hash;
 use crate::spec::Spec;
 use std::fmt::Write as _;
@@ -65,15 +65,16 @@ impl Tolerance {
         (n_e as f64 + n_t as f64 + 2.0 + self.ops_per_term) * self.unit_roundoff
             + self.trig_paths * self.trig_abs_error
     }
-    pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({
-            "bound": "[(N_e + N_t + 2 + ops)·u + paths·δ_trig] · Σ|contributions|",
-            "u": self.unit_roundoff,
-            "ops": self.ops_per_term,
-            "delta_trig": self.trig_abs_error,
-            "paths": self.trig_paths,
-            "reference": "f64 CPU path (model::evaluate::<f64>)",
-        })
+    /// The bound as outputs record it.
+    pub fn describe(&self) -> ToleranceRecord {
+        ToleranceRecord {
+            bound: "[(N_e + N_t + 2 + ops)·u + paths·δ_trig] · Σ|contributions|".into(),
+            u: self.unit_roundoff,
+            ops: self.ops_per_term,
+            delta_trig: self.trig_abs_error,
+            paths: self.trig_paths,
+            reference: "f64 CPU path (model::evaluate::<f64>)".into(),
+        }
     }
 }
 
@@ -324,58 +325,36 @@ fn quantities<T: crate::core::real::Real>(s: &model::Summary<T>) -> [f64; N_QUAN
     s.to_array().map(|v| v.f64())
 }
 
-/// Runs the check on `engine` (GPU, or the CPU f32 path) against the reference.
-pub fn run(spec: &Spec, engine: &Engine, sample: Option<u64>, seed: u64) -> Result<Report, String> {
+/// Runs the check on `backend` (a GPU, or the CPU f32 path; the reference checks itself) against
+/// the reference: the rows the backend writes for the chosen parameter vectors, each rounded to
+/// f32 first so that every path sees the same values.
+pub fn run(
+    spec: &Spec,
+    backend: &dyn Backend,
+    sample: Option<u64>,
+    seed: u64,
+) -> Result<Report, Error> {
     let chosen = choose(spec, sample, seed);
     let elements: Vec<Element> = spec.elements();
     let params: Vec<Params<f64>> = chosen.iter().map(|(_, p)| rounded(p)).collect();
     let f32_params: Vec<Params<f32>> = params.iter().map(|p| p.cast()).collect();
     let fourier32 = spec.fourier.cast::<f32>();
-    // The path under test.
-    let tested: Vec<([f64; N_QUANTITIES], bool)> = match engine {
-        Engine::Gpu(g) => {
-            let prep = g.prepare(spec).map_err(|e| e.to_string())?;
-            let width = row_width(spec.axes.len());
-            let mut out = Vec::with_capacity(params.len());
-            for block in f32_params.chunks(1 << 16) {
-                let rows = g
-                    .run_params(spec, &prep, block)
-                    .map_err(|e| e.to_string())?;
-                for r in rows.chunks_exact(width) {
-                    let n = spec.axes.len();
-                    let mut q = [0.0; N_QUANTITIES];
-                    for (i, v) in q.iter_mut().enumerate() {
-                        *v = r[n + i] as f64;
-                    }
-                    out.push((q, r[n + N_QUANTITIES] == 1.0));
-                }
-            }
-            out
+    // The path under test, as it writes rows.
+    let layout = RowLayout::new(spec.axes.len());
+    let mut job = backend.prepare(spec)?;
+    let mut tested: Vec<([f64; N_QUANTITIES], bool)> = Vec::with_capacity(params.len());
+    for block in params.chunks(1 << 16) {
+        let rows = job.params(block)?.to_f64();
+        for r in rows.chunks_exact(layout.width()) {
+            let mut q = [0.0; N_QUANTITIES];
+            q.copy_from_slice(&r[layout.quantities()]);
+            tested.push((q, layout.is_valid(r)));
         }
-        // The CPU backend is the fast path (src/fastpath.rs), the code `--backend cpu` runs.
-        Engine::Cpu => crate::backend::fastpath::evaluate_params(spec, &elements, &f32_params)
-            .iter()
-            .map(|s| {
-                let q = quantities(s);
-                (q, q.iter().all(|v| v.is_finite()))
-            })
-            .collect(),
-        _ => {
-            use rayon::prelude::*;
-            f32_params
-                .par_iter()
-                .map(|p| {
-                    let (s, _) = model::evaluate(p, &fourier32, &elements, spec.time_samples);
-                    let q = quantities(&s);
-                    (q, q.iter().all(|v| v.is_finite()))
-                })
-                .collect()
-        }
-    };
-    let backend = match engine {
-        Engine::Gpu(g) => format!("{} ({})", g.adapter.name, g.adapter.backend),
-        Engine::Cpu => "cpu (f32)".into(),
-        Engine::Reference => "reference (f64 against itself)".into(),
+    }
+    let backend = match backend.info() {
+        BackendInfo::Gpu { adapter } => format!("{} ({})", adapter.name, adapter.backend),
+        BackendInfo::Cpu { .. } => "cpu (f32)".into(),
+        BackendInfo::Reference { .. } => "reference (f64 against itself)".into(),
     };
     let tol = Tolerance::default();
     let factor = tol.factor(spec.blade_elements * 2, spec.time_samples);

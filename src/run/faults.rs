@@ -1,7 +1,7 @@
 //! Injected faults, for the tests of the failure paths: a GPU chunk that fails as if the device
 //! were lost, a GPU poll timeout, a pause after each durable chunk (so that a test can kill a
-//! sweep mid-run on however fast a machine). Set only through [`super::run_with_faults`], which
-//! the hidden `sweep --test-faults` flag reaches; a plain [`super::run`] has none.
+//! sweep mid-run on however fast a machine). The driver reads them from its `Control`; only the
+//! hidden `sweep --test-faults` flag sets any.
 
 use std::str::FromStr;
 use std::time::Duration;
@@ -14,7 +14,8 @@ const KEYS: &str = "fail-chunk=N (0-based), poll-timeout-ms=T, chunk-delay-ms=T"
 pub struct FaultPlan {
     /// The GPU chunk (0-based, counted from row 0) that fails.
     pub fail_chunk: Option<u64>,
-    /// The GPU's poll timeout instead of its own (normally 600 s).
+    /// The GPU's poll timeout instead of its own (normally 600 s; applied when the backend is
+    /// opened, `backend::choice::GpuSettings::timeout`).
     pub poll_timeout: Option<Duration>,
     /// A pause after each durable chunk.
     pub chunk_delay: Option<Duration>,

@@ -2,7 +2,7 @@
 //! many rows are durable), and what `--resume` finds at an output — a partial run to continue,
 //! a complete output of the same spec and backend, or nothing.
 
-use crate::backend::Engine;
+use crate::backend::Backend;
 use crate::io::sidecar::{columns, Sidecar};
 use crate::io::{self, Format};
 use crate::sampling::shard::{fnv1a, ShardRecord};
@@ -34,7 +34,7 @@ pub fn manifest_path(out: &Path) -> PathBuf {
 
 /// What a partial output must match to be continued: the spec's text, the backend, the columns
 /// and the output path.
-pub fn fingerprint(spec: &Spec, engine: &Engine, out: &Path) -> String {
+pub fn fingerprint(spec: &Spec, backend: &dyn Backend, out: &Path) -> String {
     let (names, _) = columns(spec);
     format!(
         "{:016x}",
@@ -42,7 +42,7 @@ pub fn fingerprint(spec: &Spec, engine: &Engine, out: &Path) -> String {
             format!(
                 "{}\u{0}{}\u{0}{}\u{0}{}",
                 spec.text,
-                engine.short_name(),
+                backend.short_name(),
                 names.join(","),
                 out.display()
             )
@@ -67,7 +67,7 @@ pub enum Found {
 /// shard this run is to write (`None`: the whole sweep).
 pub fn find(
     spec: &Spec,
-    engine: &Engine,
+    backend: &dyn Backend,
     out: &Path,
     shard: Option<&ShardRecord>,
 ) -> Result<Found, String> {
@@ -85,7 +85,7 @@ pub fn find(
                 manifest_file.display()
             )
         })?;
-        if m.fingerprint != fingerprint(spec, engine, out) {
+        if m.fingerprint != fingerprint(spec, backend, out) {
             return Err(format!(
                 "--resume: the partial output beside {} was made by a different spec, backend or output; run without --resume (with --force) to start over",
                 out.display()
@@ -100,7 +100,7 @@ pub fn find(
     let Ok(side) = Sidecar::read(&io::sidecar_path(out)) else {
         return Ok(Found::Nothing);
     };
-    if !made_by(&side, spec, engine, shard) {
+    if !made_by(&side, spec, backend, shard) {
         return Err(format!(
             "--resume: {} is complete, but its sidecar records a different spec, backend or shard; run without --resume (with --force) to replace it",
             out.display()
@@ -116,16 +116,21 @@ pub fn find(
     Ok(Found::Complete)
 }
 
-/// True when `side` records a sweep (or the shard `shard` of one) of `spec` on `engine`'s
-/// backend, with `spec`'s columns.
-fn made_by(side: &Sidecar, spec: &Spec, engine: &Engine, shard: Option<&ShardRecord>) -> bool {
+/// True when `side` records a sweep (or the shard `shard` of one) of `spec` on `backend`, with
+/// `spec`'s columns.
+fn made_by(
+    side: &Sidecar,
+    spec: &Spec,
+    backend: &dyn Backend,
+    shard: Option<&ShardRecord>,
+) -> bool {
     let (names, _) = columns(spec);
     let rows = shard.map_or(spec.combinations(), |s| s.end - s.start);
     side.spec == spec.text
-        && side.backend.short_name() == engine.short_name()
+        && side.backend.short_name() == backend.short_name()
         && side.shard.as_ref() == shard
         && side.rows == rows
-        && side.dtype == engine.dtype().descr()
+        && side.dtype == backend.dtype().descr()
         && side.columns.iter().map(|c| &c.name).eq(names.iter())
 }
 

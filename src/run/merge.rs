@@ -6,6 +6,7 @@
 //! its rows. Only then are the rows copied, shard after shard through a fixed buffer, into a
 //! temporary file that is renamed into place, the sidecar last.
 
+use super::Observer;
 use crate::io::sidecar::{Fallback, Sidecar};
 use crate::io::{self, Dtype};
 use crate::sampling::shard::{Shard, ShardRecord};
@@ -173,13 +174,13 @@ fn merged_sidecar(parts: &[Part]) -> Sidecar {
     side
 }
 
-/// Merges the shard outputs `inputs` into `out`; `force` replaces an existing `out`; a
-/// progress bar of the bytes written unless `quiet`.
+/// Merges the shard outputs `inputs` into `out`; `force` replaces an existing `out`; `observer`
+/// follows the bytes written.
 pub fn merge(
     out: &Path,
     inputs: &[PathBuf],
     force: bool,
-    quiet: bool,
+    observer: &mut dyn Observer,
 ) -> Result<MergeReport, String> {
     if inputs.is_empty() {
         return Err("merge: no shard files given".into());
@@ -214,7 +215,7 @@ pub fn merge(
     io::check_target(out, force)?;
     let header = io::npy_header(dtype, side.rows, cols);
     let expect = io::npy_len(dtype, side.rows, cols);
-    let bar = super::progress_bar(expect, quiet, super::BYTES);
+    observer.start(expect, 0);
     let temp = io::temp_path(&io::resolve(out));
     let fail = |e: std::io::Error| format!("writing {}: {e}", out.display());
     let result = (|| -> Result<u64, String> {
@@ -241,14 +242,14 @@ pub fn merge(
                 }
                 w.write_all(&buf[..k]).map_err(fail)?;
                 copied += k as u64;
-                bar.set_position(copied);
+                observer.advance(copied);
             }
         }
         let file = w.into_inner().map_err(|e| fail(e.into_error()))?;
         file.sync_all().map_err(fail)?;
         Ok(copied)
     })();
-    bar.finish_and_clear();
+    observer.end(result.is_ok());
     let bytes = match result {
         Ok(b) => b,
         Err(e) => {

@@ -25,10 +25,12 @@
 //! fast path uses it, else separate multiply and add) on every rayon thread — lanes ×
 //! FMA ports × frequency × cores, as this build reaches it.
 
-use super::{fast, gpu_path, load, measurement, reference, BenchArgs, Measurement, Target};
+use super::{
+    fast, gpu_path, load, measurement, reference, through, BenchArgs, Measurement, Target,
+};
+use crate::backend::choice::Choice;
 use crate::backend::fastpath;
 use crate::backend::gpu::Gpu;
-use crate::backend::{BackendKind, Engine};
 use crate::core::model::{self, Integration};
 use crate::spec::Spec;
 use std::time::Instant;
@@ -207,7 +209,7 @@ pub fn cpu_measurements(
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Measurement>, String> {
     let threads = rayon::current_num_threads();
-    let (auto, line) = Engine::open(BackendKind::Auto, None)?;
+    let auto = Choice::default().open().map_err(|e| e.to_string())?;
     let mut ms = Vec::new();
     for (name, spec) in specs {
         progress(&format!("{name}: f64 reference, {threads} threads"));
@@ -227,12 +229,8 @@ pub fn cpu_measurements(
             fast(a, spec)?,
         ));
         progress(&format!("{name}: auto"));
-        let t = match &auto {
-            Engine::Cpu => fast(a, spec)?,
-            Engine::Gpu(g) => gpu_path(a, g, spec)?.0,
-            Engine::Reference => reference(a, spec, Integration::Auto)?,
-        };
-        ms.push(measurement(name, "auto", line.clone(), spec, t));
+        let t = through(a, &*auto.backend, spec)?;
+        ms.push(measurement(name, "auto", auto.line.clone(), spec, t));
     }
     Ok(ms)
 }

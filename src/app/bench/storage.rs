@@ -12,8 +12,12 @@
 //! Each figure is the median of `--reps` runs (at most 3). Nothing is asserted.
 
 use super::{load, median, subset, BenchArgs, HOVER_SPEC};
-use crate::backend::Engine;
-use crate::run::{self, merge, Shard};
+use crate::backend::choice::Choice;
+use crate::backend::Kind;
+use crate::io::Dtype;
+use crate::plan::{Plan, SweepRequest};
+use crate::run::{self, merge, Silent};
+use crate::sampling::Shard;
 use crate::spec::Spec;
 use std::path::Path;
 use std::time::Instant;
@@ -73,18 +77,17 @@ fn size_of(p: &Path) -> u64 {
     }
 }
 
-/// One sweep of `spec` into `out` (shard `shard`): its report.
-fn sweep_once(
-    spec: &Spec,
-    engine: &mut Engine,
-    out: &Path,
-    shard: Option<Shard>,
-) -> Result<run::Report, String> {
-    let opts = run::Options {
+/// One sweep of `spec` on the fast path into `out` (its shard `shard` into the shard's file
+/// beside it): its report.
+fn sweep_once(spec: &Spec, out: &Path, shard: Option<Shard>) -> Result<run::Report, String> {
+    let cpu = Choice::new(Kind::Cpu, None);
+    Plan::sweep(SweepRequest {
         shard,
-        ..run::Options::replacing(out.to_path_buf())
-    };
-    run::run(spec, engine, &opts, serde_json::Value::Null)
+        ..SweepRequest::new(spec.clone(), out.to_path_buf(), cpu)
+    })
+    .and_then(|p| p.open_and_run())
+    .map(|o| o.report)
+    .map_err(|e| e.to_string())
 }
 
 /// Measures the storage figures.
@@ -98,7 +101,6 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
     let reps = a.reps.clamp(1, 3);
     let dir = std::env::temp_dir().join(format!("flapsweep-bench-storage-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let mut engine = Engine::Cpu;
     let (mut npy, mut npy_w, mut zarr, mut zarr_w, mut merge_t) =
         (vec![], vec![], vec![], vec![], vec![]);
     let mut shard_t: Vec<Vec<f64>> = vec![vec![]; SHARDS as usize];
@@ -108,7 +110,7 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
     let mut merged_bytes = 0;
     for _ in 0..reps {
         let (t, c) = (Instant::now(), cpu_s());
-        let r = sweep_once(&spec, &mut engine, &whole, None)?;
+        let r = sweep_once(&spec, &whole, None)?;
         npy.push(t.elapsed().as_secs_f64());
         npy_cpu.push(cpu_s() - c);
         npy_w.push(r.write.as_secs_f64());
@@ -118,18 +120,18 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
             let s = Shard::new(i, SHARDS)?;
             let p = s.path(&whole);
             let t = Instant::now();
-            sweep_once(&spec, &mut engine, &p, Some(s))?;
+            sweep_once(&spec, &whole, Some(s))?;
             shard_t[i as usize].push(t.elapsed().as_secs_f64());
             parts.push(p);
         }
         shard_cpu.push(cpu_s() - c);
         let merged = dir.join("merged.npy");
         let t = Instant::now();
-        let m = merge::merge(&merged, &parts, true, true)?;
+        let m = merge::merge(&merged, &parts, true, &mut Silent)?;
         merge_t.push(t.elapsed().as_secs_f64());
         merged_bytes = m.bytes;
         let t = Instant::now();
-        let r = sweep_once(&spec, &mut engine, &store, None)?;
+        let r = sweep_once(&spec, &store, None)?;
         zarr.push(t.elapsed().as_secs_f64());
         zarr_w.push(r.write.as_secs_f64());
     }
@@ -143,7 +145,7 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
     let (npy_write_s, zarr_write_s) = (median(&mut npy_w), median(&mut zarr_w));
     // The arrays hold the quantities and the flag (1 byte), not the axis columns.
     let n_q = crate::core::model::QUANTITIES.len() as u64;
-    let zarr_raw = rows * (n_q * engine.dtype().size() as u64 + 1);
+    let zarr_raw = rows * (n_q * Dtype::F32.size() as u64 + 1);
     Ok(Storage {
         workload: format!("hover map ({rows} combinations), CPU fast path"),
         rows,

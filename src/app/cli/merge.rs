@@ -1,5 +1,6 @@
 //! `flapsweep merge`: a sharded sweep's shards → the file one unsharded run writes.
 
+use crate::app::progress::{Bar, BYTES};
 use crate::run::merge;
 use clap::Args;
 use std::path::PathBuf;
@@ -53,7 +54,7 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
         );
         return Ok(());
     }
-    let r = merge::merge(&a.out, &a.shards, a.force, a.quiet)?;
+    let r = merge::merge(&a.out, &a.shards, a.force, &mut Bar::new(BYTES, a.quiet))?;
     if !a.quiet {
         let secs = t0.elapsed().as_secs_f64();
         eprintln!(

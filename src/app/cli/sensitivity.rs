@@ -1,11 +1,14 @@
 //! `flapsweep sensitivity`: Sobol' indices of a spec's swept parameters
 //! ([`crate::reduce::sensitivity`]), printed as a table or written as JSON.
 
+use super::BackendArg;
 use crate::app::plot::{self, SobolBars, SobolPanel};
-use crate::backend::{BackendKind, Engine};
+use crate::backend::choice::Choice;
+use crate::backend::Kind;
 use crate::core::model::QUANTITIES;
-use crate::io::{atomic, Dtype, TableWriter};
-use crate::reduce::sensitivity::{self, Design, Estimates};
+use crate::plan::{Output, Plan, SensitivityRequest};
+use crate::reduce::sensitivity::Estimates;
+use crate::run::{Cancel, Silent};
 use crate::spec::Spec;
 use clap::Args;
 use std::path::PathBuf;
@@ -59,8 +62,8 @@ pub struct SensitivityArgs {
     pub force: bool,
     /// Where the model runs: a GPU through wgpu (auto, or one API), the CPU in f32, or the f64
     /// reference.
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
-    pub backend: BackendKind,
+    #[arg(long, value_enum, default_value_t = BackendArg(Kind::Auto))]
+    pub backend: BackendArg,
     /// With a GPU backend: the first adapter whose name contains this (see `flapsweep adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
@@ -89,110 +92,34 @@ pub fn parse_n(s: &str) -> Result<u64, String> {
 pub fn run(a: SensitivityArgs) -> Result<(), String> {
     let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
     let n = parse_n(&a.n)?;
-    let outputs: Vec<usize> = a
-        .outputs
-        .iter()
-        .map(|o| {
-            QUANTITIES
-                .iter()
-                .position(|q| q.name == o.trim())
-                .ok_or_else(|| {
-                    format!(
-                        "--outputs: unknown output `{o}`; allowed are {}",
-                        QUANTITIES
-                            .iter()
-                            .map(|q| q.name)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                })
-        })
-        .collect::<Result<_, _>>()?;
-    if a.batches < 2 || a.batches as u64 > n {
-        return Err(format!(
-            "--batches {}: must be from 2 to N = {n}",
-            a.batches
-        ));
-    }
+    let plan = Plan::sensitivity(SensitivityRequest {
+        spec,
+        outputs: a.outputs.clone(),
+        n,
+        second_order: a.second_order,
+        batches: a.batches,
+        evaluations: a.evaluations.clone(),
+        force: a.force,
+        backend: Choice::new(a.backend.0, a.adapter.as_deref()),
+    })
+    .map_err(|e| e.to_string())?;
     if let Some(p) = &a.plot {
         plot::figure_kind("--plot", p)?;
     }
-    let design = Design {
-        d: spec.axes.len(),
-        second_order: a.second_order,
+    let Output::Sobol(design) = &plan.output else {
+        unreachable!("a sensitivity plan sums Sobol' indices")
     };
-    let evaluations = n * design.per_base() as u64;
-    let names: Vec<&str> = spec.axes.iter().map(|x| x.name()).collect();
-    if let Some(p) = &a.evaluations {
-        if p.is_dir() {
-            return Err(format!(
-                "--evaluations {}: is a directory; give a file name (.npy or .csv)",
-                p.display()
-            ));
-        }
-        if p.exists() && !a.force && !atomic::is_special(p) {
-            return Err(format!(
-                "--evaluations {}: exists; pass --force to replace it (it is left as it is)",
-                p.display()
-            ));
-        }
-        crate::io::Format::from_path(p).map_err(|e| e.replacen("--out", "--evaluations", 1))?;
-    }
-    let (engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
-    eprintln!("{line}");
-    let mut writer = match &a.evaluations {
-        Some(p) => {
-            let columns: Vec<String> = names
-                .iter()
-                .copied()
-                .chain(outputs.iter().map(|&o| QUANTITIES[o].name))
-                .map(String::from)
-                .collect();
-            let units: Vec<String> = spec
-                .axes
-                .iter()
-                .map(|x| x.slot.info().unit.to_string())
-                .chain(outputs.iter().map(|&o| QUANTITIES[o].unit.to_string()))
-                .collect();
-            Some(
-                TableWriter::create(p, &columns, &units, evaluations, Dtype::F64)
-                    .map_err(|e| format!("--evaluations {}: {e}", p.display()))?,
-            )
-        }
-        None => None,
-    };
+    let (outputs, evaluations) = (&design.outputs, plan.rows());
+    let names: Vec<&str> = plan.spec.axes.iter().map(|x| x.name()).collect();
+    let opened = plan.open().map_err(|e| e.to_string())?;
+    let engine = &*opened.backend;
+    eprintln!("{}", opened.line);
     let t0 = std::time::Instant::now();
-    let acc = match sensitivity::run(
-        &spec,
-        &engine,
-        &outputs,
-        n,
-        a.second_order,
-        a.batches,
-        writer.as_mut(),
-    ) {
-        Ok(acc) => acc,
-        Err(e) => {
-            if let Some(w) = writer {
-                w.abandon();
-            }
-            return Err(e);
-        }
-    };
-    if let (Some(w), Some(p)) = (writer, &a.evaluations) {
-        let sidecar = serde_json::json!({
-            "what": "the model evaluations of a Saltelli design, one row each, in SALib's order: for each base point A, AB_1..AB_D, [BA_1..BA_D,] B",
-            "spec": a.spec.display().to_string(),
-            "parameters": names,
-            "outputs": outputs.iter().map(|&o| QUANTITIES[o].name).collect::<Vec<_>>(),
-            "n": n,
-            "second_order": a.second_order,
-            "rows": evaluations,
-            "backend": engine.describe(),
-        });
-        w.finish(&sidecar)
-            .map_err(|e| format!("--evaluations {}: {e}", p.display()))?;
-    }
+    let acc = plan
+        .run(engine, &Cancel::new(), &mut Silent)
+        .map_err(|e| e.to_string())?
+        .sobol
+        .expect("a sensitivity run's sums");
     let mut js = serde_json::Map::new();
     let mut drawn = Vec::new();
     let mut text = format!(
@@ -283,7 +210,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
             "evaluations": evaluations,
             "batches": a.batches,
             "skipped_base_points": acc.skipped,
-            "backend": engine.describe(),
+            "backend": engine.info(),
             "indices": js,
         });
         println!("{}", crate::io::json_pretty(&out));

@@ -2,9 +2,10 @@
 //! task (`sweep --shard slurm --resume`), and merge the shards in a job that waits for the
 //! array (`--dependency=afterok`).
 
-use crate::backend::BackendKind;
-use crate::run::stop::EXIT_STOPPED;
-use crate::run::Shard;
+use super::BackendArg;
+use crate::app::signals::EXIT_STOPPED;
+use crate::backend::Kind;
+use crate::sampling::Shard;
 use crate::spec::Spec;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -47,8 +48,8 @@ pub struct SlurmArgs {
     #[arg(long)]
     pub time: Option<String>,
     /// The backend each task runs (see `flapsweep sweep --help`).
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
-    pub backend: BackendKind,
+    #[arg(long, value_enum, default_value_t = BackendArg(Kind::Auto))]
+    pub backend: BackendArg,
     /// Rows per chunk in each task (default: about 2 s of work).
     #[arg(long)]
     pub chunk_rows: Option<u64>,
@@ -143,9 +144,7 @@ pub fn scripts(
     if let Some(g) = a.gpus_per_task {
         array.push_str(&format!("#SBATCH --gpus-per-task={g}\n"));
     }
-    let backend = clap::ValueEnum::to_possible_value(&a.backend)
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_else(|| "auto".into());
+    let backend = a.backend.0.name();
     let writes = if zarr {
         format!("its own chunks of {stem}.zarr (all tasks write into the one store)")
     } else {

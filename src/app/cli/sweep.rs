@@ -1,12 +1,14 @@
 //! `flapsweep sweep`: a spec's whole grid or sample, written as a force map.
 
-use crate::backend::validate;
-use crate::backend::{BackendKind, Engine};
-use crate::core::model;
-use crate::core::params::Slot;
-use crate::io;
-use crate::reduce::{Reducer, Request};
-use crate::run::{self, OnDeviceError};
+use super::{BackendArg, OnDeviceErrorArg};
+use crate::app::progress::{Bar, ROWS};
+use crate::app::signals::{self, EXIT_STOPPED};
+use crate::backend::choice::{Choice, GpuSettings};
+use crate::backend::{validate, Kind};
+use crate::plan::{Outcome, Output, Plan, SweepRequest};
+use crate::reduce::Request;
+use crate::run::{FaultPlan, OnDeviceError};
+use crate::sampling::ShardArg;
 use crate::spec::Spec;
 use clap::Args;
 use std::path::PathBuf;
@@ -46,8 +48,8 @@ pub struct SweepArgs {
     pub out: Option<PathBuf>,
     /// Where the model runs: a GPU through wgpu (auto, or one API), the CPU in f32, or the f64
     /// reference.
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
-    pub backend: BackendKind,
+    #[arg(long, value_enum, default_value_t = BackendArg(Kind::Auto))]
+    pub backend: BackendArg,
     /// Use the adapter whose name contains this text (see `flapsweep adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
@@ -75,7 +77,7 @@ pub struct SweepArgs {
     /// --out NAME.zarr every shard writes its own chunks of the one store, all at once, and
     /// `flapsweep merge --out NAME.zarr` only checks that every shard finished.
     #[arg(long, value_name = "I/N|slurm")]
-    pub shard: Option<run::ShardArg>,
+    pub shard: Option<ShardArg>,
     /// Uncompressed size of a chunk of each array of a .zarr output, in KiB (all shards of a
     /// store must use the same).
     #[arg(long, value_name = "KIB")]
@@ -88,8 +90,8 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value_t = PosePrePass::Auto)]
     pub pose_pre_pass: PosePrePass,
     /// What to do when the GPU fails mid-sweep.
-    #[arg(long, value_enum, default_value_t = OnDeviceError::Fail)]
-    pub on_device_error: OnDeviceError,
+    #[arg(long, value_enum, default_value_t = OnDeviceErrorArg(OnDeviceError::Fail))]
+    pub on_device_error: OnDeviceErrorArg,
     /// Reduce as the sweep streams (no dense map; `--out` is then a folder): write only the rows
     /// where this condition on outputs and swept parameters holds, to kept.csv (--top and
     /// --pareto then rank only these rows; --summary describes all). Arithmetic,
@@ -114,7 +116,7 @@ pub struct SweepArgs {
     pub summary: bool,
     /// Injected faults for the tests (`run::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
     #[arg(long, hide = true, value_name = "FAULTS")]
-    pub test_faults: Option<run::FaultPlan>,
+    pub test_faults: Option<FaultPlan>,
 }
 
 /// `--pose-pre-pass`: the GPU shares a grid's kinematics across runs of combinations or not.
@@ -128,37 +130,19 @@ pub enum PosePrePass {
     Off,
 }
 
-/// Opens the backend of `a` with its `--pose-pre-pass` choice applied; the line says which
-/// backend runs and, on a GPU, whether the pre-pass does.
-fn open_engine(a: &SweepArgs) -> Result<(Engine, String), String> {
-    let (mut engine, mut line) = Engine::open(a.backend, a.adapter.as_deref())?;
-    match &mut engine {
-        Engine::Gpu(g) => {
-            match a.pose_pre_pass {
-                PosePrePass::Auto => {}
-                PosePrePass::On => g.share_poses = true,
-                PosePrePass::Off => g.share_poses = false,
-            }
-            line += &format!(
-                "; pose pre-pass {} where a grid's fastest axes are not kinematic",
-                if g.share_poses { "on" } else { "off" }
-            );
+impl PosePrePass {
+    /// The GPU's setting (`None`: the adapter's default).
+    fn setting(self) -> Option<bool> {
+        match self {
+            PosePrePass::Auto => None,
+            PosePrePass::On => Some(true),
+            PosePrePass::Off => Some(false),
         }
-        _ if a.pose_pre_pass != PosePrePass::Auto => {
-            line += "; --pose-pre-pass has no effect here (it is the GPU's)";
-        }
-        _ => {}
     }
-    Ok((engine, line))
 }
 
-pub fn run(a: SweepArgs) -> Result<(), String> {
-    let source = a
-        .spec
-        .as_ref()
-        .map_or("<built-in hover-map>".to_string(), |p| {
-            p.display().to_string()
-        });
+/// What `a` asks for, before any check.
+fn request(a: &SweepArgs) -> Result<SweepRequest, String> {
     let (spec, default_out) = match &a.spec {
         Some(p) => (
             super::load_spec(p, a.quiet)?,
@@ -169,121 +153,88 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         ),
         None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
     };
-    let request = Request {
-        keep: a.keep.clone().or(spec.output.keep.clone()),
-        top: a.top.or(spec.output.top),
-        by: a.by.clone().or(spec.output.by.clone()),
-        min: a.min || spec.output.min,
-        pareto: a.pareto.clone().or(spec.output.pareto.clone()),
-        summary: a.summary || spec.output.summary,
+    let o = &spec.output;
+    let reductions = Request {
+        keep: a.keep.clone().or(o.keep.clone()),
+        top: a.top.or(o.top),
+        by: a.by.clone().or(o.by.clone()),
+        min: a.min || o.min,
+        pareto: a.pareto.clone().or(o.pareto.clone()),
+        summary: a.summary || o.summary,
     };
-    if request.any() {
-        if a.shard.is_some() {
-            return Err(
-                "--shard with --keep, --top, --pareto or --summary: a reduced sweep runs \
-                        in one process for now; shard the plain sweep (and merge it) instead"
-                    .into(),
-            );
-        }
-        return run_reduced(&a, &spec, &source, &default_out, &request);
-    }
-    let whole = a.out.clone().unwrap_or(default_out);
-    let zarr = io::zarr::is_store(&whole);
-    if !zarr {
-        io::Format::from_path(&whole)?;
-    }
     let shard = a
         .shard
         .map(|s| s.resolve(|k| std::env::var(k).ok()))
         .transpose()?;
-    // Shards of a Zarr store write into the one store; of an NPY, each into its own file.
-    let out = match (shard, zarr) {
-        (Some(s), false) => s.path(&whole),
-        _ => whole.clone(),
+    let backend = Choice {
+        gpu: GpuSettings {
+            share_poses: a.pose_pre_pass.setting(),
+            timeout: None,
+        },
+        ..Choice::new(a.backend.0, a.adapter.as_deref())
     };
-    let chunk_bytes = a.zarr_chunk_kib.map(|k| k.saturating_mul(1024));
-    if a.zarr_chunk_kib == Some(0) {
-        return Err("--zarr-chunk-kib 0 is out of range: must be ≥ 1".into());
-    }
-    let n = spec.combinations();
-    if n > a.max_combinations {
-        return Err(format!(
-            "{source}: the sweep has {n} combinations, more than --max-combinations {} allows; \
-             raise --max-combinations if you mean it, or sweep fewer values",
-            a.max_combinations
-        ));
-    }
-    if !a.resume && !zarr {
-        io::check_target(&out, a.force)?;
-    }
-    if a.chunk_rows == Some(0) {
-        return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
-    }
-    run::stop::install()?;
-    let (mut engine, line) = open_engine(&a)?;
+    Ok(SweepRequest {
+        out: a.out.clone(),
+        shard,
+        reductions,
+        force: a.force,
+        resume: a.resume,
+        chunk_rows: a.chunk_rows,
+        zarr_chunk_kib: a.zarr_chunk_kib,
+        max_combinations: a.max_combinations,
+        on_device_error: a.on_device_error.0,
+        faults: a.test_faults.clone().unwrap_or_default(),
+        tolerance: Some(validate::Tolerance::default().describe()),
+        ..SweepRequest::new(spec, default_out, backend)
+    })
+}
+
+pub fn run(a: SweepArgs) -> Result<(), String> {
+    let plan = Plan::sweep(request(&a)?).map_err(|e| e.to_string())?;
+    let cancel = signals::stop_token()?;
+    let opened = plan.open().map_err(|e| e.to_string())?;
     if !a.quiet {
-        eprintln!("{line}");
-        let wings = if spec.axes.iter().any(|a| a.slot == Slot::Wings) {
-            "1 or 2 wings".to_string()
-        } else {
-            match model::Consts::new(&spec.base).wings {
-                1 => "1 wing".to_string(),
-                w => format!("{w} wings"),
-            }
-        };
-        eprintln!(
-            "{n} combinations × {} time samples × {} blade elements × {wings}",
-            spec.time_samples, spec.blade_elements
-        );
-        if let Some(s) = shard {
-            let r = shard_range(&spec, &engine, s, zarr, chunk_bytes)?;
-            eprintln!(
-                "shard {} of {}: combinations {}..{} ({} rows) → {}",
-                s.index,
-                s.count,
-                r.start,
-                r.end,
-                r.end - r.start,
-                out.display()
-            );
+        for line in plan.describe(&opened) {
+            eprintln!("{line}");
         }
     }
-    let opts = run::Options {
-        shard,
-        zarr_chunk_bytes: chunk_bytes,
-        ..options(&a, &out)
-    };
-    let tol = validate::Tolerance::default().describe();
-    let faults = a.test_faults.unwrap_or_default();
-    let r = run::run_with_faults(&spec, &mut engine, &opts, tol, &faults)?;
+    let mut bar = Bar::new(ROWS, a.quiet);
+    let outcome = plan
+        .run(&*opened.backend, &cancel, &mut bar)
+        .map_err(|e| e.to_string())?;
+    match &plan.output {
+        Output::Reduced { dir, .. } => said_reduced(&plan, dir, &outcome, a.quiet),
+        _ => said_written(&plan, &outcome, a.quiet),
+    }
+    Ok(())
+}
+
+/// What a sweep into a table or store says when it ends (or exits 75 when it was stopped).
+fn said_written(plan: &Plan, outcome: &Outcome, quiet: bool) {
+    let r = &outcome.report;
+    let out = plan.out_path();
     if r.already_complete {
-        if !a.quiet {
+        if !quiet {
             eprintln!(
                 "{} is complete ({} rows of this spec and backend): nothing to do",
                 out.display(),
                 r.rows
             );
         }
-        return Ok(());
+        return;
     }
-    if let Some(sig) = r.stopped {
+    if let Some(reason) = r.stopped {
         // Said even with -q: the run is not complete.
-        let n = match shard {
-            Some(s) => {
-                let r = shard_range(&spec, &engine, s, zarr, chunk_bytes)?;
-                r.end - r.start
-            }
-            None => n,
-        };
         eprintln!(
-            "stopped by {sig}: {} of {n} rows of {} are saved; `--resume` continues from there (exit status {})",
-            r.rows,
+            "stopped by {}: {} of {} rows of {} are saved; `--resume` continues from there (exit status {EXIT_STOPPED})",
+            signals::name(reason),
+            r.kept,
+            plan.rows(),
             out.display(),
-            run::stop::EXIT_STOPPED
         );
-        std::process::exit(run::stop::EXIT_STOPPED.into());
+        std::process::exit(EXIT_STOPPED.into());
     }
-    if !a.quiet {
+    if !quiet {
         let secs = r.elapsed.as_secs_f64();
         eprintln!(
             "wrote {} rows to {} in {secs:.2} s ({:.0} combinations/s; compute {:.2} s, writing {:.2} s){}",
@@ -295,116 +246,41 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
             if r.resumed_at > 0 { format!(", resumed at row {}", r.resumed_at) } else { String::new() }
         );
     }
-    Ok(())
 }
 
-/// A sweep with reductions: compiled and checked before the backend opens, written to a folder.
-fn run_reduced(
-    a: &SweepArgs,
-    spec: &Spec,
-    source: &str,
-    default_out: &std::path::Path,
-    request: &Request,
-) -> Result<(), String> {
-    let mut reducer = Reducer::new(spec, request)?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out.with_extension("reduced"));
-    if io::Format::from_path(&out).is_ok() && !out.is_dir() {
-        return Err(format!(
-            "--out {}: with --keep, --top, --pareto or --summary the output is a folder for the \
-             reductions' files (kept.csv, top.csv, pareto.csv, summary.json), not a .npy or .csv \
-             file; name a folder",
-            out.display()
-        ));
-    }
-    let n = spec.combinations();
-    if n > a.max_combinations {
-        return Err(format!(
-            "{source}: the sweep has {n} combinations, more than --max-combinations {} allows",
-            a.max_combinations
-        ));
-    }
-    if a.chunk_rows == Some(0) {
-        return Err("--chunk-rows 0 is out of range: must be ≥ 1".into());
-    }
-    if a.resume {
-        return Err(run::reduced::RESUME_REFUSED.into());
-    }
-    run::reduced::check_folder(&out, a.force)?;
-    run::stop::install()?;
-    let (mut engine, line) = open_engine(a)?;
-    if !a.quiet {
-        eprintln!("{line}");
+/// What a reduced sweep says when it ends (or exits 75 when it was stopped).
+fn said_reduced(plan: &Plan, dir: &std::path::Path, outcome: &Outcome, quiet: bool) {
+    let r = &outcome.report;
+    let n = plan.rows();
+    if let Some(reason) = r.stopped {
         eprintln!(
-            "{n} combinations × {} time samples × {} blade elements, reduced as they stream",
-            spec.time_samples, spec.blade_elements
-        );
-    }
-    let record = serde_json::json!({
-        "backend": engine.describe(),
-        "tolerance": validate::Tolerance::default().describe(),
-    });
-    let opts = options(a, &out);
-    let r = run::reduced::run_reduced(spec, &mut engine, &opts, &mut reducer, record)?;
-    if let Some(sig) = r.stopped {
-        eprintln!(
-            "stopped by {sig} after {} of {n} rows: a reduced sweep keeps nothing partial, so {} is left as it was; run it again (exit status {})",
+            "stopped by {} after {} of {n} rows: a reduced sweep keeps nothing partial, so {} is left as it was; run it again (exit status {EXIT_STOPPED})",
+            signals::name(reason),
             r.rows,
-            out.display(),
-            run::stop::EXIT_STOPPED
+            dir.display(),
         );
-        std::process::exit(run::stop::EXIT_STOPPED.into());
+        std::process::exit(EXIT_STOPPED.into());
     }
-    if !a.quiet {
-        let secs = r.elapsed.as_secs_f64();
-        eprintln!(
-            "reduced {} rows in {secs:.2} s ({:.0} combinations/s): {} invalid{}{}",
-            r.rows,
-            r.rows as f64 / secs.max(1e-9),
-            reducer.invalid,
-            reducer
-                .keep
-                .as_ref()
-                .map_or(String::new(), |_| format!(", {} kept", reducer.kept_rows)),
-            reducer.front.as_ref().map_or(String::new(), |f| format!(
-                ", {} on the Pareto front",
-                f.points.len()
-            )),
-        );
-        for f in &r.files {
-            eprintln!("  wrote {}", f.display());
-        }
+    if quiet {
+        return;
     }
-    Ok(())
-}
-
-/// The combinations shard `s` runs: a slice of whole blocks, for a Zarr store whole chunks.
-fn shard_range(
-    spec: &Spec,
-    engine: &Engine,
-    s: run::Shard,
-    zarr: bool,
-    chunk_bytes: Option<u64>,
-) -> Result<std::ops::Range<u64>, String> {
-    if !zarr {
-        return Ok(s.range(spec.combinations()));
-    }
-    let bytes = chunk_bytes.unwrap_or(io::zarr::CHUNK_BYTES);
-    let (grid, _) = crate::io::zarr::layout(spec, engine.dtype(), bytes)?;
-    Ok(crate::io::zarr::shard_range(&grid, s))
-}
-
-fn options(a: &SweepArgs, out: &std::path::Path) -> run::Options {
-    run::Options {
-        out: out.to_path_buf(),
-        force: a.force,
-        resume: a.resume,
-        quiet: a.quiet,
-        chunk_rows: a.chunk_rows,
-        on_device_error: a.on_device_error,
-        shard: None,
-        zarr_chunk_bytes: None,
+    let reducer = outcome.reducer.as_ref().expect("a reduced run's reducer");
+    let secs = r.elapsed.as_secs_f64();
+    eprintln!(
+        "reduced {} rows in {secs:.2} s ({:.0} combinations/s): {} invalid{}{}",
+        r.rows,
+        r.rows as f64 / secs.max(1e-9),
+        reducer.invalid,
+        reducer
+            .keep
+            .as_ref()
+            .map_or(String::new(), |_| format!(", {} kept", reducer.kept_rows)),
+        reducer.front.as_ref().map_or(String::new(), |f| format!(
+            ", {} on the Pareto front",
+            f.points.len()
+        )),
+    );
+    for f in &outcome.files {
+        eprintln!("  wrote {}", f.display());
     }
 }

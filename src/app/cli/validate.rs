@@ -1,7 +1,8 @@
 //! `flapsweep validate`: the GPU or CPU f32 path checked against the f64 reference.
 
-use crate::backend::validate;
-use crate::backend::{BackendKind, Engine};
+use super::BackendArg;
+use crate::backend::choice::Choice;
+use crate::backend::{validate, Kind};
 use crate::spec::Spec;
 use clap::Args;
 use std::path::PathBuf;
@@ -25,8 +26,8 @@ pub struct ValidateArgs {
     pub seed: u64,
     /// The path checked: a GPU through wgpu (auto, or one API) or the CPU in f32 (`reference`
     /// checks the reference against itself).
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
-    pub backend: BackendKind,
+    #[arg(long, value_enum, default_value_t = BackendArg(Kind::Auto))]
+    pub backend: BackendArg,
     /// Use the adapter whose name contains this text (see `flapsweep adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
@@ -40,9 +41,12 @@ pub fn run(a: ValidateArgs) -> Result<(), String> {
         Some(p) => super::load_spec(p, false)?,
         None => Spec::hover_map(),
     };
-    let (engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
-    eprintln!("{line}");
-    let report = validate::run(&spec, &engine, a.sample, a.seed)?;
+    let opened = Choice::new(a.backend.0, a.adapter.as_deref())
+        .open()
+        .map_err(|e| e.to_string())?;
+    eprintln!("{}", opened.line);
+    let report =
+        validate::run(&spec, &*opened.backend, a.sample, a.seed).map_err(|e| e.to_string())?;
     print!("{}", report.render(a.worst));
     if report.passed() {
         Ok(())

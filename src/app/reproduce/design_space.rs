@@ -4,10 +4,12 @@
 
 use super::Out;
 use crate::app::plot;
-use crate::backend::{cpu_rows, BackendKind, Engine};
+use crate::backend::choice::Choice;
+use crate::backend::{cpu_rows, Kind};
 use crate::core::model::QUANTITIES;
-use crate::reduce::{sensitivity, Reducer};
-use crate::run;
+use crate::core::row::RowLayout;
+use crate::plan::{Plan, SensitivityRequest, SweepRequest};
+use crate::reduce::sensitivity;
 use crate::spec::Spec;
 
 const SPEC: &str = include_str!("../../../examples/design-space.toml");
@@ -17,28 +19,27 @@ const SOBOL_N: u64 = 1 << 11;
 pub(super) fn run(out: &mut Out) -> Result<(), String> {
     out.text("design-space.toml", SPEC)?;
     let spec = Spec::parse(SPEC, "design-space.toml", &out.dir).map_err(|e| e.to_string())?;
-    let mut reducer = Reducer::new(&spec, &spec.output)?;
-    let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
-    let opts = run::Options::replacing(out.dir.clone());
-    let r = run::reduced::run_reduced(
-        &spec,
-        &mut engine,
-        &opts,
-        &mut reducer,
-        serde_json::Value::Null,
-    )?;
-    out.files.extend(r.files);
+    let reference = Choice::new(Kind::Reference, None);
+    let reduced = Plan::sweep(SweepRequest {
+        out: Some(out.dir.clone()),
+        ..SweepRequest::new(spec.clone(), out.dir.clone(), reference.clone())
+    })
+    .and_then(|p| p.open_and_run())
+    .map_err(|e| e.to_string())?;
+    out.files.extend(reduced.files);
+    let reducer = reduced.reducer.expect("a reduced run's reducer");
 
     // The figure: the front over every design (the map is small enough to hold here).
     let n = spec.combinations();
     let rows = cpu_rows::<f64>(&spec, &spec.elements(), 0, n);
-    let w = crate::backend::row_width(spec.axes.len());
-    let col =
-        |name: &str| spec.axes.len() + QUANTITIES.iter().position(|q| q.name == name).unwrap();
+    let layout = RowLayout::new(spec.axes.len());
+    let w = layout.width();
+    let quantity = |name: &str| QUANTITIES.iter().position(|q| q.name == name).unwrap();
+    let col = |name: &str| layout.quantity(quantity(name));
     let (lc, pc) = (col("lift_mean"), col("power_mean"));
     let sample: Vec<(f64, f64)> = rows
         .chunks_exact(w)
-        .filter(|r| r[w - 1] == 1.0)
+        .filter(|r| layout.is_valid(r))
         .map(|r| (r[pc] * 1e6, r[lc] * 1e6))
         .collect();
     let front: Vec<(f64, f64)> = reducer
@@ -60,11 +61,20 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
     )?;
 
     // Sobol' indices of mean lift and mean power.
-    let outs = [
-        col("lift_mean") - spec.axes.len(),
-        col("power_mean") - spec.axes.len(),
-    ];
-    let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16, None)?;
+    let acc = Plan::sensitivity(SensitivityRequest {
+        spec: spec.clone(),
+        outputs: vec!["lift_mean".into(), "power_mean".into()],
+        n: SOBOL_N,
+        second_order: false,
+        batches: 16,
+        evaluations: None,
+        force: false,
+        backend: reference,
+    })
+    .and_then(|p| p.open_and_run())
+    .map_err(|e| e.to_string())?
+    .sobol
+    .expect("a sensitivity run's sums");
     let mut table = Vec::new();
     let mut sentences = Vec::new();
     let mut bars = Vec::new();

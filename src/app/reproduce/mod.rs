@@ -13,9 +13,10 @@ mod mfi_force_map;
 mod sd2002_revised;
 mod sd2002_rotational;
 
-use crate::backend::{BackendKind, Engine};
+use crate::backend::choice::Choice;
+use crate::backend::Kind;
 use crate::io::{self, Dtype, TableWriter};
-use crate::run;
+use crate::plan::{Plan, SweepRequest};
 use crate::spec::Spec;
 use crate::table::ForceMap;
 use std::path::{Path, PathBuf};
@@ -108,9 +109,10 @@ impl Out {
             .map_err(|e| e.to_string())?;
         let npy = self.path(&format!("{stem}.npy"));
         self.files.push(io::sidecar_path(&npy));
-        let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
-        let opts = run::Options::replacing(npy.clone());
-        run::run(&spec, &mut engine, &opts, serde_json::Value::Null)?;
+        let reference = Choice::new(Kind::Reference, None);
+        Plan::sweep(SweepRequest::new(spec, npy.clone(), reference))
+            .and_then(|p| p.open_and_run())
+            .map_err(|e| e.to_string())?;
         ForceMap::load(&npy)
     }
 

@@ -17,6 +17,7 @@ use bytemuck::{Pod, Zeroable};
 use std::sync::{Arc, LazyLock, Mutex};
 use std::time::Duration;
 
+mod engine;
 pub mod wgsl;
 
 /// The kernel source: the constants generated from Rust, then all of `shaders/`
@@ -280,7 +281,6 @@ pub(crate) fn summary_of(info: &wgpu::AdapterInfo) -> AdapterSummary {
 }
 
 fn instance(api: Api) -> wgpu::Instance {
-    super::ensure_runtime_dir();
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     if api != Api::Any {
         desc.backends = api.backends();

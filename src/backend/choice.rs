@@ -1,0 +1,217 @@
+//! Which backend runs: the `--backend` choices ([`Kind`]), opened into a [`Backend`] with a
+//! line that says what was chosen and why ([`Choice::open`]).
+//!
+//! `auto` takes a hardware GPU if there is one, else the CPU fast path: a software GPU
+//! (lavapipe, llvmpipe) runs on the same cores as the fast path, more slowly, so it is taken
+//! only when asked for. Deciding needs the adapters, and listing them costs about 0.1 s (the
+//! drivers load); the caller may hand in the list it already knows ([`Choice::adapters`], e.g.
+//! cached from an earlier run) so that `auto` costs nothing.
+
+use super::fastpath::FastPath;
+use super::gpu::{self, Api, Gpu};
+use super::reference::Reference;
+use super::{AdapterSummary, Backend, Error};
+use crate::io::Dtype;
+use std::time::Duration;
+
+/// A `--backend` choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Auto,
+    Vulkan,
+    Metal,
+    Dx12,
+    Gl,
+    Cpu,
+    Reference,
+}
+
+impl Kind {
+    /// Every choice, in the order `--help` lists them.
+    pub const ALL: [Kind; 7] = [
+        Kind::Auto,
+        Kind::Vulkan,
+        Kind::Metal,
+        Kind::Dx12,
+        Kind::Gl,
+        Kind::Cpu,
+        Kind::Reference,
+    ];
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Auto => "auto",
+            Kind::Vulkan => "vulkan",
+            Kind::Metal => "metal",
+            Kind::Dx12 => "dx12",
+            Kind::Gl => "gl",
+            Kind::Cpu => "cpu",
+            Kind::Reference => "reference",
+        }
+    }
+
+    /// What it means, for `--help` (empty: the name says it).
+    pub fn help(self) -> &'static str {
+        match self {
+            Kind::Auto => {
+                "A hardware GPU if there is one, else the CPU fast path. A software GPU (lavapipe, \
+                 llvmpipe) runs on the same cores as the fast path, so it is taken only when asked \
+                 for (`--backend vulkan`, `gl`, or `--adapter NAME`)"
+            }
+            Kind::Cpu => "The model in f32 on all CPU cores (the kernel's mirror)",
+            Kind::Reference => "The f64 reference on all CPU cores",
+            Kind::Vulkan | Kind::Metal | Kind::Dx12 | Kind::Gl => "",
+        }
+    }
+
+    /// The wgpu API a GPU choice asks for (`None`: a CPU backend).
+    fn api(self) -> Option<Api> {
+        match self {
+            Kind::Auto => Some(Api::Any),
+            Kind::Vulkan => Some(Api::Vulkan),
+            Kind::Metal => Some(Api::Metal),
+            Kind::Dx12 => Some(Api::Dx12),
+            Kind::Gl => Some(Api::Gl),
+            Kind::Cpu | Kind::Reference => None,
+        }
+    }
+}
+
+impl std::str::FromStr for Kind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Kind, String> {
+        Kind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown backend {s:?}; allowed are {}", names.join(", "))
+            })
+    }
+}
+
+/// A GPU's settings that a caller may change from the adapter's defaults.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GpuSettings {
+    /// The pose pre-pass (`Gpu::share_poses`); `None`: the adapter's default.
+    pub share_poses: Option<bool>,
+    /// How long one chunk may take before it is declared hung; `None`: `Gpu`'s default.
+    pub timeout: Option<Duration>,
+}
+
+/// A backend to open: the kind, an adapter's name (GPU kinds), the GPU's settings, and the
+/// adapters already known (for `auto`).
+#[derive(Clone, Debug, Default)]
+pub struct Choice {
+    pub kind: Option<Kind>,
+    pub adapter: Option<String>,
+    pub gpu: GpuSettings,
+    /// The adapters of every API, hardware first, if the caller knows them (`auto` then does
+    /// not list them itself).
+    pub adapters: Option<Vec<AdapterSummary>>,
+}
+
+/// An opened backend, and the line that says which (and, for `auto`, why).
+pub struct Opened {
+    pub backend: Box<dyn Backend>,
+    pub line: String,
+    /// On a GPU: whether its pose pre-pass runs (where a grid's runs share kinematics).
+    pub pose_pre_pass: Option<bool>,
+}
+
+impl Choice {
+    /// `kind` (with `adapter`), the adapter's defaults otherwise.
+    pub fn new(kind: Kind, adapter: Option<&str>) -> Choice {
+        Choice {
+            kind: Some(kind),
+            adapter: adapter.map(str::to_string),
+            ..Choice::default()
+        }
+    }
+
+    /// The kind (`auto` when none is set).
+    pub fn kind(&self) -> Kind {
+        self.kind.unwrap_or(Kind::Auto)
+    }
+
+    /// The precision its rows will have: f64 for the reference, f32 on every other path.
+    pub fn dtype(&self) -> Dtype {
+        match self.kind() {
+            Kind::Reference => Dtype::F64,
+            Kind::Auto | Kind::Vulkan | Kind::Metal | Kind::Dx12 | Kind::Gl | Kind::Cpu => {
+                Dtype::F32
+            }
+        }
+    }
+
+    /// Opens the backend.
+    pub fn open(&self) -> Result<Opened, Error> {
+        let kind = self.kind();
+        let cpu = |line: String| Opened {
+            backend: Box::new(FastPath),
+            line,
+            pose_pre_pass: None,
+        };
+        let Some(api) = kind.api() else {
+            return Ok(match kind {
+                Kind::Reference => Opened {
+                    backend: Box::new(Reference),
+                    line: "backend: reference (f64, all cores)".into(),
+                    pose_pre_pass: None,
+                },
+                _ => cpu("backend: cpu (f32, all cores)".into()),
+            });
+        };
+        let auto = kind == Kind::Auto && self.adapter.is_none();
+        if auto {
+            // Hardware adapters sort first: a software one first means there is no hardware one.
+            let listed;
+            let adapters = match &self.adapters {
+                Some(a) => a,
+                None => {
+                    listed = gpu::adapters(api);
+                    &listed
+                }
+            };
+            if let Some(soft) = adapters.first().filter(|a| a.is_software()) {
+                return Ok(cpu(format!(
+                    "backend: cpu (f32, all cores) — auto: the only GPU adapter is the software \
+                     rasteriser {} ({}), which runs on these same cores; auto never takes a \
+                     software GPU, `--backend {}` does",
+                    soft.name, soft.backend, soft.backend
+                )));
+            }
+        }
+        match Gpu::open(api, self.adapter.as_deref()) {
+            Ok(mut g) => {
+                if let Some(on) = self.gpu.share_poses {
+                    g.share_poses = on;
+                }
+                if let Some(t) = self.gpu.timeout {
+                    g.timeout = t;
+                }
+                let kind_word = if g.adapter.is_software() {
+                    "software GPU"
+                } else {
+                    "GPU"
+                };
+                let line = format!(
+                    "backend: {kind_word} {} ({})",
+                    g.adapter.name, g.adapter.backend
+                );
+                Ok(Opened {
+                    pose_pre_pass: Some(g.share_poses),
+                    backend: Box::new(g),
+                    line,
+                })
+            }
+            Err(Error::NoAdapter(_)) if auto => Ok(cpu(format!(
+                "backend: cpu (f32, all cores) — notice: no GPU adapter found, running on the \
+                 CPU instead; for a GPU, {}",
+                gpu::install_hint(Api::Any)
+            ))),
+            Err(e) => Err(e),
+        }
+    }
+}

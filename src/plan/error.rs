@@ -1,0 +1,40 @@
+//! Why a run cannot be planned.
+
+use crate::{backend, run};
+use std::fmt;
+
+/// A request that cannot run as asked.
+#[derive(Debug)]
+pub enum Error {
+    /// An argument out of range, a combination of options that does not go together, an output
+    /// of the wrong kind: the message names the option and what is allowed.
+    Invalid(String),
+    /// The output is there and may not be replaced (no `--force`), or is not writable.
+    Refused(String),
+    /// The reductions asked for do not compile against the spec's columns.
+    Reduce(String),
+    /// The backend could not be opened.
+    Backend(backend::Error),
+    /// The run failed.
+    Run(run::Error),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Invalid(m) | Error::Refused(m) | Error::Reduce(m) => f.write_str(m),
+            Error::Backend(e) => e.fmt(f),
+            Error::Run(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Backend(e) => Some(e),
+            Error::Run(e) => Some(e),
+            Error::Invalid(_) | Error::Refused(_) | Error::Reduce(_) => None,
+        }
+    }
+}

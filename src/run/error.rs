@@ -1,0 +1,44 @@
+//! What can end a run with an error.
+
+use crate::backend;
+use std::fmt;
+
+/// A run's error. Every message names the output and says what of it was kept.
+#[derive(Debug)]
+pub enum Error {
+    /// The backend could not run the spec (before any row was made).
+    Backend(backend::Error),
+    /// The device failed mid-run; `kept` ends the message with what was kept and how to go on
+    /// ("; no rows were saved", ". 1024 of 4096 rows are saved; `--resume` continues from there").
+    Interrupted { cause: backend::Error, kept: String },
+    /// The output cannot be used as asked: it exists (no `--force`), another run holds it,
+    /// `--resume` finds another spec's rows, the output is of the wrong kind.
+    Refused(String),
+    /// Reading or writing the output failed (the message names the file and what is kept).
+    Output(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Backend(e) => e.fmt(f),
+            Error::Interrupted { cause, kept } => write!(f, "{cause}{kept}"),
+            Error::Refused(m) | Error::Output(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Backend(e) | Error::Interrupted { cause: e, .. } => Some(e),
+            Error::Refused(_) | Error::Output(_) => None,
+        }
+    }
+}
+
+impl From<backend::Error> for Error {
+    fn from(e: backend::Error) -> Error {
+        Error::Backend(e)
+    }
+}
