@@ -1,7 +1,8 @@
-//! The application: the command line ([`cli`], with its progress bar [`progress`] and its stop
-//! signals [`signals`]), figures ([`plot`]), benchmarks ([`bench`]) and the papers reproduced
+//! The application: the command line ([`cli`], with its progress bar [`progress`], its stop
+//! signals [`signals`] and `auto`'s remembered adapters [`adapter_cache`]), figures ([`plot`]), benchmarks ([`bench`]) and the papers reproduced
 //! ([`reproduce`]).
 
+pub mod adapter_cache;
 pub mod bench;
 pub mod cli;
 pub mod plot;

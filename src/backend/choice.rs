@@ -118,6 +118,9 @@ pub struct Opened {
     pub line: String,
     /// On a GPU: whether its pose pre-pass runs (where a grid's runs share kinematics).
     pub pose_pre_pass: Option<bool>,
+    /// The adapters `auto` listed itself (to be kept for the next run); `None` when it needed
+    /// no list or was handed one.
+    pub listed: Option<Vec<AdapterSummary>>,
 }
 
 impl Choice {
@@ -148,10 +151,12 @@ impl Choice {
     /// Opens the backend.
     pub fn open(&self) -> Result<Opened, Error> {
         let kind = self.kind();
-        let cpu = |line: String| Opened {
+        let mut listed = None;
+        let cpu = |line: String, listed: Option<Vec<AdapterSummary>>| Opened {
             backend: Box::new(FastPath),
             line,
             pose_pre_pass: None,
+            listed,
         };
         let Some(api) = kind.api() else {
             return Ok(match kind {
@@ -159,28 +164,30 @@ impl Choice {
                     backend: Box::new(Reference),
                     line: "backend: reference (f64, all cores)".into(),
                     pose_pre_pass: None,
+                    listed: None,
                 },
-                _ => cpu("backend: cpu (f32, all cores)".into()),
+                _ => cpu("backend: cpu (f32, all cores)".into(), None),
             });
         };
         let auto = kind == Kind::Auto && self.adapter.is_none();
         if auto {
             // Hardware adapters sort first: a software one first means there is no hardware one.
-            let listed;
             let adapters = match &self.adapters {
-                Some(a) => a,
-                None => {
-                    listed = gpu::adapters(api);
-                    &listed
-                }
+                Some(a) => a.clone(),
+                None => listed.insert(gpu::adapters(api)).clone(),
             };
-            if let Some(soft) = adapters.first().filter(|a| a.is_software()) {
-                return Ok(cpu(format!(
-                    "backend: cpu (f32, all cores) — auto: the only GPU adapter is the software \
-                     rasteriser {} ({}), which runs on these same cores; auto never takes a \
-                     software GPU, `--backend {}` does",
-                    soft.name, soft.backend, soft.backend
-                )));
+            match adapters.first() {
+                None => return Ok(cpu(no_adapter_line(), listed)),
+                Some(soft) if soft.is_software() => {
+                    let line = format!(
+                        "backend: cpu (f32, all cores) — auto: the only GPU adapter is the \
+                         software rasteriser {} ({}), which runs on these same cores; auto never \
+                         takes a software GPU, `--backend {}` does",
+                        soft.name, soft.backend, soft.backend
+                    );
+                    return Ok(cpu(line, listed));
+                }
+                Some(_) => {}
             }
         }
         match Gpu::open(api, self.adapter.as_deref()) {
@@ -204,14 +211,20 @@ impl Choice {
                     pose_pre_pass: Some(g.share_poses),
                     backend: Box::new(g),
                     line,
+                    listed,
                 })
             }
-            Err(Error::NoAdapter(_)) if auto => Ok(cpu(format!(
-                "backend: cpu (f32, all cores) — notice: no GPU adapter found, running on the \
-                 CPU instead; for a GPU, {}",
-                gpu::install_hint(Api::Any)
-            ))),
+            Err(Error::NoAdapter(_)) if auto => Ok(cpu(no_adapter_line(), listed)),
             Err(e) => Err(e),
         }
     }
+}
+
+/// What `auto` says when there is no GPU adapter at all.
+fn no_adapter_line() -> String {
+    format!(
+        "backend: cpu (f32, all cores) — notice: no GPU adapter found, running on the CPU \
+         instead; for a GPU, {}",
+        gpu::install_hint(Api::Any)
+    )
 }

@@ -3,7 +3,7 @@
 
 use super::BackendArg;
 use crate::app::plot::{self, SobolBars, SobolPanel};
-use crate::backend::choice::Choice;
+use crate::app::adapter_cache::{self, backend_choice};
 use crate::backend::Kind;
 use crate::core::model::QUANTITIES;
 use crate::plan::{Output, Plan, SensitivityRequest};
@@ -100,7 +100,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
         batches: a.batches,
         evaluations: a.evaluations.clone(),
         force: a.force,
-        backend: Choice::new(a.backend.0, a.adapter.as_deref()),
+        backend: backend_choice(a.backend.0, a.adapter.as_deref()),
     })
     .map_err(|e| e.to_string())?;
     if let Some(p) = &a.plot {
@@ -112,6 +112,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
     let (outputs, evaluations) = (&design.outputs, plan.rows());
     let names: Vec<&str> = plan.spec.axes.iter().map(|x| x.name()).collect();
     let opened = plan.open().map_err(|e| e.to_string())?;
+    adapter_cache::keep(&opened);
     let engine = &*opened.backend;
     eprintln!("{}", opened.line);
     let t0 = std::time::Instant::now();

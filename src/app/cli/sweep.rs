@@ -1,6 +1,7 @@
 //! `flapsweep sweep`: a spec's whole grid or sample, written as a force map.
 
 use super::{BackendArg, OnDeviceErrorArg};
+use crate::app::adapter_cache;
 use crate::app::progress::{Bar, ROWS};
 use crate::app::signals::{self, EXIT_STOPPED};
 use crate::backend::choice::{Choice, GpuSettings};
@@ -166,13 +167,14 @@ fn request(a: &SweepArgs) -> Result<SweepRequest, String> {
         .shard
         .map(|s| s.resolve(|k| std::env::var(k).ok()))
         .transpose()?;
-    let backend = Choice {
+    let mut backend = Choice {
         gpu: GpuSettings {
             share_poses: a.pose_pre_pass.setting(),
             timeout: None,
         },
         ..Choice::new(a.backend.0, a.adapter.as_deref())
     };
+    adapter_cache::recall(&mut backend);
     Ok(SweepRequest {
         out: a.out.clone(),
         shard,
@@ -193,6 +195,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     let plan = Plan::sweep(request(&a)?).map_err(|e| e.to_string())?;
     let cancel = signals::stop_token()?;
     let opened = plan.open().map_err(|e| e.to_string())?;
+    adapter_cache::keep(&opened);
     if !a.quiet {
         for line in plan.describe(&opened) {
             eprintln!("{line}");

@@ -1,7 +1,7 @@
 //! `flapsweep validate`: the GPU or CPU f32 path checked against the f64 reference.
 
 use super::BackendArg;
-use crate::backend::choice::Choice;
+use crate::app::adapter_cache::{self, backend_choice};
 use crate::backend::{validate, Kind};
 use crate::spec::Spec;
 use clap::Args;
@@ -41,9 +41,10 @@ pub fn run(a: ValidateArgs) -> Result<(), String> {
         Some(p) => super::load_spec(p, false)?,
         None => Spec::hover_map(),
     };
-    let opened = Choice::new(a.backend.0, a.adapter.as_deref())
+    let opened = backend_choice(a.backend.0, a.adapter.as_deref())
         .open()
         .map_err(|e| e.to_string())?;
+    adapter_cache::keep(&opened);
     eprintln!("{}", opened.line);
     let report =
         validate::run(&spec, &*opened.backend, a.sample, a.seed).map_err(|e| e.to_string())?;
