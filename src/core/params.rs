@@ -6,6 +6,7 @@
 //! enums held in slots as small integers, so they can be swept like any other parameter.
 
 use crate::core::real::Real;
+use std::fmt;
 use std::ops::{Index, IndexMut};
 
 /// What values a slot accepts.
@@ -316,13 +317,31 @@ impl Slot {
     }
 }
 
+/// A parameter value refused: out of its slot's range ([`check`]) or a vector a kinematics
+/// family cannot run (`kinematics::validate`). `message` names the key and what it allows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Invalid {
+    /// The slot at fault.
+    pub slot: Slot,
+    pub message: String,
+}
+
+impl fmt::Display for Invalid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Invalid {}
+
 /// Checks one value against its slot's allowed range, with a message naming the key.
-pub fn check(slot: Slot, v: f64) -> Result<(), String> {
+pub fn check(slot: Slot, v: f64) -> Result<(), Invalid> {
     let info = slot.info();
+    let bad = |message: String| Err(Invalid { slot, message });
     match info.kind {
         Kind::Real { min, max } => {
             if !v.is_finite() {
-                return Err(format!(
+                return bad(format!(
                     "{}.{} = {v} is not a finite number",
                     info.section, info.name
                 ));
@@ -338,7 +357,7 @@ pub fn check(slot: Slot, v: f64) -> Result<(), String> {
                 } else {
                     String::new()
                 };
-                return Err(format!(
+                return bad(format!(
                     "{}.{} = {v} is out of range: must be {lo}{hi} {}",
                     info.section, info.name, info.unit
                 ));
@@ -346,7 +365,7 @@ pub fn check(slot: Slot, v: f64) -> Result<(), String> {
         }
         Kind::Choice(names) => {
             if v.fract() != 0.0 || v < 0.0 || v as usize >= names.len() {
-                return Err(format!(
+                return bad(format!(
                     "{}.{} has no option number {v}",
                     info.section, info.name
                 ));
@@ -354,7 +373,7 @@ pub fn check(slot: Slot, v: f64) -> Result<(), String> {
         }
         Kind::Bool => {
             if v != 0.0 && v != 1.0 {
-                return Err(format!(
+                return bad(format!(
                     "{}.{} must be true or false",
                     info.section, info.name
                 ));

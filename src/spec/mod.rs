@@ -479,7 +479,7 @@ impl Spec {
 
         // Whole-vector checks (family-specific), on the base and at each axis value.
         let sweep_err = |p: &Params<f64>, what: String| -> Result<(), SpecError> {
-            kinematics::validate(p).map_err(|m| {
+            kinematics::validate(p).map_err(|params::Invalid { message: m, .. }| {
                 cx.err(
                     span_of_message(root, &m),
                     if what.is_empty() {
@@ -626,7 +626,7 @@ fn num_value(cx: &Ctx, key: &str, v: &Value) -> Result<f64, SpecError> {
 
 /// [`params::check`], with the allowed range added where its message lacks one (NaN, ±∞).
 fn check(slot: Slot, x: f64) -> Result<(), String> {
-    params::check(slot, x).map_err(|m| {
+    params::check(slot, x).map_err(|params::Invalid { message: m, .. }| {
         if m.contains("must be") {
             return m;
         }

@@ -7,7 +7,7 @@
 //! the sinusoid limit without 0/0.
 
 use super::{deviation, harmonic, psi_from_alpha_mid, Fourier, Jet, Kinematics, DEVIATION_SLOTS};
-use crate::core::params::{Params, Slot};
+use crate::core::params::{Invalid, Params, Slot};
 use crate::core::real::{asin, rad, tanh, Real};
 
 /// asin(u)/u, with its series near 0 (no 0/0). Both are computed and one selected, so the
@@ -88,15 +88,18 @@ fn family_berman_wang<T: Real>(p: &Params<T>, n: T, tau: T) -> [Jet<T>; 3] {
 
 /// K < 1: the slot range admits 1, where the stroke is a triangle wave (also the stroke of
 /// `sane-dickinson`).
-pub(super) fn check_stroke_shape_k(p: &Params<f64>) -> Result<(), String> {
+pub(super) fn check_stroke_shape_k(p: &Params<f64>) -> Result<(), Invalid> {
     let k = p[Slot::StrokeShapeK];
     if k >= 1.0 {
         let info = Slot::StrokeShapeK.info();
-        return Err(format!(
-            "{}.{} = {k} is out of range: must be < 1 (K = 1 is a triangle wave whose \
-             stroke acceleration is infinite)",
-            info.section, info.name
-        ));
+        return Err(Invalid {
+            slot: Slot::StrokeShapeK,
+            message: format!(
+                "{}.{} = {k} is out of range: must be < 1 (K = 1 is a triangle wave whose \
+                 stroke acceleration is infinite)",
+                info.section, info.name
+            ),
+        });
     }
     Ok(())
 }
@@ -123,7 +126,7 @@ impl Kinematics for BermanWang {
         let _ = (fourier, t);
         family_berman_wang(p, n, tau)
     }
-    fn check(p: &Params<f64>) -> Result<(), String> {
+    fn check(p: &Params<f64>) -> Result<(), Invalid> {
         check_stroke_shape_k(p)
     }
 }

@@ -6,7 +6,8 @@ use super::{harmonic, Jet, Kinematics};
 use crate::core::params::{Params, Slot};
 use crate::core::real::{cos_cyc, rad, sin_cyc, Real};
 use nalgebra::{DMatrix, SVD};
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
 
 /// Most harmonics a [`Fourier`] series holds (measured rotation angles need about 19; the
 /// kernel's `tables` layout follows from it, `gpu::wgsl::FOURIER_STRIDE`).
@@ -69,22 +70,24 @@ impl Fourier<f64> {
     /// optional; without it θ ≡ 0). Like MFI did with 4 terms (MFI Fig. 8). Lines starting with
     /// `#` are comments. Errors name file, line, column; need at least 2*terms+1 samples.
     /// Returns the series and its [`FitReport`] (the residuals at the samples).
-    pub fn fit_csv(path: &Path, terms: usize) -> Result<(Self, FitReport), String> {
-        let file = path.display();
+    pub fn fit_csv(path: &Path, terms: usize) -> Result<(Self, FitReport), FitError> {
+        let csv_error = |source| FitError::Csv {
+            path: path.to_path_buf(),
+            source,
+        };
         let mut rdr = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
             .from_path(path)
-            .map_err(|e| format!("{file}: {e}"))?;
-        let header = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
+            .map_err(csv_error)?;
+        let header = rdr.headers().map_err(csv_error)?.clone();
         let header_line = header.position().map_or(1, |p| p.line());
         let column = |name: &str| header.iter().position(|h| h == name);
-        let need = |name: &str| {
-            column(name).ok_or_else(|| {
-                format!(
-                    "{file}: line {header_line}: no column `{name}` in the header \
-                     (expected t,phi_deg,theta_deg,psi_deg; theta_deg is optional)"
-                )
+        let need = |name: &'static str| {
+            column(name).ok_or_else(|| FitError::MissingColumn {
+                path: path.to_path_buf(),
+                line: header_line,
+                name,
             })
         };
         let (ct, cphi, cpsi) = (need("t")?, need("phi_deg")?, need("psi_deg")?);
@@ -92,32 +95,34 @@ impl Fourier<f64> {
 
         let mut samples = Vec::new();
         for rec in rdr.records() {
-            let rec = rec.map_err(|e| format!("{file}: {e}"))?;
+            let rec = rec.map_err(csv_error)?;
             let line = rec.position().map_or(0, |p| p.line());
-            let get = |c: usize| -> Result<f64, String> {
-                let name = &header[c];
-                let col = c + 1;
-                let field = rec.get(c).ok_or_else(|| {
-                    format!("{file}: line {line}, column {col} (`{name}`): missing value")
-                })?;
-                let v: f64 = field.parse().map_err(|_| {
-                    format!(
-                        "{file}: line {line}, column {col} (`{name}`): `{field}` is not a number"
-                    )
-                })?;
+            let bad = |c: usize, problem: String| FitError::Value {
+                path: path.to_path_buf(),
+                line,
+                column: c + 1,
+                name: header[c].to_string(),
+                problem,
+            };
+            let get = |c: usize| -> Result<f64, FitError> {
+                let field = rec
+                    .get(c)
+                    .ok_or_else(|| bad(c, "missing value".to_string()))?;
+                let v: f64 = field
+                    .parse()
+                    .map_err(|_| bad(c, format!("`{field}` is not a number")))?;
                 if !v.is_finite() {
-                    return Err(format!(
-                        "{file}: line {line}, column {col} (`{name}`): `{field}` is not finite"
-                    ));
+                    return Err(bad(c, format!("`{field}` is not finite")));
                 }
                 Ok(v)
             };
             let t = get(ct)?;
             if !(0.0..1.0).contains(&t) {
-                return Err(format!(
-                    "{file}: line {line}, column {} (`t`): t = {t} is out of range: \
-                     must be the fraction of the cycle, in [0, 1)",
-                    ct + 1
+                return Err(bad(
+                    ct,
+                    format!(
+                        "t = {t} is out of range: must be the fraction of the cycle, in [0, 1)"
+                    ),
                 ));
             }
             let theta = match ctheta {
@@ -126,31 +131,32 @@ impl Fourier<f64> {
             };
             samples.push((t, [get(cphi)?, theta, get(cpsi)?]));
         }
-        let fit = Self::fit(&samples, terms).map_err(|e| format!("{file}: {e}"))?;
+        let fit = Self::fit(&samples, terms).map_err(|e| FitError::Samples {
+            path: path.to_path_buf(),
+            error: Box::new(e),
+        })?;
         let report = FitReport::new(&fit, &samples, [true, ctheta.is_some(), true]);
         Ok((fit, report))
     }
 
     /// Least-squares fit of `terms` harmonics to samples (τ, [φ, θ, ψ] in degrees); τ in cycles.
-    pub fn fit(samples: &[(f64, [f64; 3])], terms: usize) -> Result<Self, String> {
+    pub fn fit(samples: &[(f64, [f64; 3])], terms: usize) -> Result<Self, FitError> {
         if terms > MAX_FOURIER_TERMS {
-            return Err(format!(
-                "{terms} Fourier terms requested: at most {MAX_FOURIER_TERMS} are supported"
-            ));
+            return Err(FitError::TooManyTerms { terms });
         }
         let cols = 2 * terms + 1;
         if samples.len() < cols {
-            return Err(format!(
-                "{} samples cannot determine {terms} harmonics: need at least {cols}",
-                samples.len()
-            ));
+            return Err(FitError::TooFewSamples {
+                samples: samples.len(),
+                terms,
+            });
         }
         if let Some((i, _)) = samples
             .iter()
             .enumerate()
             .find(|(_, (t, x))| !t.is_finite() || x.iter().any(|v| !v.is_finite()))
         {
-            return Err(format!("sample {} is not finite", i + 1));
+            return Err(FitError::NotFinite { sample: i + 1 });
         }
         let basis = |tau: f64, j: usize| -> f64 {
             if j == 0 {
@@ -171,12 +177,11 @@ impl Fourier<f64> {
         let tol = 1e-10 * smax.max(f64::MIN_POSITIVE);
         let rank = svd.rank(tol);
         if rank < cols {
-            return Err(format!(
-                "the sample times cannot separate {terms} harmonics (rank {rank} < {cols}): \
-                 spread the samples over the cycle"
-            ));
+            return Err(FitError::Rank { terms, rank });
         }
-        let x = svd.solve(&y, tol)?;
+        let x = svd
+            .solve(&y, tol)
+            .expect("U and Vᵗ are computed and the tolerance is > 0");
         let series = |c: usize| {
             let mut s = Series {
                 a0: x[(0, c)],
@@ -196,6 +201,83 @@ impl Fourier<f64> {
         })
     }
 }
+
+/// Why [`Fourier::fit_csv`] or [`Fourier::fit`] failed; the CSV's errors name the file, line and
+/// column.
+#[derive(Debug)]
+pub enum FitError {
+    /// The file cannot be opened or read as CSV.
+    Csv { path: PathBuf, source: csv::Error },
+    /// The header (on `line`) lacks the column `name`.
+    MissingColumn {
+        path: PathBuf,
+        line: u64,
+        name: &'static str,
+    },
+    /// A value that is missing, not a finite number, or (for `t`) outside [0, 1): `problem`
+    /// says which; `column` counts from 1.
+    Value {
+        path: PathBuf,
+        line: u64,
+        column: usize,
+        name: String,
+        problem: String,
+    },
+    /// More harmonics than [`MAX_FOURIER_TERMS`].
+    TooManyTerms { terms: usize },
+    /// Fewer samples than the `2 terms + 1` coefficients of a series.
+    TooFewSamples { samples: usize, terms: usize },
+    /// A sample (counted from 1) whose time or an angle is not finite.
+    NotFinite { sample: usize },
+    /// Sample times that cannot separate the harmonics: the basis matrix has rank `rank`.
+    Rank { terms: usize, rank: usize },
+    /// The samples of the file at `path` cannot be fitted (`error` says why).
+    Samples { path: PathBuf, error: Box<FitError> },
+}
+
+impl fmt::Display for FitError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FitError::Csv { path, source } => write!(f, "{}: {source}", path.display()),
+            FitError::MissingColumn { path, line, name } => write!(
+                f,
+                "{}: line {line}: no column `{name}` in the header \
+                 (expected t,phi_deg,theta_deg,psi_deg; theta_deg is optional)",
+                path.display()
+            ),
+            FitError::Value {
+                path,
+                line,
+                column,
+                name,
+                problem,
+            } => write!(
+                f,
+                "{}: line {line}, column {column} (`{name}`): {problem}",
+                path.display()
+            ),
+            FitError::TooManyTerms { terms } => write!(
+                f,
+                "{terms} Fourier terms requested: at most {MAX_FOURIER_TERMS} are supported"
+            ),
+            FitError::TooFewSamples { samples, terms } => write!(
+                f,
+                "{samples} samples cannot determine {terms} harmonics: need at least {}",
+                2 * terms + 1
+            ),
+            FitError::NotFinite { sample } => write!(f, "sample {sample} is not finite"),
+            FitError::Rank { terms, rank } => write!(
+                f,
+                "the sample times cannot separate {terms} harmonics (rank {rank} < {}): \
+                 spread the samples over the cycle",
+                2 * terms + 1
+            ),
+            FitError::Samples { path, error } => write!(f, "{}: {error}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for FitError {}
 
 /// How far a fitted series is from the samples it was fitted to, per angle (φ, θ, ψ): the rms
 /// and the largest |series − data| over the samples, of the angle (degrees) and of its rate
@@ -514,13 +596,20 @@ mod tests {
         }
         // Too few samples, too many terms, and degenerate times.
         let s = sample(&known, &[0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
-        assert!(Fourier::fit(&s, 4).unwrap_err().contains("need at least 9"));
+        assert!(Fourier::fit(&s, 4)
+            .unwrap_err()
+            .to_string()
+            .contains("need at least 9"));
         let over = MAX_FOURIER_TERMS + 1;
         assert!(Fourier::fit(&s, over)
             .unwrap_err()
+            .to_string()
             .contains(&format!("at most {MAX_FOURIER_TERMS}")));
         let s = sample(&known, &[0.25; 9]);
-        assert!(Fourier::fit(&s, 4).unwrap_err().contains("rank"));
+        assert!(Fourier::fit(&s, 4)
+            .unwrap_err()
+            .to_string()
+            .contains("rank"));
     }
 
     /// `n` harmonics in every angle with coefficients ∝ 1/k (radians), so that no two
@@ -707,13 +796,13 @@ mod tests {
         std::fs::remove_file(&path).unwrap();
 
         let path = temp_csv("bad", "t,phi_deg,psi_deg\n0,1,2\n0.5,x,3\n");
-        let e = Fourier::fit_csv(&path, 0).unwrap_err();
+        let e = Fourier::fit_csv(&path, 0).unwrap_err().to_string();
         assert!(e.contains(&path.display().to_string()), "{e}");
         assert!(e.contains("line 3, column 2 (`phi_deg`)"), "{e}");
         std::fs::remove_file(&path).unwrap();
 
         let path = temp_csv("range", "t,phi_deg,psi_deg\n0,1,2\n1.0,2,3\n");
-        let e = Fourier::fit_csv(&path, 0).unwrap_err();
+        let e = Fourier::fit_csv(&path, 0).unwrap_err().to_string();
         assert!(
             e.contains("line 3, column 1 (`t`)") && e.contains("[0, 1)"),
             "{e}"
@@ -721,16 +810,18 @@ mod tests {
         std::fs::remove_file(&path).unwrap();
 
         let path = temp_csv("header", "t,phi,psi_deg\n0,1,2\n");
-        let e = Fourier::fit_csv(&path, 0).unwrap_err();
+        let e = Fourier::fit_csv(&path, 0).unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("`phi_deg`"), "{e}");
         std::fs::remove_file(&path).unwrap();
 
         let path = temp_csv("few", "t,phi_deg,psi_deg\n0,1,2\n0.5,2,3\n");
-        let e = Fourier::fit_csv(&path, 1).unwrap_err();
+        let e = Fourier::fit_csv(&path, 1).unwrap_err().to_string();
         assert!(e.contains("need at least 3"), "{e}");
         std::fs::remove_file(&path).unwrap();
 
-        let e = Fourier::fit_csv(Path::new("/nonexistent/angles.csv"), 4).unwrap_err();
+        let e = Fourier::fit_csv(Path::new("/nonexistent/angles.csv"), 4)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/nonexistent/angles.csv"), "{e}");
     }
 }

@@ -35,9 +35,10 @@
 //! way the WGSL kernel writes them (`Jet` is the kernel's `vec3<f32>` of value, first and second
 //! time derivative; the small-argument branches are `select`s).
 
-use crate::core::params::{check, Choice, Family, Params, Slot};
+use crate::core::params::{check, Choice, Family, Invalid, Params, Slot};
 use crate::core::real::{cos_cyc, rad, sin_cyc, Real};
 use std::f64::consts::TAU;
+use std::fmt;
 
 /// The path and text of a family's WGSL twin, `shaders/kinematics/<file>.wgsl`.
 macro_rules! wgsl {
@@ -61,7 +62,9 @@ pub mod sane_dickinson;
 pub mod sinusoid;
 pub mod two_actuator;
 
-pub use fourier::{FitReport, Fourier, RateResidual, Residual, Series, MAX_FOURIER_TERMS};
+pub use fourier::{
+    FitError, FitReport, Fourier, RateResidual, Residual, Series, MAX_FOURIER_TERMS,
+};
 
 /// The wing angles (rad) and their first (rad/s) and second (rad/s²) time derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -168,7 +171,7 @@ trait Kinematics {
         }
     }
     /// The conditions its slot ranges cannot express.
-    fn check(_p: &Params<f64>) -> Result<(), String> {
+    fn check(_p: &Params<f64>) -> Result<(), Invalid> {
         Ok(())
     }
 }
@@ -274,11 +277,11 @@ pub fn family_wgsl(family: Family) -> (&'static str, &'static str) {
     with_family!(family, K => K::WGSL)
 }
 
-/// Family-specific checks of a parameter vector; message names the key (e.g.
+/// Family-specific checks of a parameter vector; the [`Invalid`] names the key (e.g.
 /// "kinematics.stroke_shape_k = 1 is out of range: must be < 1 (K = 1 is a triangle wave whose
 /// stroke acceleration is infinite)"). Checks the family and frequency, the range of every slot
 /// the family reads, and the conditions the slot ranges cannot express.
-pub fn validate(p: &Params<f64>) -> Result<(), String> {
+pub fn validate(p: &Params<f64>) -> Result<(), Invalid> {
     check(Slot::Family, p[Slot::Family])?;
     check(Slot::Frequency, p[Slot::Frequency])?;
     let family = p
@@ -297,7 +300,7 @@ pub fn validate(p: &Params<f64>) -> Result<(), String> {
 /// in stroke position, 30° at the reversals → deviation_stroke_slope = 30/70, deviation
 /// amplitude 0. H: stroke amplitude 0, rotation amplitude 0. Every kinematics slot the sinusoid
 /// family reads is set. Names are case-insensitive.
-pub fn ch10_preset(name: &str) -> Result<Vec<(Slot, f64)>, String> {
+pub fn ch10_preset(name: &str) -> Result<Vec<(Slot, f64)>, UnknownSet> {
     // (Φ, Θ, β, Θ0, k_G, ψ_m)
     let (phi, theta, beta, theta0, slope, psi_m) = match name.trim().to_ascii_uppercase().as_str() {
         "A" => (140.0, 30.0, 0.0, 15.0, 0.0, 45.0),
@@ -308,11 +311,7 @@ pub fn ch10_preset(name: &str) -> Result<Vec<(Slot, f64)>, String> {
         "F" => (180.0, 0.0, 0.0, 0.0, 0.0, 45.0),
         "G" => (140.0, 0.0, 0.0, 0.0, 30.0 / 70.0, 45.0),
         "H" => (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-        _ => {
-            return Err(format!(
-                "no CH10 kinematics set `{name}`: the sets are A, B, C, D, E, F, G and H"
-            ))
-        }
+        _ => return Err(UnknownSet(name.to_string())),
     };
     Ok(vec![
         (Slot::Family, Family::Sinusoid.value()),
@@ -327,6 +326,22 @@ pub fn ch10_preset(name: &str) -> Result<Vec<(Slot, f64)>, String> {
         (Slot::DeviationSlope, slope),
     ])
 }
+
+/// A name [`ch10_preset`] does not know (the CH10 sets are A–H).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnknownSet(pub String);
+
+impl fmt::Display for UnknownSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "no CH10 kinematics set `{}`: the sets are A, B, C, D, E, F, G and H",
+            self.0
+        )
+    }
+}
+
+impl std::error::Error for UnknownSet {}
 
 #[cfg(test)]
 mod testing {
@@ -669,7 +684,10 @@ mod tests {
             let a = angles(&p, &f, i as f64 / (10.0 * n));
             assert!(all9(&a).iter().all(|x| *x == 0.0), "{a:?}");
         }
-        assert!(ch10_preset("Z").unwrap_err().contains("A, B, C"));
+        assert!(ch10_preset("Z")
+            .unwrap_err()
+            .to_string()
+            .contains("A, B, C"));
     }
 
     #[test]
@@ -679,24 +697,31 @@ mod tests {
         validate(&p).unwrap();
         p[Slot::StrokeShapeK] = 1.0;
         let e = validate(&p).unwrap_err();
+        assert_eq!(e.slot, Slot::StrokeShapeK);
         assert_eq!(
-            e,
+            e.message,
             "kinematics.stroke_shape_k = 1 is out of range: must be < 1 (K = 1 is a triangle \
              wave whose stroke acceleration is infinite)"
         );
         p[Slot::Family] = Family::SaneDickinson.value();
-        assert!(validate(&p).unwrap_err().contains("stroke_shape_k"));
+        assert!(validate(&p).unwrap_err().message.contains("stroke_shape_k"));
         p[Slot::StrokeShapeK] = 0.5;
         p[Slot::RotationDuration] = 0.7;
-        assert!(validate(&p).unwrap_err().contains("rotation_duration"));
+        assert!(validate(&p)
+            .unwrap_err()
+            .message
+            .contains("rotation_duration"));
         // Slots a family does not read are not checked.
         p[Slot::Family] = Family::Sinusoid.value();
         validate(&p).unwrap();
         p[Slot::Family] = 9.0;
-        assert!(validate(&p).unwrap_err().contains("kinematics.family"));
+        assert!(validate(&p)
+            .unwrap_err()
+            .message
+            .contains("kinematics.family"));
         p[Slot::Family] = Family::ConstantRotation.value();
         p[Slot::WingLength] = 0.0;
-        assert!(validate(&p).unwrap_err().contains("wing.length_m"));
+        assert!(validate(&p).unwrap_err().message.contains("wing.length_m"));
     }
 
     #[test]

@@ -12,7 +12,7 @@
 
 use super::berman_wang::{check_stroke_shape_k, stroke_berman_wang};
 use super::{deviation, psi_from_alpha_mid, Fourier, Jet, Kinematics, DEVIATION_SLOTS};
-use crate::core::params::{Params, Slot};
+use crate::core::params::{Invalid, Params, Slot};
 use crate::core::real::{cos_cyc, floor, rad, sin_cyc, Real};
 use std::f64::consts::TAU;
 
@@ -79,7 +79,7 @@ impl Kinematics for SaneDickinson {
         let _ = (fourier, t);
         family_sane_dickinson(p, n, tau)
     }
-    fn check(p: &Params<f64>) -> Result<(), String> {
+    fn check(p: &Params<f64>) -> Result<(), Invalid> {
         check_stroke_shape_k(p)
     }
 }
