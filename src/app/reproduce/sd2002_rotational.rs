@@ -51,7 +51,7 @@ blade_elements = 32
     // forces, which `trace` computes for each combination of the same spec.
     out.sweep("trials", &spec)?;
     let parsed = Spec::parse(&spec, "trials.toml", &out.dir).map_err(|e| e.to_string())?;
-    let wing = crate::core::wing::Wing::preset("robofly")?;
+    let wing = crate::core::wing::Wing::preset("robofly").map_err(|e| e.to_string())?;
     let m = wing.morphology();
     let (rho, ut, cbar, r) = (880.0, 0.272, m.mean_chord_m, m.length_m);
     let col = |n: &str| {
