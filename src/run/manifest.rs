@@ -2,6 +2,7 @@
 //! many rows are durable), and what `--resume` finds at an output — a partial run to continue,
 //! a complete output of the same spec and backend, or nothing.
 
+use super::Error;
 use crate::backend::Backend;
 use crate::io::sidecar::{columns, Sidecar};
 use crate::io::{self, Format};
@@ -70,26 +71,26 @@ pub fn find(
     backend: &dyn Backend,
     out: &Path,
     shard: Option<&ShardRecord>,
-) -> Result<Found, String> {
+) -> Result<Found, Error> {
     if io::is_special(out) {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "--resume: --out {} is a device or pipe, which keeps no partial output to resume",
             out.display()
-        ));
+        )));
     }
     let manifest_file = manifest_path(out);
     if let Ok(text) = std::fs::read_to_string(&manifest_file) {
         let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-            format!(
+            Error::Refused(format!(
                 "--resume: {} is damaged ({e}); delete it to start over",
                 manifest_file.display()
-            )
+            ))
         })?;
         if m.fingerprint != fingerprint(spec, backend, out) {
-            return Err(format!(
+            return Err(Error::Refused(format!(
                 "--resume: the partial output beside {} was made by a different spec, backend or output; run without --resume (with --force) to start over",
                 out.display()
-            ));
+            )));
         }
         return Ok(Found::Partial(m));
     }
@@ -101,17 +102,17 @@ pub fn find(
         return Ok(Found::Nothing);
     };
     if !made_by(&side, spec, backend, shard) {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "--resume: {} is complete, but its sidecar records a different spec, backend or shard; run without --resume (with --force) to replace it",
             out.display()
-        ));
+        )));
     }
     if !whole(out, &side) {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "--resume: {} is shorter or longer than its sidecar's {} rows; run without --resume (with --force) to replace it",
             out.display(),
             side.rows
-        ));
+        )));
     }
     Ok(Found::Complete)
 }

@@ -6,7 +6,7 @@
 //! its rows. Only then are the rows copied, shard after shard through a fixed buffer, into a
 //! temporary file that is renamed into place, the sidecar last.
 
-use super::Observer;
+use super::{Error, Observer};
 use crate::io::sidecar::{Fallback, Sidecar};
 use crate::io::{self, Dtype};
 use crate::sampling::shard::{Shard, ShardRecord};
@@ -30,40 +30,41 @@ struct Part {
     header_len: u64,
 }
 
-fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, String> {
+fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, Error> {
     Dtype::from_descr(&side.dtype).ok_or_else(|| {
-        format!(
+        Error::Refused(format!(
             "{}: unknown dtype {:?} in its sidecar",
             path.display(),
             side.dtype
-        )
+        ))
     })
 }
 
 /// Reads and checks one shard's output: a sidecar with a shard record, and an NPY file of
 /// exactly the sidecar's rows.
-fn part(path: &Path) -> Result<Part, String> {
+fn part(path: &Path) -> Result<Part, Error> {
     let side_path = io::sidecar_path(path);
-    let side = Sidecar::read(&side_path)?;
+    let side = Sidecar::read(&side_path).map_err(Error::Refused)?;
     let Some(shard) = side.shard.clone() else {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "{}: not a shard's output (its sidecar {} has no \"shard\" record; `sweep --shard I/N` writes one)",
             path.display(),
             side_path.display()
-        ));
+        )));
     };
     let dtype = dtype_of(&side, path)?;
     let cols = side.columns.len();
     let header = io::npy_header(dtype, side.rows, cols);
     let mut head = vec![0u8; header.len()];
-    let mut f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let unreadable = |e: std::io::Error| Error::Output(format!("{}: {e}", path.display()));
+    let mut f = File::open(path).map_err(unreadable)?;
     let len = f
         .metadata()
-        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(unreadable)?
         .len();
     let expect = io::npy_len(dtype, side.rows, cols);
     if len != expect || f.read_exact(&mut head).is_err() || head != header {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "{}: shard {} of {} (combinations {}..{}) is not a complete NPY file of {} rows × {cols} columns ({len} bytes, {expect} expected); run it again with `--resume`",
             path.display(),
             shard.index,
@@ -71,7 +72,7 @@ fn part(path: &Path) -> Result<Part, String> {
             shard.start,
             shard.end,
             side.rows
-        ));
+        )));
     }
     Ok(Part {
         path: path.to_path_buf(),
@@ -82,7 +83,7 @@ fn part(path: &Path) -> Result<Part, String> {
 }
 
 /// Refuses shards that are not of one sweep, or that do not cover it exactly once.
-fn check(parts: &[Part]) -> Result<(), String> {
+fn check(parts: &[Part]) -> Result<(), Error> {
     let first = &parts[0];
     let name = |p: &Part| {
         format!(
@@ -96,11 +97,11 @@ fn check(parts: &[Part]) -> Result<(), String> {
     };
     for p in &parts[1..] {
         let differs = |what: &str| {
-            Err(format!(
+            Err(Error::Refused(format!(
                 "{} and {} are not shards of one sweep: their {what} differ",
                 name(first),
                 name(p)
-            ))
+            )))
         };
         if p.shard.spec_hash != first.shard.spec_hash || p.side.spec != first.side.spec {
             return differs("specs");
@@ -125,32 +126,32 @@ fn check(parts: &[Part]) -> Result<(), String> {
     let (count, total) = (first.shard.count, first.shard.total);
     for i in 0..count {
         let of_i: Vec<&Part> = parts.iter().filter(|p| p.shard.index == i).collect();
-        let want = Shard::new(i, count)?.range(total);
+        let want = Shard::new(i, count).map_err(Error::Refused)?.range(total);
         match of_i.as_slice() {
             [] => {
-                return Err(format!(
+                return Err(Error::Refused(format!(
                     "shard {i} of {count} is missing: combinations {}..{} are not in any of the files given",
                     want.start, want.end
-                ))
+                )))
             }
             [p] => {
                 if p.shard.start != want.start || p.shard.end != want.end {
-                    return Err(format!(
+                    return Err(Error::Refused(format!(
                         "{}: shard {i} of {count} must hold combinations {}..{}",
                         name(p),
                         want.start,
                         want.end
-                    ));
+                    )));
                 }
             }
             [a, b, ..] => {
-                return Err(format!(
+                return Err(Error::Refused(format!(
                     "combinations {}..{} overlap: shard {i} of {count} is given twice, as {} and {}",
                     want.start,
                     want.end,
                     a.path.display(),
                     b.path.display()
-                ))
+                )))
             }
         }
     }
@@ -181,15 +182,15 @@ pub fn merge(
     inputs: &[PathBuf],
     force: bool,
     observer: &mut dyn Observer,
-) -> Result<MergeReport, String> {
+) -> Result<MergeReport, Error> {
     if inputs.is_empty() {
-        return Err("merge: no shard files given".into());
+        return Err(Error::Refused("merge: no shard files given".into()));
     }
-    if io::Format::from_path(out)? != io::Format::Npy || io::is_special(out) {
-        return Err(format!(
+    if io::Format::from_path(out).map_err(Error::Refused)? != io::Format::Npy || io::is_special(out) {
+        return Err(Error::Refused(format!(
             "merge: --out {} must be an .npy file",
             out.display()
-        ));
+        )));
     }
     // A glob such as `map.shard-*` also names the sidecars: a .json stands for its .npy.
     let npy_of = |p: &PathBuf| match p.extension().and_then(|e| e.to_str()) {
@@ -211,8 +212,8 @@ pub fn merge(
     let dtype = dtype_of(&side, out)?;
     let cols = side.columns.len();
 
-    let _lock = io::OutputLock::acquire(out)?;
-    io::check_target(out, force)?;
+    let _lock = io::OutputLock::acquire(out).map_err(Error::Refused)?;
+    io::check_target(out, force).map_err(Error::Refused)?;
     let header = io::npy_header(dtype, side.rows, cols);
     let expect = io::npy_len(dtype, side.rows, cols);
     observer.start(expect, 0);
@@ -254,16 +255,20 @@ pub fn merge(
         Ok(b) => b,
         Err(e) => {
             let _ = std::fs::remove_file(&temp);
-            return Err(format!("{e}; nothing was written to {}", out.display()));
+            return Err(Error::Output(format!(
+                "{e}; nothing was written to {}",
+                out.display()
+            )));
         }
     };
     if bytes != expect {
         let _ = std::fs::remove_file(&temp);
-        return Err(format!(
+        return Err(Error::Output(format!(
             "merge: {bytes} bytes copied, {expect} expected (a shard changed while it was read?); nothing was written to {}",
             out.display()
-        ));
+        )));
     }
+    let fail = |e| Error::Output(fail(e));
     std::fs::rename(&temp, io::resolve(out)).map_err(fail)?;
     io::write_sidecar(out, &side.to_json()).map_err(fail)?;
     Ok(MergeReport {

@@ -54,7 +54,8 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
         );
         return Ok(());
     }
-    let r = merge::merge(&a.out, &a.shards, a.force, &mut Bar::new(BYTES, a.quiet))?;
+    let r = merge::merge(&a.out, &a.shards, a.force, &mut Bar::new(BYTES, a.quiet))
+        .map_err(|e| e.to_string())?;
     if !a.quiet {
         let secs = t0.elapsed().as_secs_f64();
         eprintln!(

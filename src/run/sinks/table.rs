@@ -104,8 +104,7 @@ impl Sink for TableSink<'_> {
         if !self.resume {
             return Ok(Resume::Fresh);
         }
-        let found = manifest::find(self.spec, self.backend, &self.out, self.shard.as_ref())
-            .map_err(Error::Refused)?;
+        let found = manifest::find(self.spec, self.backend, &self.out, self.shard.as_ref())?;
         Ok(match found {
             Found::Nothing => Resume::Fresh,
             Found::Complete => Resume::Complete,
