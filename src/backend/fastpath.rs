@@ -756,15 +756,15 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
     };
     let right = &ctx.sections[0];
     let inv_n = 1.0 / time_samples as f32;
-    Summary::from_stroke(
+    Summary::from_stroke(&model::Stroke {
         p,
-        st.force * inv_n,
-        st.torque * inv_n,
-        st.power * inv_n,
-        st.peak,
-        lane_max_abs(&right.rate_tip[..time_samples]),
-        lane_sum(&right.u_tip[..time_samples]) * inv_n,
-    )
+        force: st.force * inv_n,
+        torque: st.torque * inv_n,
+        power: st.power * inv_n,
+        force_peak: st.peak,
+        rate_peak: lane_max_abs(&right.rate_tip[..time_samples]),
+        u_tip_mean: lane_sum(&right.u_tip[..time_samples]) * inv_n,
+    })
 }
 
 /// Writes one output row (axis values, quantities, `valid`; invalid rows are zeros with

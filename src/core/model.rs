@@ -36,6 +36,10 @@ use crate::core::params::{Params, Rotational, Slot, Translational};
 use crate::core::real::{atan2_pos, cos_cyc, cos_rad, rad, sin_cyc, sin_rad, Real, Vec3};
 use crate::core::wing::Element;
 
+pub use crate::core::outputs::{
+    Accumulation, ErrorScale, Quantity, Stroke, Summary, N_QUANTITIES, QUANTITIES,
+};
+
 /// The slot values of the translational sets ([`Translational`]), as the `usize` that the
 /// const-generic fast path and the `match`es below take.
 pub const TRANS_DICKINSON1999: usize = Translational::Dickinson1999 as usize;
@@ -923,209 +927,6 @@ pub fn sample_time<T: Real>(period: T, i: usize, n: usize) -> T {
     period * (T::k(i as f64) + T::k(0.5)) / T::k(n as f64)
 }
 
-/// Stroke-averaged and peak quantities of one combination (the sweep's output columns).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Summary<T> {
-    /// Mean force of both wings in the stroke-plane frame: z_s (lift), x_s (thrust), y_s.
-    pub lift_mean: T,
-    pub thrust_mean: T,
-    pub lateral_mean: T,
-    /// Mean force along the body axes x_b and z_b (pitched up by χ0 from the stroke plane).
-    pub force_xb_mean: T,
-    pub force_zb_mean: T,
-    /// Mean force in the lab frame ([`turn_xz`] by β): up, and horizontal in the direction of flight.
-    pub vertical_force_mean: T,
-    pub horizontal_force_mean: T,
-    /// Largest |F| of both wings over the stroke.
-    pub force_peak: T,
-    /// Mean torque about the centre of mass about x_s (roll), y_s (pitch), z_s (yaw).
-    pub roll_torque_mean: T,
-    pub pitch_torque_mean: T,
-    pub yaw_torque_mean: T,
-    /// Mean aerodynamic power −Σ dF·u of both wings.
-    pub power_mean: T,
-    /// c̄ max|α̇_tip| / Ū_tip (SD02 eq. 1 with the mean tip speed).
-    pub omega_hat_peak: T,
-    /// Ū_tip c̄ / ν (= 4ΦR²n/(ν AR), CH10 eq. 8, for flapping).
-    pub reynolds: T,
-}
-
-/// Which sum of |contributions| bounds an output's f32 rounding error (`validate::scale`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ErrorScale {
-    /// [`Scales::force`]: a stroke-mean force.
-    Force,
-    /// [`Scales::force_peak`]: the peak |F|.
-    ForcePeak,
-    /// [`Scales::torque`]: a stroke-mean torque about the centre of mass.
-    Torque,
-    /// [`Scales::power`]: the mean aerodynamic power.
-    Power,
-    /// [`Scales::omega_hat`]: ω̂, a ratio sensitive to the cancellation in α̇_tip.
-    OmegaHat,
-    /// The value itself (a ratio of single values, e.g. the Reynolds number).
-    Value,
-}
-
-/// One output column of a sweep row.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Quantity {
-    pub name: &'static str,
-    pub unit: &'static str,
-    pub doc: &'static str,
-    pub scale: ErrorScale,
-}
-
-/// The number of output quantities.
-pub const N_QUANTITIES: usize = QUANTITIES.len();
-
-/// The output quantities of a sweep row, in [`Summary`]'s field order.
-pub const QUANTITIES: &[Quantity] = &{
-    use ErrorScale::*;
-    const fn q(
-        name: &'static str,
-        unit: &'static str,
-        doc: &'static str,
-        scale: ErrorScale,
-    ) -> Quantity {
-        Quantity {
-            name,
-            unit,
-            doc,
-            scale,
-        }
-    }
-    [
-        q("lift_mean", "N", "mean force along z_s, both wings", Force),
-        q(
-            "thrust_mean",
-            "N",
-            "mean force along x_s (forward), both wings",
-            Force,
-        ),
-        q(
-            "lateral_mean",
-            "N",
-            "mean force along y_s (left), both wings",
-            Force,
-        ),
-        q(
-            "force_xb_mean",
-            "N",
-            "mean force along the body axis x_b",
-            Force,
-        ),
-        q(
-            "force_zb_mean",
-            "N",
-            "mean force along the body axis z_b",
-            Force,
-        ),
-        q(
-            "vertical_force_mean",
-            "N",
-            "mean force up (lab frame), both wings",
-            Force,
-        ),
-        q(
-            "horizontal_force_mean",
-            "N",
-            "mean horizontal force in the direction of flight (lab frame), both wings",
-            Force,
-        ),
-        q(
-            "force_peak",
-            "N",
-            "largest |F| of both wings over the stroke",
-            ForcePeak,
-        ),
-        q(
-            "roll_torque_mean",
-            "N m",
-            "mean torque about x_s through the centre of mass",
-            Torque,
-        ),
-        q(
-            "pitch_torque_mean",
-            "N m",
-            "mean torque about y_s through the centre of mass",
-            Torque,
-        ),
-        q(
-            "yaw_torque_mean",
-            "N m",
-            "mean torque about z_s through the centre of mass",
-            Torque,
-        ),
-        q("power_mean", "W", "mean aerodynamic power −Σ dF·u", Power),
-        q(
-            "omega_hat_peak",
-            "",
-            "c̄ max|α̇_tip| / mean tip speed (SD02 eq. 1)",
-            OmegaHat,
-        ),
-        q("reynolds", "", "mean tip speed × c̄ / ν (CH10 eq. 8)", Value),
-    ]
-};
-
-impl<T: Real> Summary<T> {
-    /// The summary from the stroke means of force, torque and power (both wings), the peak
-    /// |F|, the peak |α̇_tip| and the mean tip speed — shared by every CPU path.
-    pub fn from_stroke(
-        p: &Params<T>,
-        mean: Vec3<T>,
-        torque: Vec3<T>,
-        power: T,
-        peak: T,
-        rate_peak: T,
-        u_tip_mean: T,
-    ) -> Self {
-        let cbar = p[Slot::MeanChord];
-        let (force_xb, force_zb) = turn_xz(mean.x, mean.z, p[Slot::BodyAngle]);
-        let (horizontal, vertical) = turn_xz(mean.x, mean.z, p[Slot::StrokePlaneAngle]);
-        Summary {
-            lift_mean: mean.z,
-            thrust_mean: mean.x,
-            lateral_mean: mean.y,
-            force_xb_mean: force_xb,
-            force_zb_mean: force_zb,
-            vertical_force_mean: vertical,
-            horizontal_force_mean: horizontal,
-            force_peak: peak,
-            roll_torque_mean: torque.x,
-            pitch_torque_mean: torque.y,
-            yaw_torque_mean: torque.z,
-            power_mean: power,
-            omega_hat_peak: if u_tip_mean > T::zero() {
-                cbar * rate_peak / u_tip_mean
-            } else {
-                T::zero()
-            },
-            reynolds: u_tip_mean * cbar / p[Slot::Viscosity],
-        }
-    }
-
-    /// The quantities in [`QUANTITIES`] order.
-    pub fn to_array(&self) -> [T; N_QUANTITIES] {
-        [
-            self.lift_mean,
-            self.thrust_mean,
-            self.lateral_mean,
-            self.force_xb_mean,
-            self.force_zb_mean,
-            self.vertical_force_mean,
-            self.horizontal_force_mean,
-            self.force_peak,
-            self.roll_torque_mean,
-            self.pitch_torque_mean,
-            self.yaw_torque_mean,
-            self.power_mean,
-            self.omega_hat_peak,
-            self.reynolds,
-        ]
-    }
-}
-
 /// Sums of |contributions| that bound the f32 rounding error of each output (see `validate`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Scales {
@@ -1205,15 +1006,15 @@ pub fn evaluate_with<T: Real>(
     if u_tip_mean > T::zero() {
         scales.omega_hat = k.mean_chord.f64() * rate_scale_peak / u_tip_mean.f64();
     }
-    let summary = Summary::from_stroke(
+    let summary = Summary::from_stroke(&Stroke {
         p,
-        force * inv_n,
-        torque * inv_n,
-        power * inv_n,
-        peak,
+        force: force * inv_n,
+        torque: torque * inv_n,
+        power: power * inv_n,
+        force_peak: peak,
         rate_peak,
         u_tip_mean,
-    );
+    });
     (summary, scales)
 }
 
