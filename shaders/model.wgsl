@@ -481,7 +481,7 @@ fn sample_time(period_s: f32, i: u32, n: u32) -> f32 {
     return period_s * (f32(i) + 0.5) / f32(n);
 }
 
-// Twin: model::evaluate — the stroke averages and peaks (model::Summary, in its field order).
+// Twin: model::evaluate — the stroke averages and peaks (model::Summary, at the Q_ indices).
 // `run`: the combination's run in this dispatch (`run_of`), whose poses the pre-pass stored
 // in the pipeline that shares them (SHARE_POSES).
 fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
@@ -529,22 +529,23 @@ fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
     if u_tip_mean > 0.0 {
         omega_hat_peak = k.mean_chord * rate_peak / u_tip_mean;
     }
-    return array<f32, N_QUANTITIES>(
-        mean.z,
-        mean.x,
-        mean.y,
-        body.x,
-        body.y,
-        lab.y,
-        lab.x,
-        peak,
-        torque.x * inv_n,
-        torque.y * inv_n,
-        torque.z * inv_n,
-        power * inv_n,
-        omega_hat_peak,
-        u_tip_mean * k.mean_chord / p[S_VISCOSITY],
-    );
+    // Twin: Summary::from_stroke (the `value`s of src/core/outputs.rs), each quantity once.
+    var q: array<f32, N_QUANTITIES>;
+    q[Q_LIFT_MEAN] = mean.z;
+    q[Q_THRUST_MEAN] = mean.x;
+    q[Q_LATERAL_MEAN] = mean.y;
+    q[Q_FORCE_XB_MEAN] = body.x;
+    q[Q_FORCE_ZB_MEAN] = body.y;
+    q[Q_VERTICAL_FORCE_MEAN] = lab.y;
+    q[Q_HORIZONTAL_FORCE_MEAN] = lab.x;
+    q[Q_FORCE_PEAK] = peak;
+    q[Q_ROLL_TORQUE_MEAN] = torque.x * inv_n;
+    q[Q_PITCH_TORQUE_MEAN] = torque.y * inv_n;
+    q[Q_YAW_TORQUE_MEAN] = torque.z * inv_n;
+    q[Q_POWER_MEAN] = power * inv_n;
+    q[Q_OMEGA_HAT_PEAK] = omega_hat_peak;
+    q[Q_REYNOLDS] = u_tip_mean * k.mean_chord / p[S_VISCOSITY];
+    return q;
 }
 
 // floor(k·n / 2²⁴) for k < 2²⁴ without 64-bit integers (16-bit limbs). Twin: the f64 product

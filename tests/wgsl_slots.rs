@@ -128,6 +128,10 @@ fn generated_constants_carry_the_rust_values() {
         );
     }
     assert_eq!(u("N_QUANTITIES"), QUANTITIES.len());
+    for (i, q) in QUANTITIES.iter().enumerate() {
+        assert_eq!(u(&q.wgsl_const()), i, "{}", q.name);
+    }
+    assert_eq!(QUANTITIES[0].wgsl_const(), "Q_LIFT_MEAN");
     assert_eq!(u("MAX_FOURIER_TERMS"), MAX_FOURIER_TERMS);
     assert_eq!(u("FOURIER_STRIDE"), FOURIER_STRIDE);
     assert_eq!(u("SOBOL_OFFSET"), SOBOL_OFFSET);
@@ -301,6 +305,45 @@ fn every_shader_file_is_assembled() {
 fn the_row_is_axes_quantities_valid() {
     // The row the kernel writes: the axes, the quantities, `valid`.
     assert_eq!(flapsweep::backend::row_width(3), 3 + QUANTITIES.len() + 1);
+}
+
+/// `evaluate` in the assembled kernel assigns every quantity exactly once, by its `Q_` name
+/// (`q[Q_LIFT_MEAN] = …`), so a column of the table the kernel misses fails here by name.
+#[test]
+fn the_kernel_assigns_every_quantity_once() {
+    let code: String = SHADER
+        .lines()
+        .map(|l| l.split("//").next().unwrap())
+        .collect::<Vec<_>>()
+        .join("\n");
+    let start = code
+        .find("fn evaluate(")
+        .expect("the kernel has fn evaluate");
+    let body = &code[start..start + code[start..].find("\n}").expect("evaluate ends")];
+    let is_ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    let wrong: Vec<String> = QUANTITIES
+        .iter()
+        .filter_map(|q| {
+            let name = q.wgsl_const();
+            let n = body
+                .match_indices(&name)
+                .filter(|&(i, _)| {
+                    let after = body[i + name.len()..].trim_start();
+                    !body[..i].ends_with(is_ident)
+                        && after
+                            .strip_prefix(']')
+                            .map(str::trim_start)
+                            .is_some_and(|r| r.starts_with('=') && !r.starts_with("=="))
+                })
+                .count();
+            (n != 1).then(|| format!("{} (`{name}`) {n} times", q.name))
+        })
+        .collect();
+    assert!(
+        wrong.is_empty(),
+        "shaders/model.wgsl: `evaluate` assigns each quantity once, not {}",
+        wrong.join(", ")
+    );
 }
 
 /// The kernel takes every force-model coefficient from Rust (`model::COEFFICIENTS`): each one is

@@ -175,6 +175,13 @@ pub fn constants() -> Vec<Const> {
         QUANTITIES.len(),
         "model::QUANTITIES.len()",
     ));
+    for (i, q) in QUANTITIES.iter().enumerate() {
+        out.push(uint(
+            q.wgsl_const(),
+            i,
+            format!("{} (outputs::QUANTITIES)", q.name),
+        ));
+    }
     // The force model's coefficients, as abstract constants so that the kernel's constant
     // expressions (e.g. a phase in degrees / 360) are evaluated exactly, as the literals were.
     for &(name, value) in COEFFICIENTS {
