@@ -3,7 +3,8 @@
 //! text is checked here; the expressions are compiled against the sweep's columns by
 //! `reduce::Reducer::new`, before the sweep starts.
 
-use super::{show, suggest, Ctx, SpecError};
+use super::document::{key_span, show, suggest, Ctx};
+use super::{keys, SpecError};
 use toml_edit::TableLike;
 
 /// The reductions asked for.
@@ -22,16 +23,14 @@ pub struct Output {
     pub summary: bool,
 }
 
-/// The keys of `[output]`.
-pub const KEYS: [&str; 6] = ["keep", "top", "by", "min", "pareto", "summary"];
-
-pub(super) fn parse_output(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Output, SpecError> {
+/// `[output]`, or no reductions without it.
+pub(super) fn parse(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Output, SpecError> {
     let mut out = Output::default();
     let Some(t) = t else {
         return Ok(out);
     };
     for (key, item) in t.iter() {
-        let span = item.span().or(t.key(key).and_then(|k| k.span()));
+        let span = item.span().or(key_span(t, key));
         let text = || {
             item.as_str().map(str::to_string).ok_or_else(|| {
                 cx.err(
@@ -71,11 +70,11 @@ pub(super) fn parse_output(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Output
             },
             _ => {
                 return Err(cx.err(
-                    t.key(key).and_then(|k| k.span()),
+                    key_span(t, key),
                     format!(
                         "unknown key `output.{key}`{}; allowed are {}",
-                        suggest(key, KEYS),
-                        KEYS.join(", ")
+                        suggest(key, keys::names("output")),
+                        keys::listed("output")
                     ),
                 ))
             }
