@@ -1,4 +1,4 @@
-//! The first commands through the real binary: `wing` and `trace`.
+//! The first commands through the real binary: `wing`, `trace` and `params`.
 
 use std::process::Command;
 
@@ -250,4 +250,29 @@ fn fourier_csv_fit_prints_its_residuals() {
     assert!(quiet.status.success(), "{err}");
     assert!(!err.contains("harmonics fitted"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `flapsweep params` lists every key a spec accepts, each on a line under its section: the
+/// vector keys, the slots and the other keys (the table `spec::keys::KEYS`).
+#[test]
+fn params_lists_every_key() {
+    use flapsweep::core::params::{Slot, VECTOR_KEYS};
+    use flapsweep::spec::keys::KEYS;
+    let out = flapsweep().arg("params").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let listed = |section: &str, key: &str| {
+        let head = format!("  [{section}] {key} ");
+        text.lines().any(|l| l.starts_with(&head))
+    };
+    for (name, parts) in VECTOR_KEYS {
+        assert!(listed(parts[0].info().section, name), "{name}:\n{text}");
+    }
+    for s in Slot::ALL {
+        assert!(listed(s.info().section, s.info().name), "{s:?}:\n{text}");
+    }
+    for k in KEYS {
+        let (section, path) = k.place();
+        assert!(listed(section, &path), "{section}.{path}:\n{text}");
+    }
 }

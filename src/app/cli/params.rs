@@ -11,6 +11,10 @@ optionally `spacing = \"log\"`); see examples/*.toml."
 pub struct ParamsArgs {}
 
 pub fn run(_: ParamsArgs) -> Result<(), String> {
-    print!("{}", crate::spec::slot_reference());
+    print!(
+        "{}\n{}",
+        crate::spec::slot_reference(),
+        crate::spec::key_reference()
+    );
     Ok(())
 }
