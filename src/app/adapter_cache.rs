@@ -127,7 +127,9 @@ pub fn keep(opened: &Opened) {
         adapters: adapters.clone(),
     };
     let json = serde_json::to_string_pretty(&c).expect("plain data");
-    if f.parent().is_some_and(|d| std::fs::create_dir_all(d).is_ok()) {
+    if f.parent()
+        .is_some_and(|d| std::fs::create_dir_all(d).is_ok())
+    {
         let _ = crate::io::write_atomic(&f, json.as_bytes());
     }
 }

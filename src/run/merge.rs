@@ -58,10 +58,7 @@ fn part(path: &Path) -> Result<Part, Error> {
     let mut head = vec![0u8; header.len()];
     let unreadable = |e: std::io::Error| Error::Output(format!("{}: {e}", path.display()));
     let mut f = File::open(path).map_err(unreadable)?;
-    let len = f
-        .metadata()
-        .map_err(unreadable)?
-        .len();
+    let len = f.metadata().map_err(unreadable)?.len();
     let expect = io::npy_len(dtype, side.rows, cols);
     if len != expect || f.read_exact(&mut head).is_err() || head != header {
         return Err(Error::Refused(format!(
@@ -186,7 +183,8 @@ pub fn merge(
     if inputs.is_empty() {
         return Err(Error::Refused("merge: no shard files given".into()));
     }
-    if io::Format::from_path(out).map_err(Error::Refused)? != io::Format::Npy || io::is_special(out) {
+    if io::Format::from_path(out).map_err(Error::Refused)? != io::Format::Npy || io::is_special(out)
+    {
         return Err(Error::Refused(format!(
             "merge: --out {} must be an .npy file",
             out.display()

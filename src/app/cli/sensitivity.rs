@@ -2,8 +2,8 @@
 //! ([`crate::reduce::sensitivity`]), printed as a table or written as JSON.
 
 use super::BackendArg;
-use crate::app::plot::{self, SobolBars, SobolPanel};
 use crate::app::adapter_cache::{self, backend_choice};
+use crate::app::plot::{self, SobolBars, SobolPanel};
 use crate::backend::Kind;
 use crate::core::model::QUANTITIES;
 use crate::plan::{Output, Plan, SensitivityRequest};
