@@ -37,7 +37,8 @@ enum Command {
     Validate(cli::validate::ValidateArgs),
     /// List the GPU adapters wgpu finds, per backend.
     Adapters(cli::adapters::AdaptersArgs),
-    /// List every parameter a spec accepts, with its unit, default and allowed range.
+    /// List every key a spec accepts: each parameter with its unit, default and allowed range,
+    /// then the settings (wing, resolution, sampling, output keys).
     Params(cli::params::ParamsArgs),
     /// Fit the model's linear coefficients to measured forces, or write the residual (wake capture).
     Fit(cli::fit::FitArgs),

@@ -261,7 +261,7 @@ fn fast(a: &BenchArgs, spec: &Spec) -> Result<(u64, Vec<f64>), String> {
 /// Any backend through its prepared job, in the chunks it allows: what `auto` runs.
 fn through(a: &BenchArgs, backend: &dyn Backend, spec: &Spec) -> Result<Timing, String> {
     let mut job = backend.prepare(spec).map_err(|e| e.to_string())?;
-    let chunk = backend.chunk_rows(RowLayout::new(spec.axes.len()), 1 << 20);
+    let chunk = backend.chunk_rows(spec.layout(), 1 << 20);
     time_path(a.reps, a.seconds, 256, spec.combinations(), |n| {
         let mut start = 0;
         while start < n {
@@ -277,7 +277,7 @@ fn through(a: &BenchArgs, backend: &dyn Backend, spec: &Spec) -> Result<Timing, 
 /// device-timestamp kernel rate (median), where the adapter has timestamp queries.
 fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>), String> {
     let prep = g.prepare(spec).map_err(|e| e.to_string())?;
-    let chunk = g.chunk_rows(RowLayout::new(spec.axes.len()).width(), 1 << 20);
+    let chunk = g.chunk_rows(spec.layout().width(), 1 << 20);
     let max = spec.combinations();
     let mut kernel: Vec<Option<f64>> = Vec::new();
     let r = time_path(a.reps, a.seconds, 1024, max, |n| {
@@ -334,7 +334,7 @@ fn end_to_end(
     let s = subset(spec, a.e2e_rows);
     let rows = s.combinations();
     let chunk = match engine.device() {
-        Device::Gpu { .. } => engine.chunk_rows(RowLayout::new(s.axes.len()), 1 << 20),
+        Device::Gpu { .. } => engine.chunk_rows(s.layout(), 1 << 20),
         Device::Cpu => 1 << 16,
     };
     let out = dir.join(format!(

@@ -30,7 +30,7 @@
 //!   reference and the kernel.
 //! * **All cores**, in rayon tasks of [`TASK_ROWS`] combinations that reuse their buffers.
 
-use crate::backend::{row_width, Backend, BackendInfo, Device, Error, Job, Rows};
+use crate::backend::{Backend, BackendInfo, Device, Error, Job, Rows};
 use crate::core::kinematics::{self, Angles, Fourier};
 use crate::core::model::{
     self, Consts, Options, Pose, SpanMoments, Summary, CH10_CENTRE_OF_PRESSURE, ROT_CONSTANT,
@@ -769,26 +769,17 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
     })
 }
 
-/// Writes one output row (axis values, quantities, `valid`; invalid rows are zeros with
-/// `valid` = 0, as the kernel and `sweep::row` write them).
+/// Writes one output row ([`RowLayout::write`]).
 #[inline(always)]
 fn write_row(spec: &Spec, p: &Params<f32>, s: &Summary<f32>, out: &mut [f32]) {
-    let q = s.to_array();
-    let n = spec.axes.len();
-    for (j, a) in spec.axes.iter().enumerate() {
-        out[j] = p[a.slot];
-    }
-    let valid = q.iter().all(|v| v.is_finite());
-    for (i, v) in q.iter().enumerate() {
-        out[n + i] = if valid { *v } else { 0.0 };
-    }
-    out[n + q.len()] = if valid { 1.0 } else { 0.0 };
+    let axes = spec.axes.iter().map(|a| p[a.slot]);
+    spec.layout().write(out, axes, &s.to_array());
 }
 
 /// A task: rows for `params` (one per row of `out`).
 #[inline(always)]
 fn task_body(spec: &Spec, lay: &Layout, fourier: &Fourier<f32>, first: u64, out: &mut [f32]) {
-    let width = row_width(spec.axes.len());
+    let width = spec.layout().width();
     let mut ctx = Ctx::new(lay.n);
     for (i, row) in out.chunks_exact_mut(width).enumerate() {
         let p: Params<f32> = spec.params(first + i as u64).cast();
@@ -817,7 +808,7 @@ pub fn param_rows(spec: &Spec, elements: &[Element], params: &[Params<f64>]) -> 
 /// The rows of `params`, laid out by [`write_row`].
 fn rows_of_params(spec: &Spec, elements: &[Element], params: &[Params<f32>]) -> Vec<f32> {
     let sums = evaluate_params(spec, elements, params);
-    let width = row_width(spec.axes.len());
+    let width = spec.layout().width();
     let mut out = vec![0f32; params.len() * width];
     for ((p, s), row) in params.iter().zip(&sums).zip(out.chunks_exact_mut(width)) {
         write_row(spec, p, s, row);
@@ -870,11 +861,11 @@ pub fn describe() -> String {
     )
 }
 
-/// Rows `start .. start + count` of a sweep on all cores (f32, `row_width` values each).
+/// Rows `start .. start + count` of a sweep on all cores (f32, [`RowLayout`] each).
 pub fn rows(spec: &Spec, elements: &[Element], start: u64, count: u64) -> Vec<f32> {
     let lay = Layout::new(elements);
     let fourier = spec.fourier.cast::<f32>();
-    let width = row_width(spec.axes.len());
+    let width = spec.layout().width();
     let mut out = vec![0f32; count as usize * width];
     out.par_chunks_mut(width * TASK_ROWS)
         .enumerate()

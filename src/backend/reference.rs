@@ -1,7 +1,7 @@
 //! The f64 reference path (and its f32 mirror, the kernel's twin on the CPU): one combination at
 //! a time through [`crate::core::model::evaluate`], rows in parallel on all cores.
 
-use super::{row_width, Backend, BackendInfo, Device, Error, Job, Rows};
+use super::{Backend, BackendInfo, Device, Error, Job, Rows};
 use crate::core::model;
 use crate::core::params::Params;
 use crate::core::real::Real;
@@ -17,21 +17,13 @@ pub fn row<T: Real>(spec: &Spec, p: &Params<f64>, elements: &[Element], out: &mu
     let pt: Params<T> = p.cast();
     let fourier = spec.fourier.cast::<T>();
     let (summary, _) = model::evaluate(&pt, &fourier, elements, spec.time_samples);
-    let q = summary.to_array();
-    let n = spec.axes.len();
-    for (j, a) in spec.axes.iter().enumerate() {
-        out[j] = pt[a.slot];
-    }
-    let valid = q.iter().all(|v| v.is_finite());
-    for (i, v) in q.iter().enumerate() {
-        out[n + i] = if valid { *v } else { T::zero() };
-    }
-    out[n + q.len()] = if valid { T::one() } else { T::zero() };
+    let axes = spec.axes.iter().map(|a| pt[a.slot]);
+    spec.layout().write(out, axes, &summary.to_array());
 }
 
 /// Rows `start .. start + count` on the CPU (f32 mirror or f64 reference), all cores.
 pub fn cpu_rows<T: Real>(spec: &Spec, elements: &[Element], start: u64, count: u64) -> Vec<T> {
-    let width = row_width(spec.axes.len());
+    let width = spec.layout().width();
     let mut out = vec![T::zero(); count as usize * width];
     out.par_chunks_mut(width).enumerate().for_each(|(i, r)| {
         let p = spec.params(start + i as u64);
@@ -44,7 +36,7 @@ pub fn cpu_rows<T: Real>(spec: &Spec, elements: &[Element], start: u64, count: u
 /// CPU (f32 mirror or f64 reference), all cores.
 pub fn point_rows<T: Real>(spec: &Spec, elements: &[Element], points: &[f64]) -> Vec<T> {
     let d = spec.axes.len();
-    let width = row_width(d);
+    let width = spec.layout().width();
     let mut out = vec![T::zero(); points.len() / d.max(1) * width];
     out.par_chunks_mut(width)
         .zip(points.par_chunks(d.max(1)))
@@ -105,7 +97,7 @@ impl Job for ReferenceJob<'_> {
 
 /// Rows of whole parameter vectors on the CPU (f32 mirror or f64 reference), all cores.
 pub fn param_rows<T: Real>(spec: &Spec, elements: &[Element], params: &[Params<f64>]) -> Vec<T> {
-    let width = row_width(spec.axes.len());
+    let width = spec.layout().width();
     let mut out = vec![T::zero(); params.len() * width];
     out.par_chunks_mut(width)
         .zip(params.par_iter())

@@ -340,7 +340,7 @@ pub fn run(
     let f32_params: Vec<Params<f32>> = params.iter().map(|p| p.cast()).collect();
     let fourier32 = spec.fourier.cast::<f32>();
     // The path under test, as it writes rows.
-    let layout = RowLayout::new(spec.axes.len());
+    let layout = spec.layout();
     let mut job = backend.prepare(spec)?;
     let mut tested: Vec<([f64; N_QUANTITIES], bool)> = Vec::with_capacity(params.len());
     for block in params.chunks(1 << 16) {

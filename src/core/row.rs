@@ -3,6 +3,7 @@
 //! flag (1 where every quantity is finite, else 0, with the quantities written as 0).
 
 use crate::core::model::N_QUANTITIES;
+use crate::core::real::Real;
 use std::ops::Range;
 
 /// Where each column of a row is, for a sweep of `n_axes` axes.
@@ -39,6 +40,25 @@ impl RowLayout {
     /// True when `row`'s `valid` flag is set.
     pub fn is_valid<T: Copy + Into<f64>>(self, row: &[T]) -> bool {
         row[self.valid()].into() != 0.0
+    }
+
+    /// Writes one row into `out`: the axis values, then the quantities `q` — or zeros, with
+    /// `valid` = 0, where any of them is not finite (as the kernel writes them).
+    #[inline(always)]
+    pub fn write<T: Real>(
+        self,
+        out: &mut [T],
+        axes: impl IntoIterator<Item = T>,
+        q: &[T; N_QUANTITIES],
+    ) {
+        for (o, a) in out.iter_mut().zip(axes) {
+            *o = a;
+        }
+        let valid = q.iter().all(|v| v.is_finite());
+        for (o, v) in out[self.quantities()].iter_mut().zip(q) {
+            *o = if valid { *v } else { T::zero() };
+        }
+        out[self.valid()] = if valid { T::one() } else { T::zero() };
     }
 
     /// Whole rows in `len` values.

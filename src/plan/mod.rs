@@ -264,7 +264,7 @@ impl Plan {
                 outcome.sobol = Some(sink.acc);
             }
             Output::Memory => {
-                let mut sink = MemorySink::new(RowLayout::new(spec.axes.len()));
+                let mut sink = MemorySink::new(spec.layout());
                 outcome.report = drive(&mut sink, range, control)?;
                 outcome.rows = sink.rows;
             }

@@ -171,7 +171,7 @@ pub fn drive(
     };
     let mut job = runs_on(on_cpu).prepare(spec)?;
     sink.create()?;
-    let layout = RowLayout::new(spec.axes.len());
+    let layout = spec.layout();
     let cap = runs_on(on_cpu).chunk_rows(layout, MAX_CHUNK_ROWS);
     let mut sizer = Sizer::new(cap, chunk_rows);
     let granule = work.granule();

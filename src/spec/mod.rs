@@ -9,6 +9,7 @@
 
 use crate::core::kinematics::{FitReport, Fourier};
 use crate::core::params::{Params, Slot};
+use crate::core::row::RowLayout;
 use crate::core::wing::{AxisLine, Element, LeadingEdge, Wing};
 use crate::sampling::pcg::unit_hash;
 pub use crate::sampling::{Axis, Sampling};
@@ -146,6 +147,11 @@ impl Spec {
             sampling,
             output,
         })
+    }
+
+    /// The layout of this spec's rows: its axes, the quantities, `valid`.
+    pub fn layout(&self) -> RowLayout {
+        RowLayout::new(self.axes.len())
     }
 
     /// Number of combinations.

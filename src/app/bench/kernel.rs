@@ -6,7 +6,6 @@
 
 use super::design::{flops, Per};
 use crate::backend::gpu::{self, POSE_FLOATS};
-use crate::backend::row_width;
 use crate::core::model;
 use crate::core::params::N_SLOTS;
 use crate::spec::Spec;
@@ -85,7 +84,7 @@ pub fn kernel_paragraph(hover: &Spec) -> String {
     let temporaries = scalars(src, "Section") + scalars(src, "Sums") + scalars(src, "Local");
     let regs = consts + stroke + pose + temporaries;
     let occupancy = warps(regs);
-    let row = row_width(hover.axes.len()) * 4;
+    let row = hover.layout().width() * 4;
     let pose_bytes = nt * (POSE_FLOATS * 4) as f64;
     // Shared: a run's invocations read the same pose (one load per warp and address), and the
     // pre-pass writes it once per run.

@@ -32,7 +32,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
     // The figure: the front over every design (the map is small enough to hold here).
     let n = spec.combinations();
     let rows = cpu_rows::<f64>(&spec, &spec.elements(), 0, n);
-    let layout = RowLayout::new(spec.axes.len());
+    let layout = spec.layout();
     let w = layout.width();
     let quantity = |name: &str| QUANTITIES.iter().position(|q| q.name == name).unwrap();
     let col = |name: &str| layout.quantity(quantity(name));

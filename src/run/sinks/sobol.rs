@@ -118,7 +118,7 @@ impl Sink for SobolSink<'_> {
     }
 
     fn write(&mut self, chunk: Chunk) -> Result<(), Error> {
-        let layout = RowLayout::new(self.spec.axes.len());
+        let layout = self.spec.layout();
         let (d, width) = (layout.n_axes, layout.width());
         let per = self.acc.design.per_base();
         let rows = match chunk.rows {

@@ -294,7 +294,7 @@ impl Sink for ZarrSink<'_> {
     }
 
     fn write(&mut self, chunk: Chunk) -> Result<(), Error> {
-        let layout = RowLayout::new(self.spec.axes.len());
+        let layout = self.spec.layout();
         self.pending.push(chunk.rows, layout);
         let upto = chunk.first + (chunk.rows.len() / layout.width()) as u64;
         self.flush_whole_chunks(upto)
