@@ -5,7 +5,7 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use super::sidecar_path;
+use super::{sidecar_path, Error};
 
 /// True when `path` exists and is neither a regular file nor a folder: a device (`/dev/full`,
 /// `/dev/null`), a pipe, a socket. Such a target is written straight to — no temporary file, no
@@ -17,40 +17,43 @@ pub fn is_special(path: &Path) -> bool {
 /// Checks an output path before any work starts: its folder exists and is writable, it is not a
 /// folder, and it does not exist unless `force`. A special file (see [`is_special`]) is only
 /// opened for writing, to check that it can be.
-pub fn check_target(path: &Path, force: bool) -> Result<(), String> {
+pub fn check_target(path: &Path, force: bool) -> Result<(), Error> {
     if path.is_dir() {
-        return Err(format!(
+        return Err(Error::Invalid(format!(
             "--out {}: is a directory; give a file name",
             path.display()
-        ));
+        )));
     }
     if path.exists() && !force {
-        return Err(format!(
-            "--out {}: exists; pass --force to replace it (it is left as it is)",
-            path.display()
-        ));
+        return Err(Error::Exists {
+            path: path.to_path_buf(),
+            sidecar: None,
+        });
     }
     let side = sidecar_path(path);
     if !force && side != path && side.exists() {
-        return Err(format!(
-            "--out {}: its sidecar {} exists; pass --force to replace both (they are left as they are)",
-            path.display(),
-            side.display()
-        ));
+        return Err(Error::Exists {
+            path: path.to_path_buf(),
+            sidecar: Some(side),
+        });
     }
     if is_special(path) {
         return match OpenOptions::new().write(true).open(path) {
             Ok(_) => Ok(()),
-            Err(e) => Err(format!("--out {}: cannot write to it: {e}", path.display())),
+            Err(source) => Err(Error::Os {
+                path: path.to_path_buf(),
+                context: Some(format!("--out {}: cannot write to it", path.display())),
+                source,
+            }),
         };
     }
     let dir = parent_dir(&resolve(path));
     if !dir.is_dir() {
-        return Err(format!(
+        return Err(Error::Invalid(format!(
             "--out {}: the folder {} does not exist",
             path.display(),
             dir.display()
-        ));
+        )));
     }
     // Probe that the folder takes a new file (the temporary one is made the same way).
     let probe = dir.join(format!(".flapsweep-probe-{}", std::process::id()));
@@ -59,11 +62,15 @@ pub fn check_target(path: &Path, force: bool) -> Result<(), String> {
             let _ = fs::remove_file(&probe);
             Ok(())
         }
-        Err(e) => Err(format!(
-            "--out {}: cannot write in {}: {e}",
-            path.display(),
-            dir.display()
-        )),
+        Err(source) => Err(Error::Os {
+            context: Some(format!(
+                "--out {}: cannot write in {}",
+                path.display(),
+                dir.display()
+            )),
+            path: dir,
+            source,
+        }),
     }
 }
 

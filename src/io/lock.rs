@@ -9,6 +9,8 @@ use std::os::fd::AsRawFd;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
+use super::Error;
+
 /// The exclusive lock on an output; released (and its file removed) when dropped.
 #[derive(Debug)]
 pub struct OutputLock {
@@ -59,17 +61,16 @@ impl OutputLock {
     /// Takes the lock on `out` before anything of it is written. Refused at once, naming the
     /// output and the holder, while another process holds it; a lock file whose holder is gone
     /// is taken over.
-    pub fn acquire(out: &Path) -> Result<OutputLock, String> {
+    pub fn acquire(out: &Path) -> Result<OutputLock, Error> {
         let path = lock_path(out);
-        let shown = out
-            .file_name()
-            .map_or(out.display().to_string(), |n| n.to_string_lossy().into());
-        let err = |e: std::io::Error| {
-            format!(
-                "--out {}: cannot lock {}: {e}",
+        let err = |source: std::io::Error| Error::Os {
+            path: path.clone(),
+            context: Some(format!(
+                "--out {}: cannot lock {}",
                 out.display(),
                 path.display()
-            )
+            )),
+            source,
         };
         loop {
             let mut file = OpenOptions::new()
@@ -83,14 +84,16 @@ impl OutputLock {
                 let mut holder = String::new();
                 let _ = file.read_to_string(&mut holder);
                 let mut words = holder.split_whitespace();
-                let who = match (words.next(), words.next()) {
-                    (Some(pid), Some(host)) => format!("pid {pid} on {host}"),
-                    _ => "whose pid is not yet written".into(),
+                let (pid, host) = match (words.next().and_then(|p| p.parse().ok()), words.next()) {
+                    (Some(pid), Some(host)) => (Some(pid), Some(host.to_string())),
+                    _ => (None, None),
                 };
-                return Err(format!(
-                    "another flapsweep ({who}) is writing {shown}; wait for it or stop it (lock file {})",
-                    path.display()
-                ));
+                return Err(Error::Locked {
+                    path: out.to_path_buf(),
+                    lock_file: path,
+                    pid,
+                    host,
+                });
             }
             // A holder that was finishing may have removed the file between our open and our
             // lock: then the lock is on a file no one else will open, so start again.
@@ -142,7 +145,7 @@ mod tests {
             "{text}"
         );
         // flock locks belong to the open file, so a second open in this process conflicts too.
-        let e = OutputLock::acquire(&out).unwrap_err();
+        let e = OutputLock::acquire(&out).unwrap_err().to_string();
         assert!(
             e.contains(&format!("pid {} on", std::process::id()))
                 && e.contains("is writing map.npy"),

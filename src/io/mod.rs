@@ -7,12 +7,14 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod error;
 pub mod lock;
 pub mod npy;
 pub mod sidecar;
 pub mod zarr;
 
 pub use atomic::{check_target, is_special, resolve, temp_path, write_atomic};
+pub use error::{is_disk_full, Error};
 pub use lock::OutputLock;
 pub use npy::{npy_header, npy_len, read_npy};
 pub use sidecar::{columns, Sidecar};
@@ -58,7 +60,7 @@ pub enum Format {
 
 impl Format {
     /// The format from the extension; a special file (a device, a pipe) without one gets NPY.
-    pub fn from_path(path: &Path) -> Result<Format, String> {
+    pub fn from_path(path: &Path) -> Result<Format, Error> {
         let ext = path.extension().and_then(|e| e.to_str());
         if ext.is_none() && is_special(path) {
             return Ok(Format::Npy);
@@ -71,10 +73,10 @@ impl Format {
         {
             Some("npy") => Ok(Format::Npy),
             Some("csv") => Ok(Format::Csv),
-            _ => Err(format!(
+            _ => Err(Error::Invalid(format!(
                 "--out {}: the file name must end in .npy or .csv (or .zarr, a Zarr store of a grid sweep)",
                 path.display()
-            )),
+            ))),
         }
     }
 }
@@ -115,6 +117,15 @@ pub fn json_pretty(v: &serde_json::Value) -> String {
     serde_json::to_string_pretty(&sorted(v)).expect("a JSON value prints")
 }
 
+/// An OS error on `path` that the caller names: shown as the OS message alone.
+fn unnamed(path: &Path, source: std::io::Error) -> Error {
+    Error::Os {
+        path: path.to_path_buf(),
+        context: None,
+        source,
+    }
+}
+
 /// A table being written: rows of `cols` numbers, streamed to a temporary file.
 pub struct TableWriter {
     path: PathBuf,
@@ -132,17 +143,19 @@ pub struct TableWriter {
 }
 
 impl TableWriter {
-    /// Starts a table of `rows` rows with the given column names. For CSV, `units` go in the
-    /// header as `name [unit]`.
+    /// Starts a table of `rows` rows with the given column names, in the format of the path's
+    /// extension. For CSV, `units` go in the header as `name [unit]`. An OS error is shown
+    /// without the path: the caller names it.
     pub fn create(
         path: &Path,
         names: &[String],
         units: &[String],
         rows: u64,
         dtype: Dtype,
-    ) -> io::Result<TableWriter> {
-        let format = Format::from_path(path).map_err(io::Error::other)?;
+    ) -> Result<TableWriter, Error> {
+        let format = Format::from_path(path)?;
         TableWriter::create_as(path, format, names, units, rows, dtype)
+            .map_err(|source| unnamed(path, source))
     }
 
     /// [`TableWriter::create`] in a given format, whatever the path's extension.
@@ -192,7 +205,8 @@ impl TableWriter {
     }
 
     /// Reopens a partial file to continue after `rows_done` complete rows, which end at byte
-    /// `bytes_done` (for `--resume`); anything after that is cut off.
+    /// `bytes_done` (for `--resume`); anything after that is cut off. An OS error is shown
+    /// without the path: the caller names it.
     pub fn resume(
         path: &Path,
         cols: usize,
@@ -200,11 +214,11 @@ impl TableWriter {
         dtype: Dtype,
         rows_done: u64,
         bytes_done: u64,
-    ) -> io::Result<TableWriter> {
-        let format = Format::from_path(path).map_err(io::Error::other)?;
+    ) -> Result<TableWriter, Error> {
+        let format = Format::from_path(path)?;
         if is_special(path) {
-            return Err(io::Error::other(
-                "a device or pipe cannot be resumed: it has no partial file",
+            return Err(Error::Invalid(
+                "a device or pipe cannot be resumed: it has no partial file".into(),
             ));
         }
         let temp = temp_path(&resolve(path));
@@ -215,18 +229,19 @@ impl TableWriter {
         if format == Format::Npy
             && bytes_done != header_len + rows_done * (cols * dtype.size()) as u64
         {
-            return Err(io::Error::other(
-                "the manifest does not match the partial file's layout",
+            return Err(Error::Invalid(
+                "the manifest does not match the partial file's layout".into(),
             ));
         }
-        let mut file = OpenOptions::new().write(true).open(&temp)?;
-        if file.metadata()?.len() < bytes_done {
-            return Err(io::Error::other(
-                "the partial file is shorter than its manifest says",
+        let os = |source| unnamed(&temp, source);
+        let mut file = OpenOptions::new().write(true).open(&temp).map_err(os)?;
+        if file.metadata().map_err(os)?.len() < bytes_done {
+            return Err(Error::Invalid(
+                "the partial file is shorter than its manifest says".into(),
             ));
         }
-        file.set_len(bytes_done)?;
-        file.seek(SeekFrom::Start(bytes_done))?;
+        file.set_len(bytes_done).map_err(os)?;
+        file.seek(SeekFrom::Start(bytes_done)).map_err(os)?;
         Ok(TableWriter {
             path: path.to_path_buf(),
             temp,

@@ -4,7 +4,7 @@
 //! little-endian slices at disk speed, which an element-by-element writer cannot; `npyz` reads
 //! the result back in the tests.
 
-use super::Dtype;
+use super::{Dtype, Error};
 use std::path::Path;
 
 /// The NPY v1.0 header for a 2-D C-order array of `rows` × `cols`.
@@ -31,9 +31,9 @@ pub fn npy_len(dtype: Dtype, rows: u64, cols: usize) -> u64 {
 }
 
 /// Reads a 2-D little-endian f4/f8 C-order NPY file: (rows, cols, data as f64).
-pub fn read_npy(path: &Path) -> Result<(usize, usize, Vec<f64>), String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let bad = |why: &str| format!("{}: not a flapsweep NPY file ({why})", path.display());
+pub fn read_npy(path: &Path) -> Result<(usize, usize, Vec<f64>), Error> {
+    let bytes = std::fs::read(path).map_err(|e| Error::os(path, e))?;
+    let bad = |why: &str| Error::format(path, format!("not a flapsweep NPY file ({why})"));
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(bad("no NPY magic"));
     }
@@ -77,10 +77,12 @@ pub fn read_npy(path: &Path) -> Result<(usize, usize, Vec<f64>), String> {
     let (rows, cols) = (dims[0], dims[1]);
     let body = &bytes[hstart + hlen..];
     if body.len() != rows * cols * size {
-        return Err(format!(
-            "{}: {} data bytes, expected {rows} × {cols} × {size}: the file is truncated or damaged",
-            path.display(),
-            body.len()
+        return Err(Error::format(
+            path,
+            format!(
+                "{} data bytes, expected {rows} × {cols} × {size}: the file is truncated or damaged",
+                body.len()
+            ),
         ));
     }
     let data = if size == 4 {

@@ -8,7 +8,7 @@
 use crate::core::model::{self, QUANTITIES};
 use crate::core::params::{Kind, Slot};
 use crate::core::wing::Morphology;
-use crate::io::Dtype;
+use crate::io::{Dtype, Error};
 use crate::sampling::shard::ShardRecord;
 use crate::sampling::Sampling;
 use crate::spec::Spec;
@@ -272,30 +272,32 @@ impl Sidecar {
     }
 
     /// Parses a sidecar's text; `side` names the file in errors.
-    pub fn parse(text: &str, side: &Path) -> Result<Sidecar, String> {
-        let v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("{}: {e}", side.display()))?;
+    pub fn parse(text: &str, side: &Path) -> Result<Sidecar, Error> {
+        let bad = |e: serde_json::Error| Error::format(side, e.to_string());
+        let v: serde_json::Value = serde_json::from_str(text).map_err(bad)?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(FORMAT) => {}
             Some(other) => {
-                return Err(format!(
-                    "{}: the sidecar of a `{other}` output, not of a sweep's (\"format\": \"{FORMAT}\")",
-                    side.display()
+                return Err(Error::format(
+                    side,
+                    format!(
+                        "the sidecar of a `{other}` output, not of a sweep's (\"format\": \"{FORMAT}\")"
+                    ),
                 ))
             }
             None => {
-                return Err(format!(
-                    "{}: no \"format\"; not the sidecar of a sweep's output",
-                    side.display()
+                return Err(Error::format(
+                    side,
+                    "no \"format\"; not the sidecar of a sweep's output",
                 ))
             }
         }
-        serde_json::from_value(v).map_err(|e| format!("{}: {e}", side.display()))
+        serde_json::from_value(v).map_err(bad)
     }
 
     /// Reads the sidecar file `side`.
-    pub fn read(side: &Path) -> Result<Sidecar, String> {
-        let text = std::fs::read_to_string(side).map_err(|e| format!("{}: {e}", side.display()))?;
+    pub fn read(side: &Path) -> Result<Sidecar, Error> {
+        let text = std::fs::read_to_string(side).map_err(|e| Error::os(side, e))?;
         Sidecar::parse(&text, side)
     }
 }
@@ -439,8 +441,9 @@ mod tests {
     /// A sidecar of another command's output is refused with its format named.
     #[test]
     fn another_format_is_named() {
-        let e =
-            Sidecar::parse(r#"{"format": "flapsweep trace"}"#, Path::new("t.json")).unwrap_err();
+        let e = Sidecar::parse(r#"{"format": "flapsweep trace"}"#, Path::new("t.json"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("flapsweep trace") && e.contains(FORMAT), "{e}");
     }
 }

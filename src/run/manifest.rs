@@ -131,7 +131,7 @@ fn made_by(side: &Sidecar, spec: &Spec, engine: &Engine, shard: Option<&ShardRec
 
 /// True when an NPY output holds exactly the sidecar's rows (a CSV is taken as it is).
 fn whole(out: &Path, side: &Sidecar) -> bool {
-    if Format::from_path(out) != Ok(Format::Npy) {
+    if Format::from_path(out).ok() != Some(Format::Npy) {
         return true;
     }
     let Some(dtype) = io::Dtype::from_descr(&side.dtype) else {

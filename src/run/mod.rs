@@ -149,7 +149,8 @@ pub fn run_with_faults(
         .map_or(0..combinations, |s| s.range(combinations));
     let shard_record = opts.shard.map(|s| s.record(&spec.text, combinations));
     if shard_record.is_some()
-        && (io::is_special(&opts.out) || io::Format::from_path(&opts.out) != Ok(io::Format::Npy))
+        && (io::is_special(&opts.out)
+            || io::Format::from_path(&opts.out).ok() != Some(io::Format::Npy))
     {
         return Err(format!(
             "--shard: --out {} must be an .npy file (shards are merged into one NPY by `flapsweep merge`)",

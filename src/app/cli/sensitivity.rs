@@ -136,7 +136,8 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
                 p.display()
             ));
         }
-        crate::io::Format::from_path(p).map_err(|e| e.replacen("--out", "--evaluations", 1))?;
+        crate::io::Format::from_path(p)
+            .map_err(|e| e.to_string().replacen("--out", "--evaluations", 1))?;
     }
     let (engine, line) = Engine::open(a.backend, a.adapter.as_deref())?;
     eprintln!("{line}");

@@ -5,7 +5,7 @@
 use super::{Grid, Kind, Variable};
 use crate::core::model::QUANTITIES;
 use crate::io::sidecar::VALID_MEANING;
-use crate::io::Dtype;
+use crate::io::{Dtype, Error};
 use crate::sampling::{Sampling, Shard};
 use crate::spec::Spec;
 
@@ -15,24 +15,20 @@ pub const SIDECAR_KEY: &str = "flapsweep";
 pub const VALID: &str = "valid";
 
 /// The grid and arrays of `spec`'s store, quantities in `dtype`, chunks of about `chunk_bytes`.
-pub fn layout(
-    spec: &Spec,
-    dtype: Dtype,
-    chunk_bytes: u64,
-) -> Result<(Grid, Vec<Variable>), String> {
+pub fn layout(spec: &Spec, dtype: Dtype, chunk_bytes: u64) -> Result<(Grid, Vec<Variable>), Error> {
     if spec.sampling != Sampling::Grid {
-        return Err(format!(
+        return Err(Error::Invalid(format!(
             "--out .zarr: the spec samples {:?}; a Zarr store is a grid over the axes, so it needs \
              sampling = \"grid\". Write a random or Sobol' sample to an .npy (or .csv) file",
             spec.sampling
-        ));
+        )));
     }
     if spec.axes.is_empty() {
-        return Err(
+        return Err(Error::Invalid(
             "--out .zarr: the spec sweeps no axis; a Zarr store needs at least one \
                     (write a single combination to an .npy file)"
                 .into(),
-        );
+        ));
     }
     let shape: Vec<u64> = spec.axes.iter().map(|a| a.values.len() as u64).collect();
     let grid = Grid::new(&shape, chunk_bytes / dtype.size() as u64);

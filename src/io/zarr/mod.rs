@@ -14,6 +14,7 @@ pub mod verify;
 pub use layout::{layout, shard_range, SIDECAR_KEY, VALID};
 pub use verify::{read_columns, verify, Verified};
 
+use super::Error;
 use std::fs;
 use std::io;
 use std::ops::Range;
@@ -182,12 +183,12 @@ impl Variable {
     }
 
     /// The array's `zarr.json`.
-    pub fn metadata(&self) -> Result<serde_json::Value, String> {
-        let m = self
-            .builder()
-            .build_metadata()
-            .map_err(|e| format!("internal error: Zarr metadata of {}: {e}", self.name))?;
-        serde_json::to_value(&m).map_err(|e| e.to_string())
+    pub fn metadata(&self) -> Result<serde_json::Value, Error> {
+        let m = self.builder().build_metadata().map_err(|e| Error::Zarr {
+            context: format!("internal error: Zarr metadata of {}", self.name),
+            source: Box::new(e),
+        })?;
+        Ok(serde_json::to_value(&m).expect("Zarr metadata is plain JSON"))
     }
 }
 
@@ -202,10 +203,6 @@ pub enum Values<'a> {
 pub struct Store {
     root: PathBuf,
     fs: Arc<FilesystemStore>,
-}
-
-fn zerr(root: &Path, e: impl std::fmt::Display) -> String {
-    format!("{}: {e}", root.display())
 }
 
 /// Creates `path` with `bytes` unless it exists, through a temporary file and an exclusive hard
@@ -229,9 +226,9 @@ pub fn create_file(path: &Path, bytes: &[u8]) -> io::Result<bool> {
 
 impl Store {
     /// Opens (creating the folder if needed) the store at `root`.
-    pub fn open(root: &Path) -> Result<Store, String> {
-        fs::create_dir_all(root).map_err(|e| zerr(root, e))?;
-        let fs = FilesystemStore::new(root).map_err(|e| zerr(root, e))?;
+    pub fn open(root: &Path) -> Result<Store, Error> {
+        fs::create_dir_all(root).map_err(|e| Error::os(root, e))?;
+        let fs = FilesystemStore::new(root).map_err(|e| Error::zarr(root, e))?;
         Ok(Store {
             root: root.to_path_buf(),
             fs: Arc::new(fs),
@@ -245,21 +242,23 @@ impl Store {
     /// Creates the metadata of `vars` and of the root group (attributes `attrs`, and the arrays'
     /// metadata consolidated inline for readers that look there) where absent. An array whose
     /// existing metadata differs from what `vars` makes belongs to another sweep: an error.
-    pub fn create(&self, vars: &[Variable], attrs: serde_json::Value) -> Result<(), String> {
+    pub fn create(&self, vars: &[Variable], attrs: serde_json::Value) -> Result<(), Error> {
         let mut consolidated = serde_json::Map::new();
         for v in vars {
             let meta = v.metadata()?;
             let dir = self.root.join(&v.name);
-            fs::create_dir_all(&dir).map_err(|e| zerr(&dir, e))?;
+            fs::create_dir_all(&dir).map_err(|e| Error::os(&dir, e))?;
             let file = dir.join("zarr.json");
             let bytes = serde_json::to_vec_pretty(&meta).unwrap();
-            if !create_file(&file, &bytes).map_err(|e| zerr(&file, e))? {
-                let old = fs::read(&file).map_err(|e| zerr(&file, e))?;
+            if !create_file(&file, &bytes).map_err(|e| Error::os(&file, e))? {
+                let old = fs::read(&file).map_err(|e| Error::os(&file, e))?;
                 if old != bytes {
-                    return Err(format!(
-                        "{}: the store holds an array {} of another sweep or chunking; remove the store (or write to another) to start over",
-                        self.root.display(),
-                        v.name
+                    return Err(Error::format(
+                        &self.root,
+                        format!(
+                            "the store holds an array {} of another sweep or chunking; remove the store (or write to another) to start over",
+                            v.name
+                        ),
                     ));
                 }
             }
@@ -277,21 +276,29 @@ impl Store {
         });
         let file = self.root.join("zarr.json");
         create_file(&file, &serde_json::to_vec_pretty(&root).unwrap())
-            .map_err(|e| zerr(&file, e))?;
+            .map_err(|e| Error::os(&file, e))?;
         Ok(())
     }
 
     /// Replaces the root group's attributes (a store being written by one process only).
-    pub fn set_attributes(&self, attrs: serde_json::Value) -> Result<(), String> {
+    pub fn set_attributes(&self, attrs: serde_json::Value) -> Result<(), Error> {
         let file = self.root.join("zarr.json");
         let mut root: serde_json::Value = read_json(&file)?;
         root["attributes"] = attrs;
         super::write_atomic(&file, &serde_json::to_vec_pretty(&root).unwrap())
-            .map_err(|e| zerr(&file, e))
+            .map_err(|e| Error::os(&file, e))
     }
 
-    fn array(&self, name: &str) -> Result<Array<FilesystemStore>, String> {
-        Array::open(self.fs.clone(), &format!("/{name}")).map_err(|e| zerr(&self.root, e))
+    fn array(&self, name: &str) -> Result<Array<FilesystemStore>, Error> {
+        Array::open(self.fs.clone(), &format!("/{name}")).map_err(|e| Error::zarr(&self.root, e))
+    }
+
+    /// A Zarr library error while `doing` (`writing valid`) on this store.
+    fn failed(&self, doing: &str, e: impl std::error::Error + Send + Sync + 'static) -> Error {
+        Error::Zarr {
+            context: format!("{doing} of {}", self.root.display()),
+            source: Box::new(e),
+        }
     }
 
     /// Writes the nodes `region` (one chunk, [`Grid::region`]) of array `var`.
@@ -300,29 +307,28 @@ impl Store {
         var: &Variable,
         region: &[Range<u64>],
         data: Values,
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         let meta = ArrayMetadata::V3(
             var.builder()
                 .build_metadata()
-                .map_err(|e| zerr(&self.root, e))?,
+                .map_err(|e| Error::zarr(&self.root, e))?,
         );
         let a = Array::new_with_metadata(self.fs.clone(), &format!("/{}", var.name), meta)
-            .map_err(|e| zerr(&self.root, e))?;
+            .map_err(|e| Error::zarr(&self.root, e))?;
         let sub = ArraySubset::new_with_ranges(region);
         let r = match data {
             Values::F32(d) => a.store_array_subset_elements(&sub, d),
             Values::F64(d) => a.store_array_subset_elements(&sub, d),
             Values::Bool(d) => a.store_array_subset_elements(&sub, d),
         };
-        r.map_err(|e| format!("writing {} of {}: {e}", var.name, self.root.display()))
+        r.map_err(|e| self.failed(&format!("writing {}", var.name), e))
     }
 
     /// A whole array, as f64 (a flag as 0 and 1), with its shape.
-    pub fn read(&self, name: &str) -> Result<(Vec<u64>, Vec<f64>), String> {
+    pub fn read(&self, name: &str) -> Result<(Vec<u64>, Vec<f64>), Error> {
         let a = self.array(name)?;
         let all = a.subset_all();
-        let e =
-            |e: zarrs::array::ArrayError| format!("reading {name} of {}: {e}", self.root.display());
+        let e = |e: zarrs::array::ArrayError| self.failed(&format!("reading {name}"), e);
         let v: Vec<f64> = match a.data_type() {
             DataType::Float32 => a
                 .retrieve_array_subset_elements::<f32>(&all)
@@ -338,9 +344,9 @@ impl Store {
                 .map(|b| if b { 1.0 } else { 0.0 })
                 .collect(),
             other => {
-                return Err(format!(
-                    "{}: array {name} has data type {other}, not one flapsweep writes",
-                    self.root.display()
+                return Err(Error::format(
+                    &self.root,
+                    format!("array {name} has data type {other}, not one flapsweep writes"),
                 ))
             }
         };
@@ -349,28 +355,34 @@ impl Store {
 }
 
 /// A JSON file, parsed; errors name it.
-pub fn read_json(file: &Path) -> Result<serde_json::Value, String> {
-    let text = fs::read_to_string(file).map_err(|e| zerr(file, e))?;
-    serde_json::from_str(&text).map_err(|e| zerr(file, e))
+pub fn read_json(file: &Path) -> Result<serde_json::Value, Error> {
+    let text = fs::read_to_string(file).map_err(|e| Error::os(file, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::format(file, e.to_string()))
 }
 
-/// The root group's attributes of the store at `root`.
-pub fn attributes(root: &Path) -> Result<serde_json::Value, String> {
+/// The root group's attributes of the store at `root`; without a readable root `zarr.json`,
+/// `root` is not a store.
+pub fn attributes(root: &Path) -> Result<serde_json::Value, Error> {
     let file = root.join("zarr.json");
-    let v = read_json(&file).map_err(|e| {
-        format!("{e}; a Zarr store written by `flapsweep sweep --out NAME.zarr` has one")
-    })?;
+    let not_a_store = |e: &dyn std::fmt::Display| {
+        Error::format(
+            &file,
+            format!("{e}; a Zarr store written by `flapsweep sweep --out NAME.zarr` has one"),
+        )
+    };
+    let text = fs::read_to_string(&file).map_err(|e| not_a_store(&e))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| not_a_store(&e))?;
     Ok(v.get("attributes").cloned().unwrap_or_default())
 }
 
 /// The chunk shape recorded in array `name`'s metadata.
-pub fn chunk_shape(root: &Path, name: &str) -> Result<Vec<u64>, String> {
+pub fn chunk_shape(root: &Path, name: &str) -> Result<Vec<u64>, Error> {
     let file = root.join(name).join("zarr.json");
     let v = read_json(&file)?;
     v.pointer("/chunk_grid/configuration/chunk_shape")
         .and_then(|s| s.as_array())
         .and_then(|s| s.iter().map(|x| x.as_u64()).collect())
-        .ok_or_else(|| format!("{}: no regular chunk_shape", file.display()))
+        .ok_or_else(|| Error::format(&file, "no regular chunk_shape"))
 }
 
 #[cfg(test)]

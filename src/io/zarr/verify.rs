@@ -5,7 +5,7 @@
 use super::layout::{shard_range, SIDECAR_KEY, VALID};
 use super::{Grid, Store};
 use crate::io::sidecar::Sidecar;
-use crate::io::Dtype;
+use crate::io::{Dtype, Error};
 use crate::sampling::shard::{spec_hash, Shard, ShardRecord};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -22,18 +22,20 @@ pub struct Verified {
 /// Checks that the store at `root` is complete: an unsharded store renamed into place, or one
 /// whose every shard has left its completion record, all of one spec and backend, the records'
 /// ranges tiling the index space. Refusals name the missing or wrong shard and its range.
-pub fn verify(root: &Path) -> Result<Verified, String> {
+pub fn verify(root: &Path) -> Result<Verified, Error> {
     let attrs = super::attributes(root)?;
     let side: Sidecar = serde_json::from_value(attrs[SIDECAR_KEY].clone()).map_err(|e| {
-        format!(
-            "{}: the root group has no flapsweep sidecar ({e}); not a store `flapsweep sweep` wrote",
-            root.display()
+        Error::format(
+            root,
+            format!(
+                "the root group has no flapsweep sidecar ({e}); not a store `flapsweep sweep` wrote"
+            ),
         )
     })?;
     let shards_dir = root.join("shards");
     if !shards_dir.exists() {
         if root.join("progress.json").exists() {
-            return Err(format!("{}: an unfinished sweep", root.display()));
+            return Err(Error::format(root, "an unfinished sweep"));
         }
         return Ok(Verified {
             shards: 0,
@@ -42,8 +44,7 @@ pub fn verify(root: &Path) -> Result<Verified, String> {
         });
     }
     let mut records: Vec<(PathBuf, Sidecar, ShardRecord)> = Vec::new();
-    let entries =
-        fs::read_dir(&shards_dir).map_err(|e| format!("{}: {e}", shards_dir.display()))?;
+    let entries = fs::read_dir(&shards_dir).map_err(|e| Error::os(&shards_dir, e))?;
     for e in entries.flatten() {
         let p = e.path();
         let name = p
@@ -58,14 +59,16 @@ pub fn verify(root: &Path) -> Result<Verified, String> {
         let r = s
             .shard
             .clone()
-            .ok_or_else(|| format!("{}: no shard record", p.display()))?;
+            .ok_or_else(|| Error::format(&p, "no shard record"))?;
         records.push((p, s, r));
     }
     let Some(first) = records.first() else {
-        return Err(format!(
-            "{}: no shard has finished (no completion record in {})",
-            root.display(),
-            shards_dir.display()
+        return Err(Error::format(
+            root,
+            format!(
+                "no shard has finished (no completion record in {})",
+                shards_dir.display()
+            ),
         ));
     };
     let count = first.2.count;
@@ -73,21 +76,23 @@ pub fn verify(root: &Path) -> Result<Verified, String> {
     let hash = spec_hash(&side.spec);
     for (p, s, r) in &records {
         if r.spec_hash != hash || r.count != count || r.total != total {
-            return Err(format!(
-                "{}: shard {} of {} is of another sweep (spec hash {}, the store's {hash}, or another shard count)",
-                p.display(),
-                r.index,
-                r.count,
-                r.spec_hash
+            return Err(Error::format(
+                p,
+                format!(
+                    "shard {} of {} is of another sweep (spec hash {}, the store's {hash}, or another shard count)",
+                    r.index, r.count, r.spec_hash
+                ),
             ));
         }
         if s.backend.short_name() != side.backend.short_name() || s.dtype != side.dtype {
-            return Err(format!(
-                "{}: shard {} of {count} ran on backend {}, the store's is {}",
-                p.display(),
-                r.index,
-                s.backend.short_name(),
-                side.backend.short_name()
+            return Err(Error::format(
+                p,
+                format!(
+                    "shard {} of {count} ran on backend {}, the store's is {}",
+                    r.index,
+                    s.backend.short_name(),
+                    side.backend.short_name()
+                ),
             ));
         }
     }
@@ -95,31 +100,32 @@ pub fn verify(root: &Path) -> Result<Verified, String> {
     let chunk = super::chunk_shape(root, VALID)?;
     let grid = Grid::new(&shape, chunk.iter().product());
     if grid.chunk != chunk {
-        return Err(format!(
-            "{}: chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}",
-            root.display()
+        return Err(Error::format(
+            root,
+            format!("chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}"),
         ));
     }
     for i in 0..count {
-        let want = shard_range(&grid, Shard::new(i, count)?);
+        let want = shard_range(&grid, Shard::new(i, count).map_err(Error::Invalid)?);
         match records.iter().find(|(_, _, r)| r.index == i) {
             None => {
-                return Err(format!(
-                    "{}: shard {i} of {count} is missing: combinations {}..{} have no completion record ({}); run that shard (with --resume)",
-                    root.display(),
-                    want.start,
-                    want.end,
-                    shards_dir.join(format!("{i}-of-{count}.json")).display()
+                return Err(Error::format(
+                    root,
+                    format!(
+                        "shard {i} of {count} is missing: combinations {}..{} have no completion record ({}); run that shard (with --resume)",
+                        want.start,
+                        want.end,
+                        shards_dir.join(format!("{i}-of-{count}.json")).display()
+                    ),
                 ))
             }
             Some((p, _, r)) if r.start != want.start || r.end != want.end => {
-                return Err(format!(
-                    "{}: shard {i} of {count} records combinations {}..{}, it must hold {}..{}",
-                    p.display(),
-                    r.start,
-                    r.end,
-                    want.start,
-                    want.end
+                return Err(Error::format(
+                    p,
+                    format!(
+                        "shard {i} of {count} records combinations {}..{}, it must hold {}..{}",
+                        r.start, r.end, want.start, want.end
+                    ),
                 ))
             }
             Some(_) => {}
@@ -134,7 +140,7 @@ pub fn verify(root: &Path) -> Result<Verified, String> {
 
 /// A complete store's sidecar and its columns in row order (the axis values, the quantities,
 /// `valid`), each a whole array of f64 over the grid: what `table` and `plot` read.
-pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), String> {
+pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), Error> {
     let v = verify(root)?;
     let store = Store::open(root)?;
     let side = v.side;
@@ -161,11 +167,9 @@ pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), String> {
     for c in &side.columns[side.axes.len()..] {
         let (_, v) = store.read(&c.name)?;
         if v.len() != rows {
-            return Err(format!(
-                "{}: array {} has {} values, the grid {rows}",
-                root.display(),
-                c.name,
-                v.len()
+            return Err(Error::format(
+                root,
+                format!("array {} has {} values, the grid {rows}", c.name, v.len()),
             ));
         }
         cols.push(v);
