@@ -149,16 +149,19 @@ fn outside_the_grid_is_an_error_unless_clamped() {
     let m = map_with(vec![axis("a", vec![1.0, 2.0, 3.0], false)], |_, x| {
         [x[0] * 2.0, -x[0]]
     });
-    let e = m.interpolate(&[3.5], false).unwrap_err();
+    let e = m.interpolate(&[3.5], false).unwrap_err().to_string();
     assert!(
         e.contains("a=3.5") && e.contains("1 … 3") && e.contains("--clamp"),
         "{e}"
     );
     assert_eq!(m.interpolate(&[3.5], true).unwrap()[1], 6.0);
     assert_eq!(m.interpolate(&[-1.0], true).unwrap()[1], 2.0);
-    let e = m.query(&[], false).unwrap_err();
+    let e = m.query(&[], false).unwrap_err().to_string();
     assert!(e.contains("missing: a"), "{e}");
-    let e = m.query(&[("b".into(), 1.0)], false).unwrap_err();
+    let e = m
+        .query(&[("b".into(), 1.0)], false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`b` is not an axis"), "{e}");
 }
 
@@ -176,7 +179,7 @@ fn categorical_axes_take_exact_values_only() {
         [i[0] as f64 + x[1], 0.0]
     });
     assert_eq!(m.interpolate(&[1.0, 0.25], false).unwrap()[2], 1.25);
-    let e = m.interpolate(&[0.5, 0.25], false).unwrap_err();
+    let e = m.interpolate(&[0.5, 0.25], false).unwrap_err().to_string();
     assert!(e.contains("exact values only"), "{e}");
     // Inversion enumerates the categorical axis: lift = k + x = 1.5 needs x = 1.5 for k = 0
     // (outside), x = 0.5 for k = 1, x = −0.5 for k = 2 (outside): one solution.

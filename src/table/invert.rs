@@ -5,6 +5,7 @@
 //! none reaches the target the nearest reachable point is reported.
 
 use super::map::{ForceMap, Place};
+use super::Error;
 use rayon::prelude::*;
 
 /// A solution of an inverse lookup.
@@ -75,12 +76,14 @@ impl ForceMap {
     }
 
     /// Inverse lookup: the points of the map whose interpolated quantities equal the targets.
-    pub fn invert(&self, o: &InvertOptions) -> Result<Inversion, String> {
+    pub fn invert(&self, o: &InvertOptions) -> Result<Inversion, Error> {
         if o.targets.is_empty() {
-            return Err("--target: give at least one quantity=value".into());
+            return Err(Error::Invalid(
+                "--target: give at least one quantity=value".into(),
+            ));
         }
         if o.max == 0 {
-            return Err("--max must be ≥ 1".into());
+            return Err(Error::Invalid("--max must be ≥ 1".into()));
         }
         let mut tcols = vec![];
         let mut tvals = vec![];
@@ -88,12 +91,14 @@ impl ForceMap {
         for (name, v) in &o.targets {
             let c = self.column_index(name)?;
             if self.axes.iter().any(|a| &a.name == name) {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "--target {name}: is an axis; fix it with --fix instead"
-                ));
+                )));
             }
             if !v.is_finite() {
-                return Err(format!("--target {name}={v}: not a finite number"));
+                return Err(Error::Invalid(format!(
+                    "--target {name}={v}: not a finite number"
+                )));
             }
             let weight = o
                 .weights
@@ -102,7 +107,9 @@ impl ForceMap {
                 .map(|x| x.1)
                 .unwrap_or(1.0);
             if !(weight > 0.0 && weight.is_finite()) {
-                return Err(format!("--weights {name}={weight}: must be > 0"));
+                return Err(Error::Invalid(format!(
+                    "--weights {name}={weight}: must be > 0"
+                )));
             }
             tcols.push(c);
             tvals.push(*v);
@@ -110,16 +117,19 @@ impl ForceMap {
         }
         for (name, _) in &o.weights {
             if !o.targets.iter().any(|(n, _)| n == name) {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "--weights {name}: not one of the --target quantities"
-                ));
+                )));
             }
         }
         // Fixed axes and free axes; categorical or single-node free axes are enumerated.
         let mut fixed: Vec<Option<Place>> = vec![None; self.axes.len()];
         for (name, v) in &o.fix {
             let k = self.axis_index(name)?;
-            fixed[k] = Some(self.place(k, *v, false).map_err(|e| format!("--fix {e}"))?);
+            let place = self
+                .place(k, *v, false)
+                .map_err(|e| Error::Invalid(format!("--fix {e}")))?;
+            fixed[k] = Some(place);
         }
         let free: Vec<usize> = (0..self.axes.len())
             .filter(|k| {

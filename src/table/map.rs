@@ -2,9 +2,9 @@
 //! value; continuous axes are interpolated multilinearly (in ln x for log axes), categorical
 //! axes take exact node values only, and a query exactly at a node returns the stored row.
 
+use super::Error;
 use crate::core::params::{Kind, Slot};
-use crate::io::read_npy;
-use crate::io::Sidecar;
+use crate::io::{self, read_npy, Sidecar};
 use crate::sampling::Sampling;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ impl MapAxis {
     }
     /// A value as written by a user: a number, or (categorical axes) an option name or
     /// true/false.
-    pub fn parse_value(&self, text: &str) -> Result<f64, String> {
+    pub fn parse_value(&self, text: &str) -> Result<f64, Error> {
         let t = text.trim();
         if let Some(c) = &self.choices {
             if let Some(i) = c.iter().position(|n| n == t) {
@@ -55,14 +55,14 @@ impl MapAxis {
             }
         }
         t.parse::<f64>().map_err(|_| {
-            format!(
+            Error::Invalid(format!(
                 "{}={t}: not a number{}",
                 self.name,
                 match &self.choices {
                     Some(c) => format!(" nor one of {}", c.join(", ")),
                     None => String::new(),
                 }
-            )
+            ))
         })
     }
     /// The range as text for messages.
@@ -129,28 +129,31 @@ impl ForceMap {
         axes: Vec<MapAxis>,
         columns: Vec<(String, String)>,
         data: Vec<f64>,
-    ) -> Result<ForceMap, String> {
+    ) -> Result<ForceMap, Error> {
         for a in &axes {
             if a.values.is_empty() {
-                return Err(format!("axis {} has no values", a.name));
+                return Err(Error::Invalid(format!("axis {} has no values", a.name)));
             }
             if a.values.windows(2).any(|w| w[1] <= w[0] || w[1].is_nan()) {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "axis {}: values must be strictly increasing for a lookup table",
                     a.name
-                ));
+                )));
             }
             if a.log && a.values[0] <= 0.0 {
-                return Err(format!("axis {}: a log axis needs positive values", a.name));
+                return Err(Error::Invalid(format!(
+                    "axis {}: a log axis needs positive values",
+                    a.name
+                )));
             }
         }
         let rows: usize = axes.iter().map(|a| a.values.len()).product();
         if columns.is_empty() || data.len() != rows * columns.len() {
-            return Err(format!(
+            return Err(Error::Invalid(format!(
                 "the map has {} numbers; its axes need {rows} rows × {} columns",
                 data.len(),
                 columns.len()
-            ));
+            )));
         }
         let strides = strides_of(&axes);
         let axis_cols = axes
@@ -169,9 +172,9 @@ impl ForceMap {
 
     /// Loads `MAP.npy` and its sidecar `MAP.json`, or a complete Zarr store `MAP.zarr` (as
     /// written by `flapsweep sweep`).
-    pub fn load(path: &Path) -> Result<ForceMap, String> {
-        if crate::io::zarr::is_store(path) {
-            let (meta, cols) = crate::io::zarr::read_columns(path)?;
+    pub fn load(path: &Path) -> Result<ForceMap, Error> {
+        if io::zarr::is_store(path) {
+            let (meta, cols) = io::zarr::read_columns(path)?;
             let rows = meta.rows as usize;
             let mut data = Vec::with_capacity(rows * cols.len());
             for i in 0..rows {
@@ -179,42 +182,47 @@ impl ForceMap {
             }
             return ForceMap::from_sidecar(meta, data, path);
         }
-        let side = crate::io::sidecar_path(path);
-        let text = std::fs::read_to_string(&side).map_err(|e| {
-            format!(
-                "{}: cannot read the sidecar {} ({e}); a force map is the .npy + .json pair that `flapsweep sweep` writes",
-                path.display(),
-                side.display()
-            )
+        let side = io::sidecar_path(path);
+        let text = std::fs::read_to_string(&side).map_err(|source| Error::NoSidecar {
+            map: path.to_path_buf(),
+            sidecar: side.clone(),
+            source,
         })?;
         let meta = Sidecar::parse(&text, &side)?;
         let (rows, cols, data) = read_npy(path)?;
         if cols != meta.columns.len() {
-            return Err(format!(
-                "{}: {cols} columns but the sidecar names {}",
-                path.display(),
-                meta.columns.len()
-            ));
+            return Err(io::Error::format(
+                path,
+                format!(
+                    "{cols} columns but the sidecar names {}",
+                    meta.columns.len()
+                ),
+            )
+            .into());
         }
         let expect: usize = meta.axes.iter().map(|a| a.values.len()).product();
         if rows != expect {
-            return Err(format!(
-                "{}: {rows} rows but the sidecar's axes make {expect}",
-                path.display()
-            ));
+            return Err(io::Error::format(
+                path,
+                format!("{rows} rows but the sidecar's axes make {expect}"),
+            )
+            .into());
         }
         ForceMap::from_sidecar(meta, data, path)
     }
 
     /// A map of rows `data` (C order, the sidecar's columns) that `meta` describes, read from
     /// `path`.
-    fn from_sidecar(meta: Sidecar, data: Vec<f64>, path: &Path) -> Result<ForceMap, String> {
+    fn from_sidecar(meta: Sidecar, data: Vec<f64>, path: &Path) -> Result<ForceMap, Error> {
         if meta.sampling != Sampling::Grid {
-            return Err(format!(
-                "{}: sampling is {:?}; a lookup table needs a grid sweep",
-                path.display(),
-                meta.sampling
-            ));
+            return Err(io::Error::format(
+                path,
+                format!(
+                    "sampling is {:?}; a lookup table needs a grid sweep",
+                    meta.sampling
+                ),
+            )
+            .into());
         }
         let columns: Vec<(String, String)> =
             meta.columns.into_iter().map(|c| (c.name, c.unit)).collect();
@@ -244,30 +252,30 @@ impl ForceMap {
     pub fn width(&self) -> usize {
         self.columns.len()
     }
-    pub fn axis_index(&self, name: &str) -> Result<usize, String> {
+    pub fn axis_index(&self, name: &str) -> Result<usize, Error> {
         self.axes
             .iter()
             .position(|a| a.name == name)
             .ok_or_else(|| {
-                format!(
+                Error::Invalid(format!(
                     "`{name}` is not an axis of this map; its axes: {}",
                     self.axes
                         .iter()
                         .map(|a| a.describe())
                         .collect::<Vec<_>>()
                         .join("; ")
-                )
+                ))
             })
     }
-    pub fn column_index(&self, name: &str) -> Result<usize, String> {
+    pub fn column_index(&self, name: &str) -> Result<usize, Error> {
         self.columns
             .iter()
             .position(|c| c.0 == name)
             .ok_or_else(|| {
-                format!(
+                Error::Invalid(format!(
                     "`{name}` is not a column of this map; its quantities: {}",
                     self.quantity_names().join(", ")
-                )
+                ))
             })
     }
     /// The columns that are not axes (the quantities and `valid`).
@@ -285,30 +293,35 @@ impl ForceMap {
     }
 
     /// Where `x` falls on axis `k`.
-    pub(super) fn place(&self, k: usize, x: f64, clamp: bool) -> Result<Place, String> {
+    pub(super) fn place(&self, k: usize, x: f64, clamp: bool) -> Result<Place, Error> {
         let a = &self.axes[k];
         let v = &a.values;
         if !x.is_finite() {
-            return Err(format!("{}={x}: not a finite number", a.name));
+            return Err(Error::Invalid(format!(
+                "{}={x}: not a finite number",
+                a.name
+            )));
         }
         if a.categorical || v.len() == 1 {
             return match v.iter().position(|n| *n == x) {
                 Some(i) => Ok(Place { index: i, t: 0.0 }),
                 None if clamp && !a.categorical => Ok(Place { index: 0, t: 0.0 }),
-                None => Err(format!(
+                None => Err(Error::Invalid(format!(
                     "{}={x}: not a node of {}; this axis takes exact values only",
                     a.name,
                     a.describe()
-                )),
+                ))),
             };
         }
         if x < a.lo() || x > a.hi() {
             if !clamp {
-                return Err(format!(
-                    "{}={x} is outside the map: {}; pass --clamp to use the nearest edge",
-                    a.name,
-                    a.describe()
-                ));
+                return Err(Error::OutOfRange {
+                    axis: a.name.clone(),
+                    value: x,
+                    lo: a.lo(),
+                    hi: a.hi(),
+                    range: a.describe(),
+                });
             }
             return Ok(if x < a.lo() {
                 Place { index: 0, t: 0.0 }
@@ -371,7 +384,7 @@ impl ForceMap {
     }
 
     /// The interpolated row at `point` (one value per axis, in map order).
-    pub fn interpolate(&self, point: &[f64], clamp: bool) -> Result<Vec<f64>, String> {
+    pub fn interpolate(&self, point: &[f64], clamp: bool) -> Result<Vec<f64>, Error> {
         let mut out = vec![0.0; self.width()];
         self.interpolate_into(point, clamp, &mut out)?;
         Ok(out)
@@ -383,12 +396,12 @@ impl ForceMap {
         point: &[f64],
         clamp: bool,
         out: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         if point.len() != self.axes.len() || self.axes.len() > 64 {
-            return Err(format!(
+            return Err(Error::Invalid(format!(
                 "a point needs {} values, one per axis",
                 self.axes.len()
-            ));
+            )));
         }
         let mut places = [Place { index: 0, t: 0.0 }; 64];
         for (k, x) in point.iter().enumerate() {
@@ -411,7 +424,7 @@ impl ForceMap {
 
     /// A full point from named values: every axis with more than one node must be named;
     /// single-node axes default to their node.
-    pub fn point_from(&self, at: &[(String, f64)]) -> Result<Vec<f64>, String> {
+    pub fn point_from(&self, at: &[(String, f64)]) -> Result<Vec<f64>, Error> {
         let mut point: Vec<Option<f64>> = self
             .axes
             .iter()
@@ -428,22 +441,22 @@ impl ForceMap {
             .map(|(a, _)| a.describe())
             .collect();
         if !missing.is_empty() {
-            return Err(format!(
+            return Err(Error::Invalid(format!(
                 "give a value for every axis of the map (--at name=value,…); missing: {}",
                 missing.join("; ")
-            ));
+            )));
         }
         Ok(point.into_iter().map(Option::unwrap).collect())
     }
 
     /// Looks up named values: the interpolated row.
-    pub fn query(&self, at: &[(String, f64)], clamp: bool) -> Result<Vec<f64>, String> {
+    pub fn query(&self, at: &[(String, f64)], clamp: bool) -> Result<Vec<f64>, Error> {
         self.interpolate(&self.point_from(at)?, clamp)
     }
 
     /// Many points at once (rows of `axes.len()` values), all cores; row-major output of
     /// `width()` values each.
-    pub fn interpolate_batch(&self, points: &[f64], clamp: bool) -> Result<Vec<f64>, String> {
+    pub fn interpolate_batch(&self, points: &[f64], clamp: bool) -> Result<Vec<f64>, Error> {
         let d = self.axes.len();
         let w = self.width();
         let n = points.len() / d.max(1);
@@ -454,9 +467,12 @@ impl ForceMap {
             .try_for_each(|(c, (o, p))| {
                 for (i, (oo, pp)) in o.chunks_exact_mut(w).zip(p.chunks_exact(d)).enumerate() {
                     self.interpolate_into(pp, clamp, oo)
-                        .map_err(|e| format!("point {}: {e}", c * 1024 + i + 1))?;
+                        .map_err(|e| Error::Point {
+                            index: c * 1024 + i + 1,
+                            source: Box::new(e),
+                        })?;
                 }
-                Ok::<(), String>(())
+                Ok::<(), Error>(())
             })?;
         Ok(out)
     }
@@ -468,22 +484,24 @@ pub fn parse_assignments(
     flag: &str,
     items: &[String],
     map: Option<&ForceMap>,
-) -> Result<Vec<(String, f64)>, String> {
+) -> Result<Vec<(String, f64)>, Error> {
     let mut out = vec![];
     for item in items {
         for part in item.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let (k, v) = part
                 .split_once('=')
-                .ok_or_else(|| format!("{flag} {part}: write name=value"))?;
+                .ok_or_else(|| Error::Invalid(format!("{flag} {part}: write name=value")))?;
             let (k, v) = (k.trim(), v.trim());
             let value = match map.and_then(|m| m.axes.iter().find(|a| a.name == k)) {
-                Some(a) => a.parse_value(v).map_err(|e| format!("{flag} {e}"))?,
+                Some(a) => a
+                    .parse_value(v)
+                    .map_err(|e| Error::Invalid(format!("{flag} {e}")))?,
                 None => v
                     .parse::<f64>()
-                    .map_err(|_| format!("{flag} {k}={v}: not a number"))?,
+                    .map_err(|_| Error::Invalid(format!("{flag} {k}={v}: not a number")))?,
             };
             if out.iter().any(|(n, _): &(String, f64)| n == k) {
-                return Err(format!("{flag}: {k} is given twice"));
+                return Err(Error::Invalid(format!("{flag}: {k} is given twice")));
             }
             out.push((k.to_string(), value));
         }

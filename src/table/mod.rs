@@ -20,8 +20,10 @@
 //! Residuals are measured in units of each quantity's range over the map (max − min), times its
 //! weight, so quantities of different size count alike.
 
+pub mod error;
 pub mod invert;
 pub mod map;
 
+pub use error::Error;
 pub use invert::{Inversion, InvertOptions, Solution};
 pub use map::{parse_assignments, ForceMap, MapAxis};

@@ -87,7 +87,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
             .iter()
             .map(|k| map.column_index(k).unwrap())
             .collect();
-        let at = |rates: [f64; 3]| -> Result<Vec<f64>, String> {
+        let at = |rates: [f64; 3]| {
             map.query(
                 &(0..3)
                     .map(|j| (RATE_KEYS[j].to_string(), rates[j]))

@@ -111,7 +111,7 @@ impl Out {
         let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
         let opts = run::Options::replacing(npy.clone());
         run::run(&spec, &mut engine, &opts, serde_json::Value::Null)?;
-        ForceMap::load(&npy)
+        Ok(ForceMap::load(&npy)?)
     }
 
     /// A CSV table: a header and rows of fields.
