@@ -212,7 +212,7 @@ wings = 1
         f,
     };
     let free = fit::parse_free("drag_coefficients").unwrap();
-    let e = fit::fit(&s, &data, &free, None).unwrap_err();
+    let e = fit::fit(&s, &data, &free, None).unwrap_err().to_string();
     assert!(
         e.contains(
             "drag_coefficients[0] and drag_coefficients[1] are not separable with these kinematics"
@@ -266,13 +266,13 @@ fn bad_input_names_file_line_and_column() {
         ),
     ];
     for (text, want) in cases {
-        let e = fit::parse_forces(text, "f.csv").unwrap_err();
+        let e = fit::parse_forces(text, "f.csv").unwrap_err().to_string();
         for w in *want {
             assert!(e.contains(w), "{text:?} → {e}\nlacks `{w}`");
         }
     }
     let d = fit::parse_forces(ok, "f.csv").unwrap();
-    let e = d.window(0.2, 1.5).unwrap_err();
+    let e = d.window(0.2, 1.5).unwrap_err().to_string();
     for w in [
         "--window 0.2,1.5",
         "outside the data of f.csv",
@@ -282,18 +282,24 @@ fn bad_input_names_file_line_and_column() {
     }
     // Fewer samples than coefficients.
     let s = spec();
-    let e = fit::fit(&s, &d, &fit::parse_free(ALL).unwrap(), None).unwrap_err();
+    let e = fit::fit(&s, &d, &fit::parse_free(ALL).unwrap(), None)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("f.csv: lines 2–4 hold 3 sample(s), fewer than the 6 free coefficient(s)"),
         "{e}"
     );
     // Unknown or repeated free names; a coefficient the spec's model does not use.
-    let e = fit::parse_free("lift_coefficients,lift_coef").unwrap_err();
+    let e = fit::parse_free("lift_coefficients,lift_coef")
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("unknown coefficient `lift_coef`") && e.contains("drag_coefficients[1]"),
         "{e}"
     );
-    let e = fit::parse_free("lift_coefficients,lift_coefficients[1]").unwrap_err();
+    let e = fit::parse_free("lift_coefficients,lift_coefficients[1]")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("named twice"), "{e}");
     let plain = common::spec("[model]\nrotational = \"theory\"\n");
     let e = fit::fit(
@@ -302,7 +308,8 @@ fn bad_input_names_file_line_and_column() {
         &fit::parse_free("rotational_coefficient").unwrap(),
         None,
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("rotational = \"constant\""), "{e}");
 }
 
@@ -406,7 +413,9 @@ fn the_command_writes_traces_plot_and_report() {
 fn a_non_linear_coefficient_is_refused_by_the_linearity_check() {
     let s = spec();
     let data = samples(&s, &times(60, 2), 0.0, 0);
-    let e = fit::fit(&s, &data, &[Slot::StrokeAmplitude], None).unwrap_err();
+    let e = fit::fit(&s, &data, &[Slot::StrokeAmplitude], None)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("not linear in the free coefficients (stroke_amplitude_deg)"),
         "{e}"

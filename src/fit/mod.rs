@@ -11,10 +11,15 @@
 //! condition number. Linearity is checked on every fit: F(β̂) must equal F(0) + X β̂ to
 //! round-off, so a coefficient that stops being linear is refused, not silently mis-fitted.
 
+pub mod error;
+
+pub use error::Error;
+
 use crate::core::kinematics;
 use crate::core::model::{self, Consts};
 use crate::core::params::{Params, Rotational, Slot, Translational, VECTOR_KEYS};
 use crate::core::real::Vec3;
+use crate::io;
 use crate::spec::Spec;
 use nalgebra::{DMatrix, DVector};
 
@@ -53,7 +58,7 @@ pub struct Samples {
 
 /// Parses a forces CSV (header `t_s,fx_N,fy_N,fz_N`, times strictly increasing). Every error
 /// names the file, the line and the column.
-pub fn parse_forces(text: &str, file: &str) -> Result<Samples, String> {
+pub fn parse_forces(text: &str, file: &str) -> Result<Samples, Error> {
     let mut s = Samples {
         file: file.to_string(),
         t: Vec::new(),
@@ -68,40 +73,54 @@ pub fn parse_forces(text: &str, file: &str) -> Result<Samples, String> {
             continue;
         }
         let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        let bad = |column, message| Error::Forces {
+            file: file.to_string(),
+            line: Some(line),
+            column,
+            message,
+        };
         if !header_seen {
             if cells != HEADER {
-                return Err(format!(
-                    "{file}:{line}: the header must be `{}` (time in s, force in N, stroke-plane frame), not `{l}`",
-                    HEADER.join(",")
+                return Err(bad(
+                    None,
+                    format!(
+                        "the header must be `{}` (time in s, force in N, stroke-plane frame), not `{l}`",
+                        HEADER.join(",")
+                    ),
                 ));
             }
             header_seen = true;
             continue;
         }
         if cells.len() != HEADER.len() {
-            return Err(format!(
-                "{file}:{line}: {} values, expected {} ({})",
-                cells.len(),
-                HEADER.len(),
-                HEADER.join(",")
+            return Err(bad(
+                None,
+                format!(
+                    "{} values, expected {} ({})",
+                    cells.len(),
+                    HEADER.len(),
+                    HEADER.join(",")
+                ),
             ));
         }
         let mut v = [0.0; 4];
         for (c, cell) in cells.iter().enumerate() {
-            let at = format!("{file}:{line}: column {} ({})", c + 1, HEADER[c]);
             let x: f64 = cell
                 .parse()
-                .map_err(|_| format!("{at}: `{cell}` is not a number"))?;
+                .map_err(|_| bad(Some(c + 1), format!("`{cell}` is not a number")))?;
             if !x.is_finite() {
-                return Err(format!("{at}: {cell} is not a finite number"));
+                return Err(bad(Some(c + 1), format!("{cell} is not a finite number")));
             }
             v[c] = x;
         }
         if let (Some(&prev), Some(&pl)) = (s.t.last(), s.lines.last()) {
             if v[0] <= prev {
-                return Err(format!(
-                    "{file}:{line}: column 1 (t_s): t = {} does not follow t = {prev} of line {pl}: times must increase strictly",
-                    v[0]
+                return Err(bad(
+                    Some(1),
+                    format!(
+                        "t = {} does not follow t = {prev} of line {pl}: times must increase strictly",
+                        v[0]
+                    ),
                 ));
             }
         }
@@ -109,38 +128,50 @@ pub fn parse_forces(text: &str, file: &str) -> Result<Samples, String> {
         s.f.push([v[1], v[2], v[3]]);
         s.lines.push(line);
     }
+    let whole = |message| Error::Forces {
+        file: file.to_string(),
+        line: None,
+        column: None,
+        message,
+    };
     if !header_seen {
-        return Err(format!(
-            "{file}: empty; expected the header `{}` and one line per sample",
+        return Err(whole(format!(
+            "empty; expected the header `{}` and one line per sample",
             HEADER.join(",")
-        ));
+        )));
     }
     if s.t.is_empty() {
-        return Err(format!("{file}: has a header but no samples"));
+        return Err(whole("has a header but no samples".into()));
     }
     Ok(s)
 }
 
 /// Reads and parses a forces CSV.
-pub fn read_forces(path: &std::path::Path) -> Result<Samples, String> {
+pub fn read_forces(path: &std::path::Path) -> Result<Samples, Error> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let text = std::fs::read_to_string(path).map_err(|source| io::Error::Os {
+        path: path.to_path_buf(),
+        context: Some(format!("{file}: cannot read")),
+        source,
+    })?;
     parse_forces(&text, &file)
 }
 
 impl Samples {
     /// The samples with t0 ≤ t ≤ t1; the window must lie inside the data.
-    pub fn window(&self, t0: f64, t1: f64) -> Result<Samples, String> {
+    pub fn window(&self, t0: f64, t1: f64) -> Result<Samples, Error> {
         let (first, last) = (self.t[0], *self.t.last().unwrap());
         let (l0, l1) = (self.lines[0], *self.lines.last().unwrap());
         if t0.partial_cmp(&t1) != Some(std::cmp::Ordering::Less) {
-            return Err(format!("--window {t0},{t1}: T0 must be below T1 (seconds)"));
+            return Err(Error::Invalid(format!(
+                "--window {t0},{t1}: T0 must be below T1 (seconds)"
+            )));
         }
         if t0 < first || t1 > last {
-            return Err(format!(
+            return Err(Error::Invalid(format!(
                 "--window {t0},{t1} lies outside the data of {}: t runs from {first} s (line {l0}) to {last} s (line {l1})",
                 self.file
-            ));
+            )));
         }
         let keep: Vec<usize> = (0..self.t.len())
             .filter(|&i| self.t[i] >= t0 && self.t[i] <= t1)
@@ -155,7 +186,7 @@ impl Samples {
 }
 
 /// Parses `--free k1,k2,…` into slots (vector keys expand to their components), in order.
-pub fn parse_free(list: &str) -> Result<Vec<Slot>, String> {
+pub fn parse_free(list: &str) -> Result<Vec<Slot>, Error> {
     let mut out: Vec<Slot> = Vec::new();
     let known = || {
         let mut names: Vec<String> = Vec::new();
@@ -178,19 +209,19 @@ pub fn parse_free(list: &str) -> Result<Vec<Slot>, String> {
             {
                 Some(s) => vec![*s],
                 None => {
-                    return Err(format!(
+                    return Err(Error::Invalid(format!(
                         "--free: unknown coefficient `{key}`; the model is linear in: {}",
                         known()
-                    ))
+                    )))
                 }
             },
         };
         for s in slots {
             if out.contains(&s) {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "--free: `{}` is named twice (`{key}` frees it again)",
                     s.info().name
-                ));
+                )));
             }
             out.push(s);
         }
@@ -199,7 +230,7 @@ pub fn parse_free(list: &str) -> Result<Vec<Slot>, String> {
 }
 
 /// Whether the spec's model uses a free slot (else its column would be zero).
-fn check_used(p: &Params<f64>, s: Slot) -> Result<(), String> {
+fn check_used(p: &Params<f64>, s: Slot) -> Result<(), Error> {
     let name = s.info().name;
     let need = match s {
         Slot::LiftCoefficient0
@@ -219,9 +250,9 @@ fn check_used(p: &Params<f64>, s: Slot) -> Result<(), String> {
         Slot::AddedMassScale if !p.flag(Slot::AddedMass) => "added_mass = true",
         _ => return Ok(()),
     };
-    Err(format!(
+    Err(Error::Invalid(format!(
         "--free {name}: the spec's model does not use it; set [model] {need}"
-    ))
+    )))
 }
 
 /// The model (f64 reference) at the sample times: per sample, the total force on the spec's
@@ -279,6 +310,14 @@ pub struct Fit {
     pub warnings: Vec<String>,
 }
 
+/// The slots' spec names, comma separated.
+fn names(free: &[Slot]) -> String {
+    free.iter()
+        .map(|s| s.info().name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Names the coefficients along a null direction v of the normalised design.
 fn inseparable(free: &[Slot], v: &[f64]) -> String {
     let mut idx: Vec<usize> = (0..v.len()).collect();
@@ -306,13 +345,13 @@ fn inseparable(free: &[Slot], v: &[f64]) -> String {
 
 /// Fits the free coefficients of `spec` (one combination) to `data`. `free` empty: the
 /// residual of the spec's own model. `ridge`: λ added to the normalised normal equations.
-pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Result<Fit, String> {
+pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Result<Fit, Error> {
     if spec.combinations() != 1 || !spec.axes.is_empty() {
-        return Err(format!(
+        return Err(Error::Invalid(format!(
             "{}: sweeps {} parameter(s); a fit needs one combination: give single values",
             spec.source,
             spec.axes.len()
-        ));
+        )));
     }
     let base = spec.base;
     for &s in free {
@@ -320,20 +359,19 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
     }
     let (n, m) = (data.t.len(), free.len());
     if n < m.max(1) {
-        return Err(format!(
+        return Err(Error::Invalid(format!(
             "{}: lines {}–{} hold {n} sample(s), fewer than the {m} free coefficient(s) ({})",
             data.file,
             data.lines[0],
             data.lines[n - 1],
-            free.iter()
-                .map(|s| s.info().name)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
+            names(free)
+        )));
     }
     if let Some(l) = ridge {
         if !(l >= 0.0 && l.is_finite()) {
-            return Err(format!("--ridge {l}: must be a finite number ≥ 0"));
+            return Err(Error::Invalid(format!(
+                "--ridge {l}: must be a finite number ≥ 0"
+            )));
         }
     }
     let mut p0 = base;
@@ -372,10 +410,10 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
         let scale: Vec<f64> = (0..m).map(|j| x.column(j).norm()).collect();
         for (j, &s) in scale.iter().enumerate() {
             if s == 0.0 {
-                return Err(format!(
+                return Err(Error::Inseparable(format!(
                     "{} has no effect on the force with these kinematics: its design column is zero",
                     free[j].info().name
-                ));
+                )));
             }
         }
         let mut xs = x.clone();
@@ -400,10 +438,10 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
         };
         let null: Vec<f64> = vt.row(imin).iter().copied().collect();
         if smin <= RANK_TOLERANCE * smax && ridge.is_none() {
-            return Err(format!(
+            return Err(Error::Inseparable(format!(
                 "{} (condition number {condition_number:.3e}): the fit is rank deficient; free fewer coefficients, use kinematics that separate them, or regularise with --ridge λ",
                 inseparable(free, &null)
-            ));
+            )));
         }
         if condition_number > ILL_CONDITIONED {
             warnings.push(format!(
@@ -435,7 +473,9 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
                 let xtx = xs.transpose() * &xs;
                 let a = &xtx + DMatrix::<f64>::identity(m, m) * lambda;
                 let inv = a.try_inverse().ok_or_else(|| {
-                    format!("--ridge {lambda}: the regularised system is singular; use a larger λ")
+                    Error::Inseparable(format!(
+                        "--ridge {lambda}: the regularised system is singular; use a larger λ"
+                    ))
                 })?;
                 let b = &inv * (xs.transpose() * &y);
                 bs.copy_from_slice(b.as_slice());
@@ -481,10 +521,10 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
         0.0
     };
     if linearity_error > 1e-9 {
-        return Err(format!(
-            "the model is not linear in the free coefficients ({}): F(β̂) differs from F(0) + X β̂ by {linearity_error:.2e} of the force scale; this fit needs coefficients the force is linear in",
-            free.iter().map(|s| s.info().name).collect::<Vec<_>>().join(", ")
-        ));
+        return Err(Error::NotLinear {
+            free: free.to_vec(),
+            linearity_error,
+        });
     }
     let residual: Vec<[f64; 3]> = data
         .f
