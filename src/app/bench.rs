@@ -39,7 +39,6 @@ use crate::backend::gpu::{self, Api, Gpu};
 use crate::backend::{fastpath, validate, Backend, Device, FastPath};
 use crate::core::model::{self, Integration};
 use crate::core::params::Params;
-use crate::core::row::RowLayout;
 use crate::plan::{Plan, SweepRequest};
 use crate::run::{Cancel, Silent};
 use crate::spec::Spec;

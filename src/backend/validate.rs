@@ -29,7 +29,6 @@
 use crate::backend::{gpu, Backend, BackendInfo, Error};
 use crate::core::model::{self, ErrorScale, Quantity, Scales, N_QUANTITIES, QUANTITIES};
 use crate::core::params::{check, Params, Slot};
-use crate::core::row::RowLayout;
 use crate::core::wing::Element;
 use crate::io::sidecar::ToleranceRecord;
 use crate::sampling::pcg::unit_hash;

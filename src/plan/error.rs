@@ -1,6 +1,6 @@
 //! Why a run cannot be planned.
 
-use crate::{backend, run};
+use crate::{backend, io, run};
 use std::fmt;
 
 /// A request that cannot run as asked.
@@ -13,6 +13,8 @@ pub enum Error {
     Refused(String),
     /// The reductions asked for do not compile against the spec's columns.
     Reduce(String),
+    /// The output or an input could not be used (it exists, it is of the wrong kind).
+    Io(io::Error),
     /// The backend could not be opened.
     Backend(backend::Error),
     /// The run failed.
@@ -23,6 +25,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Invalid(m) | Error::Refused(m) | Error::Reduce(m) => f.write_str(m),
+            Error::Io(e) => e.fmt(f),
             Error::Backend(e) => e.fmt(f),
             Error::Run(e) => e.fmt(f),
         }
@@ -32,6 +35,7 @@ impl fmt::Display for Error {
 impl std::error::Error for Error {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
+            Error::Io(e) => Some(e),
             Error::Backend(e) => Some(e),
             Error::Run(e) => Some(e),
             Error::Invalid(_) | Error::Refused(_) | Error::Reduce(_) => None,

@@ -16,7 +16,6 @@ use crate::backend::choice::{Choice, Opened};
 use crate::backend::{Backend, Rows};
 use crate::core::model;
 use crate::core::params::Slot;
-use crate::core::row::RowLayout;
 use crate::io::sidecar::ToleranceRecord;
 use crate::io::zarr::{Grid, Variable};
 use crate::reduce::sensitivity::{Accumulator, Design};

@@ -76,8 +76,9 @@ impl Plan {
                         p.display()
                     )));
                 }
-                Format::from_path(p)
-                    .map_err(|e| Error::Invalid(e.replacen("--out", "--evaluations", 1)))?;
+                Format::from_path(p).map_err(|e| {
+                    Error::Invalid(e.to_string().replacen("--out", "--evaluations", 1))
+                })?;
                 let sidecar = serde_json::json!({
                     "what": "the model evaluations of a Saltelli design, one row each, in SALib's order: for each base point A, AB_1..AB_D, [BA_1..BA_D,] B",
                     "spec": r.spec.source,

@@ -149,7 +149,7 @@ fn stored(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
     let whole = r.out.clone().unwrap_or_else(|| r.default_out.clone());
     let zarr = io::zarr::is_store(&whole);
     if !zarr {
-        Format::from_path(&whole).map_err(Error::Invalid)?;
+        Format::from_path(&whole).map_err(Error::Io)?;
     }
     // Shards of a Zarr store write into the one store; of an NPY, each into its own file.
     let out = match (r.shard, zarr) {
@@ -169,7 +169,7 @@ fn stored(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
         )));
     }
     if !r.resume && !zarr {
-        io::check_target(&out, r.force).map_err(Error::Refused)?;
+        io::check_target(&out, r.force).map_err(Error::Io)?;
     }
     check_chunk_rows(r)?;
     if zarr {
@@ -177,7 +177,7 @@ fn stored(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
             .zarr_chunk_kib
             .map_or(io::zarr::CHUNK_BYTES, |k| k.saturating_mul(1024));
         let (grid, vars) =
-            io::zarr::layout(&r.spec, r.backend.dtype(), bytes).map_err(Error::Invalid)?;
+            io::zarr::layout(&r.spec, r.backend.dtype(), bytes).map_err(Error::Io)?;
         let range = r
             .shard
             .map_or(0..grid.total(), |s| io::zarr::shard_range(&grid, s));
@@ -191,7 +191,9 @@ fn stored(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
             },
         ));
     }
-    if r.shard.is_some() && (io::is_special(&out) || Format::from_path(&out) != Ok(Format::Npy)) {
+    if r.shard.is_some()
+        && (io::is_special(&out) || Format::from_path(&out).ok() != Some(Format::Npy))
+    {
         return Err(Error::Invalid(format!(
             "--shard: --out {} must be an .npy file (shards are merged into one NPY by `flapsweep merge`)",
             out.display()

@@ -9,7 +9,6 @@ use super::chunks::Sizer;
 use super::sink::{Chunk, Finished, Progress, Resume, Sink};
 use super::{Cancel, Error, FaultPlan, Observer};
 use crate::backend::{self, Backend, DeviceError, FastPath, Fault, Job, Rows};
-use crate::core::row::RowLayout;
 use crate::io::sidecar::Fallback;
 use crate::spec::Spec;
 use std::ops::Range;

@@ -1,6 +1,6 @@
 //! What can end a run with an error.
 
-use crate::backend;
+use crate::{backend, io};
 use std::fmt;
 
 /// A run's error. Every message names the output and says what of it was kept.
@@ -16,6 +16,8 @@ pub enum Error {
     Refused(String),
     /// Reading or writing the output failed (the message names the file and what is kept).
     Output(String),
+    /// The output could not be taken or read (locked by another run, exists, not a sweep's).
+    Io(io::Error),
 }
 
 impl fmt::Display for Error {
@@ -24,6 +26,7 @@ impl fmt::Display for Error {
             Error::Backend(e) => e.fmt(f),
             Error::Interrupted { cause, kept } => write!(f, "{cause}{kept}"),
             Error::Refused(m) | Error::Output(m) => f.write_str(m),
+            Error::Io(e) => e.fmt(f),
         }
     }
 }
@@ -32,6 +35,7 @@ impl std::error::Error for Error {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Error::Backend(e) | Error::Interrupted { cause: e, .. } => Some(e),
+            Error::Io(e) => Some(e),
             Error::Refused(_) | Error::Output(_) => None,
         }
     }
@@ -40,5 +44,11 @@ impl std::error::Error for Error {
 impl From<backend::Error> for Error {
     fn from(e: backend::Error) -> Error {
         Error::Backend(e)
+    }
+}
+
+impl From<io::Error> for Error {
+    fn from(e: io::Error) -> Error {
+        Error::Io(e)
     }
 }

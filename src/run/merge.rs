@@ -44,7 +44,7 @@ fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, Error> {
 /// exactly the sidecar's rows.
 fn part(path: &Path) -> Result<Part, Error> {
     let side_path = io::sidecar_path(path);
-    let side = Sidecar::read(&side_path).map_err(Error::Refused)?;
+    let side = Sidecar::read(&side_path)?;
     let Some(shard) = side.shard.clone() else {
         return Err(Error::Refused(format!(
             "{}: not a shard's output (its sidecar {} has no \"shard\" record; `sweep --shard I/N` writes one)",
@@ -183,8 +183,7 @@ pub fn merge(
     if inputs.is_empty() {
         return Err(Error::Refused("merge: no shard files given".into()));
     }
-    if io::Format::from_path(out).map_err(Error::Refused)? != io::Format::Npy || io::is_special(out)
-    {
+    if io::Format::from_path(out)? != io::Format::Npy || io::is_special(out) {
         return Err(Error::Refused(format!(
             "merge: --out {} must be an .npy file",
             out.display()
@@ -210,8 +209,8 @@ pub fn merge(
     let dtype = dtype_of(&side, out)?;
     let cols = side.columns.len();
 
-    let _lock = io::OutputLock::acquire(out).map_err(Error::Refused)?;
-    io::check_target(out, force).map_err(Error::Refused)?;
+    let _lock = io::OutputLock::acquire(out)?;
+    io::check_target(out, force)?;
     let header = io::npy_header(dtype, side.rows, cols);
     let expect = io::npy_len(dtype, side.rows, cols);
     observer.start(expect, 0);

@@ -7,7 +7,6 @@ use crate::app::plot;
 use crate::backend::choice::Choice;
 use crate::backend::{cpu_rows, Kind};
 use crate::core::model::QUANTITIES;
-use crate::core::row::RowLayout;
 use crate::plan::{Plan, SensitivityRequest, SweepRequest};
 use crate::reduce::sensitivity;
 use crate::spec::Spec;

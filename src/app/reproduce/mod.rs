@@ -113,7 +113,7 @@ impl Out {
         Plan::sweep(SweepRequest::new(spec, npy.clone(), reference))
             .and_then(|p| p.open_and_run())
             .map_err(|e| e.to_string())?;
-        ForceMap::load(&npy)
+        Ok(ForceMap::load(&npy)?)
     }
 
     /// A CSV table: a header and rows of fields.

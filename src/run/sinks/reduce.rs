@@ -94,7 +94,7 @@ impl Sink for ReduceSink<'_> {
         let dir = &self.dir;
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::Output(format!("--out {}: {e}", dir.display())))?;
-        self.lock = Some(io::OutputLock::acquire(dir).map_err(Error::Refused)?);
+        self.lock = Some(io::OutputLock::acquire(dir)?);
         Ok(Resume::Fresh)
     }
 

@@ -4,7 +4,6 @@
 //! for an independent implementation to read (`--evaluations`).
 
 use crate::backend::Rows;
-use crate::core::row::RowLayout;
 use crate::io::{Dtype, TableWriter};
 use crate::reduce::sensitivity::{Accumulator, Design};
 use crate::run::driver::Points;

@@ -99,7 +99,7 @@ impl Sink for TableSink<'_> {
     fn begin(&mut self) -> Result<Resume, Error> {
         // One writer per output, before anything is read or written.
         if !io::is_special(&self.out) {
-            self.lock = Some(io::OutputLock::acquire(&self.out).map_err(Error::Refused)?);
+            self.lock = Some(io::OutputLock::acquire(&self.out)?);
         }
         if !self.resume {
             return Ok(Resume::Fresh);
@@ -140,7 +140,7 @@ impl Sink for TableSink<'_> {
             None => {
                 // Checked before the run when it was not asked to resume.
                 if self.resume {
-                    io::check_target(&self.out, self.force).map_err(Error::Refused)?;
+                    io::check_target(&self.out, self.force)?;
                 }
                 let w = TableWriter::create(&self.out, &names, &units, self.total, dtype)
                     .map_err(|e| Error::Output(format!("--out {}: {e}", self.out.display())))?;

@@ -134,11 +134,10 @@ impl<'a> ZarrSink<'a> {
     /// The store's metadata, created where absent and checked where present: a shard's before
     /// anything of it is touched, the whole sweep's in its fresh temporary folder.
     fn open_store(&self) -> Result<Store, Error> {
-        let out = Error::Output;
-        let store = Store::open(&self.work).map_err(out)?;
+        let store = Store::open(&self.work)?;
         let root_attrs = serde_json::json!({ SIDECAR_KEY: self.sidecar(None).to_json() });
-        store.create(&self.vars, root_attrs).map_err(out)?;
-        let root = zarr::attributes(&self.work).map_err(out)?;
+        store.create(&self.vars, root_attrs)?;
+        let root = zarr::attributes(&self.work)?;
         let hash = root[SIDECAR_KEY]["spec"].as_str().map(spec_hash);
         if hash.as_deref() != Some(&spec_hash(&self.spec.text)[..]) {
             return Err(Error::Refused(format!(
@@ -180,8 +179,7 @@ impl<'a> ZarrSink<'a> {
             self.vars[..=n_q]
                 .par_iter()
                 .enumerate()
-                .try_for_each(|(i, v)| store.write_chunk(v, &region, pending.values(i, len)))
-                .map_err(Error::Output)?;
+                .try_for_each(|(i, v)| store.write_chunk(v, &region, pending.values(i, len)))?;
             self.pending.drop_front(len);
             self.flushed += len as u64;
             k += 1;
@@ -201,7 +199,7 @@ impl Sink for ZarrSink<'_> {
             )));
         }
         let (record_file, progress_file, lock_at) = self.files();
-        let lock = |p: &Path| io::OutputLock::acquire(p).map_err(Error::Refused);
+        let lock = |p: &Path| io::OutputLock::acquire(p).map_err(Error::Io);
         match self.shard {
             Some(_) => {
                 fs::create_dir_all(out.join("shards"))
@@ -220,7 +218,7 @@ impl Sink for ZarrSink<'_> {
         };
         if self.resume && done_before {
             if let Some((_, r)) = &self.shard {
-                let side = Sidecar::read(&record_file).map_err(Error::Output)?;
+                let side = Sidecar::read(&record_file)?;
                 if side.shard.as_ref() != Some(r)
                     || side.backend.short_name() != self.backend.short_name()
                 {
@@ -286,9 +284,7 @@ impl Sink for ZarrSink<'_> {
         let n_q = QUANTITIES.len();
         for (a, v) in self.spec.axes.iter().zip(&self.vars[n_q + 1..]) {
             let all = 0..a.values.len() as u64;
-            store
-                .write_chunk(v, std::slice::from_ref(&all), Values::F64(&a.values))
-                .map_err(Error::Output)?;
+            store.write_chunk(v, std::slice::from_ref(&all), Values::F64(&a.values))?;
         }
         Ok(())
     }
@@ -338,9 +334,7 @@ impl Sink for ZarrSink<'_> {
             }
             None => {
                 let store = self.store.take().expect("created");
-                store
-                    .set_attributes(serde_json::json!({ SIDECAR_KEY: side.to_json() }))
-                    .map_err(Error::Output)?;
+                store.set_attributes(serde_json::json!({ SIDECAR_KEY: side.to_json() }))?;
                 let _ = fs::remove_file(&progress_file);
                 drop(store);
                 replace_dir(&self.work, &self.out).map_err(fail)?;
