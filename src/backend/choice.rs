@@ -14,75 +14,78 @@ use super::{AdapterSummary, Backend, Error};
 use crate::io::Dtype;
 use std::time::Duration;
 
-/// A `--backend` choice.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    Auto,
-    Vulkan,
-    Metal,
-    Dx12,
-    Gl,
-    Cpu,
-    Reference,
+/// Declares [`Kind`] from one table: each choice's variant, its name on the command line and
+/// its help (empty: the name says it), in the order `--help` lists them.
+macro_rules! kinds {
+    ($($variant:ident = $name:literal, $help:literal;)*) => {
+        /// A `--backend` choice.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Kind {
+            $($variant,)*
+        }
+
+        impl Kind {
+            /// Every choice, in the order `--help` lists them.
+            pub const ALL: &'static [Kind] = &[$(Kind::$variant,)*];
+
+            /// The name on the command line.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Kind::$variant => $name,)*
+                }
+            }
+
+            /// What it means, for `--help` (empty: the name says it).
+            pub fn help(self) -> &'static str {
+                match self {
+                    $(Kind::$variant => $help,)*
+                }
+            }
+        }
+    };
+}
+
+kinds! {
+    Auto = "auto", "A hardware GPU if there is one, else the CPU fast path. A software GPU \
+        (lavapipe, llvmpipe) runs on the same cores as the fast path, so it is taken only when \
+        asked for (`--backend vulkan`, `gl`, or `--adapter NAME`)";
+    Vulkan = "vulkan", "";
+    Metal = "metal", "";
+    Dx12 = "dx12", "";
+    Gl = "gl", "";
+    Cpu = "cpu", "The model in f32 on all CPU cores (the kernel's mirror)";
+    Reference = "reference", "The f64 reference on all CPU cores";
 }
 
 impl Kind {
-    /// Every choice, in the order `--help` lists them.
-    pub const ALL: [Kind; 7] = [
-        Kind::Auto,
-        Kind::Vulkan,
-        Kind::Metal,
-        Kind::Dx12,
-        Kind::Gl,
-        Kind::Cpu,
-        Kind::Reference,
-    ];
-
-    /// The name on the command line.
-    pub fn name(self) -> &'static str {
+    /// What the choice runs on.
+    fn target(self) -> Target {
         match self {
-            Kind::Auto => "auto",
-            Kind::Vulkan => "vulkan",
-            Kind::Metal => "metal",
-            Kind::Dx12 => "dx12",
-            Kind::Gl => "gl",
-            Kind::Cpu => "cpu",
-            Kind::Reference => "reference",
+            Kind::Auto => Target::Gpu(Api::Any),
+            Kind::Vulkan => Target::Gpu(Api::Vulkan),
+            Kind::Metal => Target::Gpu(Api::Metal),
+            Kind::Dx12 => Target::Gpu(Api::Dx12),
+            Kind::Gl => Target::Gpu(Api::Gl),
+            Kind::Cpu => Target::FastPath,
+            Kind::Reference => Target::Reference,
         }
     }
+}
 
-    /// What it means, for `--help` (empty: the name says it).
-    pub fn help(self) -> &'static str {
-        match self {
-            Kind::Auto => {
-                "A hardware GPU if there is one, else the CPU fast path. A software GPU (lavapipe, \
-                 llvmpipe) runs on the same cores as the fast path, so it is taken only when asked \
-                 for (`--backend vulkan`, `gl`, or `--adapter NAME`)"
-            }
-            Kind::Cpu => "The model in f32 on all CPU cores (the kernel's mirror)",
-            Kind::Reference => "The f64 reference on all CPU cores",
-            Kind::Vulkan | Kind::Metal | Kind::Dx12 | Kind::Gl => "",
-        }
-    }
-
-    /// The wgpu API a GPU choice asks for (`None`: a CPU backend).
-    fn api(self) -> Option<Api> {
-        match self {
-            Kind::Auto => Some(Api::Any),
-            Kind::Vulkan => Some(Api::Vulkan),
-            Kind::Metal => Some(Api::Metal),
-            Kind::Dx12 => Some(Api::Dx12),
-            Kind::Gl => Some(Api::Gl),
-            Kind::Cpu | Kind::Reference => None,
-        }
-    }
+/// What a [`Kind`] runs on: a CPU path, or a GPU through a wgpu API (`auto`: any, falling back
+/// to the fast path).
+enum Target {
+    Reference,
+    FastPath,
+    Gpu(Api),
 }
 
 impl std::str::FromStr for Kind {
     type Err = String;
     fn from_str(s: &str) -> Result<Kind, String> {
         Kind::ALL
-            .into_iter()
+            .iter()
+            .copied()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
@@ -140,11 +143,9 @@ impl Choice {
 
     /// The precision its rows will have: f64 for the reference, f32 on every other path.
     pub fn dtype(&self) -> Dtype {
-        match self.kind() {
-            Kind::Reference => Dtype::F64,
-            Kind::Auto | Kind::Vulkan | Kind::Metal | Kind::Dx12 | Kind::Gl | Kind::Cpu => {
-                Dtype::F32
-            }
+        match self.kind().target() {
+            Target::Reference => Dtype::F64,
+            Target::FastPath | Target::Gpu(_) => Dtype::F32,
         }
     }
 
@@ -158,16 +159,17 @@ impl Choice {
             pose_pre_pass: None,
             listed,
         };
-        let Some(api) = kind.api() else {
-            return Ok(match kind {
-                Kind::Reference => Opened {
+        let api = match kind.target() {
+            Target::Reference => {
+                return Ok(Opened {
                     backend: Box::new(Reference),
                     line: "backend: reference (f64, all cores)".into(),
                     pose_pre_pass: None,
                     listed: None,
-                },
-                _ => cpu("backend: cpu (f32, all cores)".into(), None),
-            });
+                })
+            }
+            Target::FastPath => return Ok(cpu("backend: cpu (f32, all cores)".into(), None)),
+            Target::Gpu(api) => api,
         };
         let auto = kind == Kind::Auto && self.adapter.is_none();
         if auto {
