@@ -330,3 +330,226 @@ fn slices(
     }
     Ok((rows.unwrap_or(Rows::F32(Vec::new())), done))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::{BackendInfo, Device, Error as BackendError};
+    use crate::core::params::Params;
+    use crate::core::row::RowLayout;
+    use crate::io::Dtype;
+    use crate::run::sinks::MemorySink;
+    use std::path::Path;
+
+    /// 4 × 6 = 24 combinations, small enough for every path.
+    fn spec() -> Spec {
+        let text =
+            "[kinematics]\nfamily = \"berman-wang\"\nstroke_amplitude_deg = [90, 100, 110, 120]\n\
+                    alpha_mid_deg = { from = 20, to = 70, steps = 6 }\n\
+                    [resolution]\ntime_samples = 8\nblade_elements = 4\n";
+        Spec::parse(text, "t.toml", Path::new(".")).unwrap()
+    }
+
+    /// A device that evaluates on the fast path and fails the chunk holding `fail_at`.
+    struct Flaky {
+        fail_at: Option<u64>,
+    }
+
+    struct FlakyJob<'a> {
+        inner: Box<dyn Job + 'a>,
+        fail_at: Option<u64>,
+    }
+
+    impl Backend for Flaky {
+        fn info(&self) -> BackendInfo {
+            FastPath.info()
+        }
+        fn dtype(&self) -> Dtype {
+            Dtype::F32
+        }
+        fn device(&self) -> Device {
+            Device::Gpu { software: true }
+        }
+        fn chunk_rows(&self, _: RowLayout, _: u64) -> u64 {
+            5
+        }
+        fn prepare<'a>(&'a self, spec: &'a Spec) -> Result<Box<dyn Job + 'a>, BackendError> {
+            Ok(Box::new(FlakyJob {
+                inner: FastPath.prepare(spec)?,
+                fail_at: self.fail_at,
+            }))
+        }
+    }
+
+    impl Job for FlakyJob<'_> {
+        fn range(&mut self, start: u64, count: u64) -> Result<Rows, BackendError> {
+            match self.fail_at {
+                Some(f) if (start..start + count).contains(&f) => {
+                    Err(DeviceError::at(start, Fault::Lost, "lost").into())
+                }
+                _ => self.inner.range(start, count),
+            }
+        }
+        fn points(&mut self, points: &[f64]) -> Result<Rows, BackendError> {
+            self.inner.points(points)
+        }
+        fn params(&mut self, params: &[Params<f64>]) -> Result<Rows, BackendError> {
+            self.inner.params(params)
+        }
+    }
+
+    /// Runs `spec`'s 24 rows on `backend` into memory.
+    fn run(
+        backend: &dyn Backend,
+        on_device_error: OnDeviceError,
+        cancel: &Cancel,
+        observer: &mut dyn Observer,
+    ) -> (Result<Report, Error>, MemorySink) {
+        let spec = spec();
+        let mut sink = MemorySink::new(spec.layout());
+        let range = 0..spec.combinations();
+        let r = drive(
+            &spec,
+            backend,
+            Work::Range(&range),
+            &mut sink,
+            Control {
+                cancel,
+                observer,
+                chunk_rows: None,
+                on_device_error,
+                faults: &FaultPlan::default(),
+            },
+        );
+        (r, sink)
+    }
+
+    fn rows(sink: &MemorySink) -> Vec<f32> {
+        match &sink.rows {
+            Some(Rows::F32(v)) => v.clone(),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn every_row_arrives_once_in_order_whatever_the_chunks() {
+        let whole = FastPath.prepare(&spec()).unwrap().range(0, 24).unwrap();
+        let (r, sink) = run(
+            &Flaky { fail_at: None },
+            OnDeviceError::Fail,
+            &Cancel::new(),
+            &mut crate::run::Silent,
+        );
+        let r = r.unwrap();
+        assert_eq!((r.rows, r.kept, r.chunks), (24, 24, 5), "chunks of 5 rows");
+        assert_eq!(Rows::F32(rows(&sink)), whole);
+        assert!(sink.finished.is_some());
+    }
+
+    #[test]
+    fn a_device_error_fails_the_run_or_moves_the_rest_to_the_cpu() {
+        let flaky = Flaky { fail_at: Some(12) };
+        let (r, sink) = run(
+            &flaky,
+            OnDeviceError::Fail,
+            &Cancel::new(),
+            &mut crate::run::Silent,
+        );
+        let e = r.unwrap_err().to_string();
+        assert!(
+            e.contains("in the chunk starting at combination 10: lost"),
+            "{e}"
+        );
+        assert!(sink.finished.is_none());
+
+        struct Notices(Vec<String>);
+        impl Observer for Notices {
+            fn notice(&mut self, m: &str) {
+                self.0.push(m.to_string());
+            }
+        }
+        let mut notices = Notices(Vec::new());
+        let (r, sink) = run(&flaky, OnDeviceError::Cpu, &Cancel::new(), &mut notices);
+        let r = r.unwrap();
+        let fallback = r.fallback.expect("recorded");
+        assert!(fallback.reason.contains("lost"), "{fallback:?}");
+        assert_eq!(
+            fallback.chunks_on_cpu,
+            r.chunks - 2,
+            "chunks 0..10 ran on the device"
+        );
+        assert_eq!(notices.0.len(), 1);
+        assert!(notices.0[0]
+            .ends_with("finishing the remaining chunks on the CPU path (--on-device-error cpu)"));
+        let whole = FastPath.prepare(&spec()).unwrap().range(0, 24).unwrap();
+        assert_eq!(
+            Rows::F32(rows(&sink)),
+            whole,
+            "the same rows: the fallback is the same f32 model"
+        );
+    }
+
+    #[test]
+    fn a_stop_ends_the_run_at_the_next_chunk_with_its_rows_kept() {
+        /// Cancels once 10 rows are done.
+        struct StopAt<'a>(&'a Cancel);
+        impl Observer for StopAt<'_> {
+            fn advance(&mut self, done: u64) {
+                if done >= 10 {
+                    self.0.cancel(7);
+                }
+            }
+        }
+        let cancel = Cancel::new();
+        let (r, sink) = run(
+            &Flaky { fail_at: None },
+            OnDeviceError::Fail,
+            &cancel,
+            &mut StopAt(&cancel),
+        );
+        let r = r.unwrap();
+        assert_eq!((r.stopped, r.rows, r.kept), (Some(7), 10, 10));
+        assert_eq!(rows(&sink).len(), 10 * spec().layout().width());
+        assert!(sink.finished.is_none(), "not finished");
+    }
+
+    #[test]
+    fn explicit_points_go_in_whole_granules() {
+        /// 7 points of 3 rows each: every chunk must hold whole granules.
+        struct Triples;
+        impl Points for Triples {
+            fn rows(&self) -> u64 {
+                21
+            }
+            fn granule(&self) -> u64 {
+                3
+            }
+            fn fill(&self, first: u64, count: u64, out: &mut Vec<f64>) {
+                assert_eq!((first % 3, count % 3), (0, 0), "{first}+{count}");
+                for i in first..first + count {
+                    out.extend([90.0 + i as f64, 30.0]);
+                }
+            }
+        }
+        let spec = spec();
+        let mut sink = MemorySink::new(spec.layout());
+        let r = drive(
+            &spec,
+            &Flaky { fail_at: None },
+            Work::Points(&Triples),
+            &mut sink,
+            Control {
+                cancel: &Cancel::new(),
+                observer: &mut crate::run::Silent,
+                chunk_rows: Some(4),
+                on_device_error: OnDeviceError::Fail,
+                faults: &FaultPlan::default(),
+            },
+        )
+        .unwrap();
+        assert_eq!(r.rows, 21);
+        let v = rows(&sink);
+        let w = spec.layout().width();
+        assert_eq!(v[20 * w], 110.0, "the last point's first axis value");
+    }
+}
