@@ -8,7 +8,7 @@ use flapsweep::backend::gpu::wgsl::{self, FOURIER_STRIDE, SOBOL_OFFSET};
 use flapsweep::backend::gpu::{
     self, AxisGpu, ElementGpu, SweepUniforms, MAX_AXES, POSE_FLOATS, SHADER,
 };
-use flapsweep::core::kinematics::{self, Fourier, MAX_FOURIER_TERMS};
+use flapsweep::core::kinematics::{Fourier, MAX_FOURIER_TERMS};
 use flapsweep::core::model::{CH10_CENTRE_OF_PRESSURE, QUANTITIES, SD02_TABLE1};
 use flapsweep::core::params::{
     Choice, Family, RotationRate, Rotational, Slot, Torque, Translational, N_SLOTS,
@@ -282,7 +282,7 @@ fn every_shader_file_is_assembled() {
     listed.sort();
     assert_eq!(listed, on_disk, "every shaders/ file is assembled, once");
     for (i, &f) in Family::ALL.iter().enumerate() {
-        let (path, text) = kinematics::family_wgsl(f);
+        let (path, text) = gpu::shaders::family_file(f);
         assert_eq!(sources[2 + i].0, path);
         let stem = path
             .strip_prefix("shaders/kinematics/")

@@ -17,6 +17,7 @@ use bytemuck::{Pod, Zeroable};
 use std::sync::{Arc, LazyLock, Mutex};
 use std::time::Duration;
 
+pub mod shaders;
 pub mod wgsl;
 
 /// The kernel source: the constants generated from Rust, then all of `shaders/`

@@ -1,10 +1,11 @@
 //! The kernel source, assembled when it is first needed: a block of constants generated from the
 //! Rust tables the kernel mirrors (slot numbers, option and family ids, table layouts, SD02
-//! Table 1), then the hand-written `shaders/` files in a fixed order. The block declares only
-//! the constants the hand-written files name, so the module has no unused constants; no
-//! `shaders/` file declares one of them itself.
+//! Table 1), then the hand-written `shaders/` files in the order [`super::shaders`] lists them.
+//! The block declares only the constants the hand-written files name, so the module has no
+//! unused constants; no `shaders/` file declares one of them itself.
 
-use crate::core::kinematics::{self, MAX_FOURIER_TERMS};
+pub use super::shaders::sources;
+use crate::core::kinematics::MAX_FOURIER_TERMS;
 use crate::core::model::{COEFFICIENTS, QUANTITIES, SD02_TABLE1};
 use crate::core::params::{Choice, Family, RotationRate, Rotational, Slot, Torque, Translational};
 use crate::core::params::{N_SLOTS, SLOTS};
@@ -200,29 +201,6 @@ pub fn constants() -> Vec<Const> {
         value: format!("array(\n{})", rows.concat()),
         source: "model::SD02_TABLE1: ω̂, slope, C_rot intercept".into(),
     });
-    out
-}
-
-/// The hand-written sources, in assembly order: (path, text).
-pub fn sources() -> Vec<(String, &'static str)> {
-    let mut out = vec![
-        (
-            "shaders/common.wgsl".to_string(),
-            include_str!("../../../shaders/common.wgsl"),
-        ),
-        (
-            "shaders/kinematics/mod.wgsl".to_string(),
-            include_str!("../../../shaders/kinematics/mod.wgsl"),
-        ),
-    ];
-    for &f in Family::ALL {
-        let (path, text) = kinematics::family_wgsl(f);
-        out.push((path.to_string(), text));
-    }
-    out.push((
-        "shaders/model.wgsl".to_string(),
-        include_str!("../../../shaders/model.wgsl"),
-    ));
     out
 }
 

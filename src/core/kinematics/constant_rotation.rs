@@ -28,7 +28,6 @@ impl Kinematics for ConstantRotation {
         Slot::AngularVelocity,
         Slot::WingLength,
     ];
-    const WGSL: (&'static str, &'static str) = wgsl!("constant_rotation");
     #[inline(always)]
     fn jets<T: Real>(p: &Params<T>, fourier: &Fourier<T>, n: T, tau: T, t: T) -> [Jet<T>; 3] {
         let _ = (fourier, n, tau);

@@ -417,7 +417,6 @@ pub(super) struct FourierSeries;
 
 impl Kinematics for FourierSeries {
     const SLOTS: &'static [Slot] = &[];
-    const WGSL: (&'static str, &'static str) = wgsl!("fourier");
     #[inline(always)]
     fn jets<T: Real>(p: &Params<T>, fourier: &Fourier<T>, n: T, tau: T, t: T) -> [Jet<T>; 3] {
         let _ = (p, t);

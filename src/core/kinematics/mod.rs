@@ -39,21 +39,6 @@ use crate::core::params::{check, Choice, Family, Params, Slot};
 use crate::core::real::{cos_cyc, rad, sin_cyc, Real};
 use std::f64::consts::TAU;
 
-/// The path and text of a family's WGSL twin, `shaders/kinematics/<file>.wgsl`.
-macro_rules! wgsl {
-    ($file:literal) => {
-        (
-            concat!("shaders/kinematics/", $file, ".wgsl"),
-            include_str!(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/shaders/kinematics/",
-                $file,
-                ".wgsl"
-            )),
-        )
-    };
-}
-
 pub mod berman_wang;
 pub mod constant_rotation;
 pub mod fourier;
@@ -143,8 +128,6 @@ trait Kinematics {
     /// The slots it reads besides `family` and `frequency_hz`: the fast path's pose cache key,
     /// so a slot missing here would reuse stale poses (a test perturbs every slot).
     const SLOTS: &'static [Slot];
-    /// Its WGSL twin (`family_<file>` and the functions only it uses): path and text.
-    const WGSL: (&'static str, &'static str);
     /// φ, θ, ψ as jets at time `t` (τ = n t).
     fn jets<T: Real>(p: &Params<T>, fourier: &Fourier<T>, n: T, tau: T, t: T) -> [Jet<T>; 3];
     /// [`Self::jets`] at `L` instants, as (φ, θ, ψ, rates, accelerations) × lanes: a loop over
@@ -267,11 +250,6 @@ pub fn family_slots(family: usize) -> &'static [Slot] {
         Some(family) => with_family!(family, K => K::SLOTS),
         None => &[],
     }
-}
-
-/// The WGSL twin of a family's file: its path in the repository and its text.
-pub fn family_wgsl(family: Family) -> (&'static str, &'static str) {
-    with_family!(family, K => K::WGSL)
 }
 
 /// Family-specific checks of a parameter vector; message names the key (e.g.

@@ -73,7 +73,6 @@ impl Kinematics for SaneDickinson {
         DEVIATION_SLOTS[2],
         DEVIATION_SLOTS[3],
     ];
-    const WGSL: (&'static str, &'static str) = wgsl!("sane_dickinson");
     #[inline(always)]
     fn jets<T: Real>(p: &Params<T>, fourier: &Fourier<T>, n: T, tau: T, t: T) -> [Jet<T>; 3] {
         let _ = (fourier, t);

@@ -41,7 +41,6 @@ impl Kinematics for TwoActuator {
         DEVIATION_SLOTS[2],
         DEVIATION_SLOTS[3],
     ];
-    const WGSL: (&'static str, &'static str) = wgsl!("two_actuator");
     #[inline(always)]
     fn jets<T: Real>(p: &Params<T>, fourier: &Fourier<T>, n: T, tau: T, t: T) -> [Jet<T>; 3] {
         let _ = (fourier, t);
