@@ -356,7 +356,7 @@ fn shard_merges_equal_the_whole() {
 #[test]
 fn bad_requests_are_refused_before_any_row() {
     let m = Map::new();
-    let bad = |r: Request| Reducer::new(&m.spec, &r).unwrap_err();
+    let bad = |r: Request| Reducer::new(&m.spec, &r).unwrap_err().to_string();
     let e = bad(Request {
         keep: Some("lift > 1".into()),
         ..Default::default()

@@ -21,6 +21,151 @@ impl fmt::Display for Type {
     }
 }
 
+/// Why an expression does not compile: its text, and what is wrong where.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Error {
+    pub text: String,
+    pub kind: ErrorKind,
+}
+
+/// Where in an expression: a token and its column (from 1), or the end.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Place {
+    Token { token: String, column: usize },
+    End,
+}
+
+/// What is wrong in an expression (columns count from 1).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ErrorKind {
+    /// Digits that do not read as a number (`1.2.3`).
+    BadNumber { token: String, column: usize },
+    /// A single `=`.
+    Assignment { column: usize },
+    /// A character no token starts with.
+    BadCharacter { character: char, column: usize },
+    /// A name that is neither a column nor a function; `allowed` are the column names.
+    UnknownName {
+        name: String,
+        column: usize,
+        allowed: Vec<String>,
+    },
+    /// An operator's or function's operand of the wrong type.
+    Operand {
+        operator: String,
+        column: usize,
+        want: Type,
+        got: Type,
+    },
+    /// The whole expression is of the wrong type.
+    Result { got: Type, want: Type },
+    /// A function given the wrong number of arguments.
+    Arguments {
+        function: String,
+        column: usize,
+        want: usize,
+        got: usize,
+    },
+    /// A `(` or `)` missing.
+    Expected { symbol: &'static str, found: Place },
+    /// A second comparison after a first (`1 < a < 3`).
+    Chained { at: Place },
+    /// A symbol where a value was expected.
+    Misplaced { symbol: &'static str, column: usize },
+    /// The end where a value was expected.
+    EarlyEnd,
+    /// More after a complete expression.
+    Trailing { at: Place },
+}
+
+impl fmt::Display for Place {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Place::Token { token, column } => write!(f, "`{token}` at column {column}"),
+            Place::End => f.write_str("the end"),
+        }
+    }
+}
+
+impl fmt::Display for ErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ErrorKind::BadNumber { token, column } => {
+                write!(f, "`{token}` at column {column} is not a number")
+            }
+            ErrorKind::Assignment { column } => {
+                write!(f, "`=` at column {column}: write `==` to compare")
+            }
+            ErrorKind::BadCharacter { character, column } => write!(
+                f,
+                "`{character}` at column {column} is not part of an expression (allowed: numbers, column names, + - * / < <= > >= == != && || ! ( ) , and {})",
+                FUNCTIONS.join(" ")
+            ),
+            ErrorKind::UnknownName {
+                name,
+                column,
+                allowed,
+            } => write!(
+                f,
+                "unknown name `{name}` at column {column}; allowed are {} (and the functions {})",
+                allowed.join(", "),
+                FUNCTIONS.join(", ")
+            ),
+            ErrorKind::Operand {
+                operator,
+                column,
+                want,
+                got,
+            } => write!(
+                f,
+                "`{operator}` at column {column} needs {want}, but its operand is {got}"
+            ),
+            ErrorKind::Result { got, want } => write!(
+                f,
+                "is {got}, but {want} is needed here{}",
+                if *want == Type::Bool {
+                    " (a condition such as `lift_mean > 1e-5`)"
+                } else {
+                    " (a quantity such as `lift_mean / power_mean`)"
+                }
+            ),
+            ErrorKind::Arguments {
+                function,
+                column,
+                want,
+                got,
+            } => write!(
+                f,
+                "`{function}` at column {column} takes {want} argument{}, not {got}",
+                if *want == 1 { "" } else { "s" }
+            ),
+            ErrorKind::Expected { symbol, found } => {
+                write!(f, "expected `{symbol}` but found {found}")
+            }
+            ErrorKind::Chained { at } => {
+                write!(f, "{at}: comparisons do not chain; join them with `&&`")
+            }
+            ErrorKind::Misplaced { symbol, column } => {
+                write!(f, "`{symbol}` at column {column} where a value was expected")
+            }
+            ErrorKind::EarlyEnd => f.write_str("the expression ends where a value was expected"),
+            ErrorKind::Trailing { at } => write!(f, "unexpected {at} after a complete expression"),
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // "TEXT" is a number, …: the type of the whole; "TEXT": … for the rest.
+        match &self.kind {
+            ErrorKind::Result { .. } => write!(f, "\"{}\" {}", self.text, self.kind),
+            kind => write!(f, "\"{}\": {kind}", self.text),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Op {
     Const(f64),
@@ -77,7 +222,7 @@ const SYMBOLS: [&str; 17] = [
     "&&", "||", "<=", ">=", "==", "!=", "<", ">", "!", "+", "-", "*", "/", "(", ")", ",", "=",
 ];
 
-fn lex(text: &str) -> Result<Vec<(Tok, usize)>, String> {
+fn lex(text: &str) -> Result<Vec<(Tok, usize)>, ErrorKind> {
     let b = text.as_bytes();
     let mut out = Vec::new();
     let mut i = 0;
@@ -103,9 +248,10 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, String> {
                     }
                 }
             }
-            let v: f64 = text[s..i]
-                .parse()
-                .map_err(|_| format!("`{}` at column {} is not a number", &text[s..i], s + 1))?;
+            let v: f64 = text[s..i].parse().map_err(|_| ErrorKind::BadNumber {
+                token: text[s..i].to_string(),
+                column: s + 1,
+            })?;
             out.push((Tok::Num(v), s));
         } else if c.is_ascii_alphabetic() || c == b'_' {
             let s = i;
@@ -115,17 +261,15 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, String> {
             out.push((Tok::Name(text[s..i].to_string()), s));
         } else if let Some(sym) = SYMBOLS.iter().find(|s| text[i..].starts_with(**s)) {
             if *sym == "=" {
-                return Err(format!("`=` at column {}: write `==` to compare", i + 1));
+                return Err(ErrorKind::Assignment { column: i + 1 });
             }
             out.push((Tok::Sym(sym), i));
             i += sym.len();
         } else {
-            let ch = text[i..].chars().next().unwrap();
-            return Err(format!(
-                "`{ch}` at column {} is not part of an expression (allowed: numbers, column names, + - * / < <= > >= == != && || ! ( ) , and {})",
-                i + 1,
-                FUNCTIONS.join(" ")
-            ));
+            return Err(ErrorKind::BadCharacter {
+                character: text[i..].chars().next().unwrap(),
+                column: i + 1,
+            });
         }
     }
     Ok(out)
@@ -135,10 +279,13 @@ impl Parser<'_> {
     fn peek(&self) -> Option<&Tok> {
         self.toks.get(self.pos).map(|t| &t.0)
     }
-    fn at(&self) -> String {
+    fn at(&self) -> Place {
         match self.toks.get(self.pos) {
-            Some((t, c)) => format!("`{}` at column {}", show(t), c + 1),
-            None => "the end".to_string(),
+            Some((t, c)) => Place::Token {
+                token: show(t),
+                column: c + 1,
+            },
+            None => Place::End,
         }
     }
     fn eat(&mut self, sym: &str) -> bool {
@@ -149,28 +296,33 @@ impl Parser<'_> {
             false
         }
     }
-    fn expect(&mut self, sym: &str) -> Result<(), String> {
-        if self.eat(sym) {
+    fn expect(&mut self, symbol: &'static str) -> Result<(), ErrorKind> {
+        if self.eat(symbol) {
             Ok(())
         } else {
-            Err(format!("expected `{sym}` but found {}", self.at()))
+            Err(ErrorKind::Expected {
+                symbol,
+                found: self.at(),
+            })
         }
     }
-    fn need(&self, got: Type, want: Type, what: &str, col: usize) -> Result<(), String> {
+    fn need(&self, got: Type, want: Type, what: &str, col: usize) -> Result<(), ErrorKind> {
         if got == want {
             Ok(())
         } else {
-            Err(format!(
-                "`{what}` at column {} needs {want}, but its operand is {got}",
-                col + 1
-            ))
+            Err(ErrorKind::Operand {
+                operator: what.to_string(),
+                column: col + 1,
+                want,
+                got,
+            })
         }
     }
     fn col(&self) -> usize {
         self.toks.get(self.pos).map_or(self.text.len(), |t| t.1)
     }
 
-    fn or(&mut self) -> Result<Type, String> {
+    fn or(&mut self) -> Result<Type, ErrorKind> {
         let mut t = self.and()?;
         while self.peek() == Some(&Tok::Sym("||")) {
             let c = self.col();
@@ -183,7 +335,7 @@ impl Parser<'_> {
         }
         Ok(t)
     }
-    fn and(&mut self) -> Result<Type, String> {
+    fn and(&mut self) -> Result<Type, ErrorKind> {
         let mut t = self.cmp()?;
         while self.peek() == Some(&Tok::Sym("&&")) {
             let c = self.col();
@@ -196,7 +348,7 @@ impl Parser<'_> {
         }
         Ok(t)
     }
-    fn cmp(&mut self) -> Result<Type, String> {
+    fn cmp(&mut self) -> Result<Type, ErrorKind> {
         let t = self.sum()?;
         let op = match self.peek() {
             Some(Tok::Sym("<")) => Op::Lt,
@@ -218,14 +370,11 @@ impl Parser<'_> {
             self.peek(),
             Some(Tok::Sym("<" | "<=" | ">" | ">=" | "==" | "!="))
         ) {
-            return Err(format!(
-                "{}: comparisons do not chain; join them with `&&`",
-                self.at()
-            ));
+            return Err(ErrorKind::Chained { at: self.at() });
         }
         Ok(Type::Bool)
     }
-    fn sum(&mut self) -> Result<Type, String> {
+    fn sum(&mut self) -> Result<Type, ErrorKind> {
         let mut t = self.product()?;
         loop {
             let op = match self.peek() {
@@ -243,7 +392,7 @@ impl Parser<'_> {
             t = Type::Number;
         }
     }
-    fn product(&mut self) -> Result<Type, String> {
+    fn product(&mut self) -> Result<Type, ErrorKind> {
         let mut t = self.unary()?;
         loop {
             let op = match self.peek() {
@@ -261,7 +410,7 @@ impl Parser<'_> {
             t = Type::Number;
         }
     }
-    fn unary(&mut self) -> Result<Type, String> {
+    fn unary(&mut self) -> Result<Type, ErrorKind> {
         let c = self.col();
         if self.eat("-") {
             let t = self.unary()?;
@@ -277,9 +426,9 @@ impl Parser<'_> {
         }
         self.primary()
     }
-    fn primary(&mut self) -> Result<Type, String> {
+    fn primary(&mut self) -> Result<Type, ErrorKind> {
         let Some((tok, c)) = self.toks.get(self.pos).cloned() else {
-            return Err("the expression ends where a value was expected".into());
+            return Err(ErrorKind::EarlyEnd);
         };
         self.pos += 1;
         match tok {
@@ -312,11 +461,12 @@ impl Parser<'_> {
                     _ => (2, Op::Max),
                 };
                 if args != want {
-                    return Err(format!(
-                        "`{n}` at column {} takes {want} argument{}, not {args}",
-                        c + 1,
-                        if want == 1 { "" } else { "s" }
-                    ));
+                    return Err(ErrorKind::Arguments {
+                        function: n,
+                        column: c + 1,
+                        want,
+                        got: args,
+                    });
                 }
                 self.ops.push(op);
                 Ok(Type::Number)
@@ -326,17 +476,16 @@ impl Parser<'_> {
                     self.ops.push(Op::Var(i));
                     Ok(Type::Number)
                 }
-                None => Err(format!(
-                    "unknown name `{n}` at column {}; allowed are {} (and the functions {})",
-                    c + 1,
-                    self.names.join(", "),
-                    FUNCTIONS.join(", ")
-                )),
+                None => Err(ErrorKind::UnknownName {
+                    name: n,
+                    column: c + 1,
+                    allowed: self.names.to_vec(),
+                }),
             },
-            Tok::Sym(s) => Err(format!(
-                "`{s}` at column {} where a value was expected",
-                c + 1
-            )),
+            Tok::Sym(symbol) => Err(ErrorKind::Misplaced {
+                symbol,
+                column: c + 1,
+            }),
         }
     }
 }
@@ -357,8 +506,12 @@ fn leak(sym: &str) -> &'static str {
 impl Expr {
     /// Compiles `text` over the columns `names` (a row gives their values in this order). The
     /// result must have type `want`. Errors name the token, its column and the allowed names.
-    pub fn compile(text: &str, names: &[String], want: Type) -> Result<Expr, String> {
-        let toks = lex(text).map_err(|m| format!("\"{text}\": {m}"))?;
+    pub fn compile(text: &str, names: &[String], want: Type) -> Result<Expr, Error> {
+        let error = |kind| Error {
+            text: text.to_string(),
+            kind,
+        };
+        let toks = lex(text).map_err(error)?;
         let mut p = Parser {
             text,
             toks,
@@ -366,22 +519,12 @@ impl Expr {
             names,
             ops: Vec::new(),
         };
-        let ty = p.or().map_err(|m| format!("\"{text}\": {m}"))?;
+        let ty = p.or().map_err(error)?;
         if p.pos < p.toks.len() {
-            return Err(format!(
-                "\"{text}\": unexpected {} after a complete expression",
-                p.at()
-            ));
+            return Err(error(ErrorKind::Trailing { at: p.at() }));
         }
         if ty != want {
-            return Err(format!(
-                "\"{text}\" is {ty}, but {want} is needed here{}",
-                if want == Type::Bool {
-                    " (a condition such as `lift_mean > 1e-5`)"
-                } else {
-                    " (a quantity such as `lift_mean / power_mean`)"
-                }
-            ));
+            return Err(error(ErrorKind::Result { got: ty, want }));
         }
         // The stack depth the program needs, so that evaluation never grows it.
         let (mut d, mut depth) = (0usize, 0usize);
@@ -521,36 +664,58 @@ mod tests {
     #[test]
     fn errors_name_the_token() {
         let names = names();
-        let e = Expr::compile("lift_man > 1", &names, Type::Bool).unwrap_err();
+        let e = Expr::compile("lift_man > 1", &names, Type::Bool)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("unknown name `lift_man` at column 1") && e.contains("lift_mean"),
             "{e}"
         );
-        let e = Expr::compile("a + (b > 1)", &names, Type::Bool).unwrap_err();
+        let e = Expr::compile("a + (b > 1)", &names, Type::Bool)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`+` at column 3 needs a number"), "{e}");
-        let e = Expr::compile("a && b", &names, Type::Bool).unwrap_err();
+        let e = Expr::compile("a && b", &names, Type::Bool)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`&&` at column 3 needs a truth value"), "{e}");
-        let e = Expr::compile("a + b", &names, Type::Bool).unwrap_err();
+        let e = Expr::compile("a + b", &names, Type::Bool)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("is a number, but a truth value is needed"),
             "{e}"
         );
-        let e = Expr::compile("a > 1", &names, Type::Number).unwrap_err();
+        let e = Expr::compile("a > 1", &names, Type::Number)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("is a truth value, but a number is needed"),
             "{e}"
         );
-        let e = Expr::compile("a = 1", &names, Type::Bool).unwrap_err();
+        let e = Expr::compile("a = 1", &names, Type::Bool)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("write `==`"), "{e}");
-        let e = Expr::compile("1 < a < 3", &names, Type::Bool).unwrap_err();
+        let e = Expr::compile("1 < a < 3", &names, Type::Bool)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("do not chain"), "{e}");
-        let e = Expr::compile("min(a)", &names, Type::Number).unwrap_err();
+        let e = Expr::compile("min(a)", &names, Type::Number)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("takes 2 arguments, not 1"), "{e}");
-        let e = Expr::compile("a $ b", &names, Type::Number).unwrap_err();
+        let e = Expr::compile("a $ b", &names, Type::Number)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`$` at column 3"), "{e}");
-        let e = Expr::compile("a b", &names, Type::Number).unwrap_err();
+        let e = Expr::compile("a b", &names, Type::Number)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unexpected `b` at column 3"), "{e}");
-        let e = Expr::compile("(a + 1", &names, Type::Number).unwrap_err();
+        let e = Expr::compile("(a + 1", &names, Type::Number)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("expected `)` but found the end"), "{e}");
     }
 

@@ -10,16 +10,20 @@
 //! the summary describes every row. Rows never enter a front or a top K, and are never kept, when
 //! their `valid` flag is 0 or their objective is not finite.
 
+mod error;
 pub mod expr;
 pub mod pareto;
 pub mod sensitivity;
 pub mod summary;
 pub mod topk;
 
+pub use error::Error;
+
 use crate::core::model::QUANTITIES;
 use crate::io;
 use crate::spec::{Sampling, Spec};
 use expr::{Expr, Type};
+use std::cmp::Ordering;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -109,16 +113,13 @@ fn split_objectives(text: &str) -> Vec<&str> {
 }
 
 /// Parses `--pareto "max:lift_mean,min:power_mean[,…]"`.
-pub fn objectives(text: &str, names: &[String]) -> Result<Vec<Objective>, String> {
+pub fn objectives(text: &str, names: &[String]) -> Result<Vec<Objective>, Error> {
     let parts = split_objectives(text);
     if !(pareto::MIN_OBJECTIVES..=pareto::MAX_OBJECTIVES).contains(&parts.len()) {
-        return Err(format!(
-            "--pareto \"{text}\": {} objective{} given, {}–{} allowed (as \"max:lift_mean,min:power_mean\")",
-            parts.len(),
-            if parts.len() == 1 { "" } else { "s" },
-            pareto::MIN_OBJECTIVES,
-            pareto::MAX_OBJECTIVES
-        ));
+        return Err(Error::ObjectiveCount {
+            text: text.to_string(),
+            given: parts.len(),
+        });
     }
     parts
         .iter()
@@ -129,15 +130,25 @@ pub fn objectives(text: &str, names: &[String]) -> Result<Vec<Objective>, String
             } else if let Some(r) = p.strip_prefix("min:") {
                 (false, r)
             } else {
-                return Err(format!(
-                    "--pareto \"{text}\": objective \"{p}\" must start with `max:` or `min:`"
-                ));
+                return Err(Error::ObjectiveSense {
+                    text: text.to_string(),
+                    objective: p.to_string(),
+                });
             };
-            let expr = Expr::compile(rest.trim(), names, Type::Number)
-                .map_err(|m| format!("--pareto: {m}"))?;
+            let expr = compile("--pareto", rest.trim(), names, Type::Number)?;
             Ok(Objective { maximize, expr })
         })
         .collect()
+}
+
+/// Compiles the expression `text` of `flag`.
+fn compile(flag: &'static str, text: &str, names: &[String], want: Type) -> Result<Expr, Error> {
+    Expr::compile(text, names, want).map_err(|error| Error::Expr { flag, error })
+}
+
+/// Orders finite values as numbers: unlike `total_cmp` alone, −0 and +0 tie.
+fn numeric_cmp(a: f64, b: f64) -> Ordering {
+    (a + 0.0).total_cmp(&(b + 0.0))
 }
 
 /// The reductions of one sweep, compiled, and their state.
@@ -164,30 +175,23 @@ pub struct Reducer {
 
 impl Reducer {
     /// Compiles a request for `spec`'s rows: every expression is checked here, before any row.
-    pub fn new(spec: &Spec, request: &Request) -> Result<Reducer, String> {
+    pub fn new(spec: &Spec, request: &Request) -> Result<Reducer, Error> {
         let columns = Columns::of(spec);
         let names = columns.expression_names().to_vec();
         let keep = request
             .keep
             .as_deref()
-            .map(|t| Expr::compile(t, &names, Type::Bool).map_err(|m| format!("--keep: {m}")))
+            .map(|t| compile("--keep", t, &names, Type::Bool))
             .transpose()?;
         let (by, top) = match (request.top, &request.by) {
-            (Some(k), Some(t)) => {
-                if k == 0 {
-                    return Err("--top 0 is out of range: must be ≥ 1".into());
-                }
-                let e = Expr::compile(t, &names, Type::Number).map_err(|m| format!("--by: {m}"))?;
-                (Some(e), Some(topk::TopK::new(k, request.min)))
-            }
-            (Some(_), None) => {
-                return Err(
-                    "--top needs --by EXPR, the objective to rank by (as --by \"lift_mean / power_mean\")"
-                        .into(),
-                )
-            }
-            (None, Some(_)) => return Err("--by ranks rows for --top K: give --top too".into()),
-            (None, None) if request.min => return Err("--min applies to --top: give --top K --by EXPR".into()),
+            (Some(0), Some(_)) => return Err(Error::TopOutOfRange),
+            (Some(k), Some(t)) => (
+                Some(compile("--by", t, &names, Type::Number)?),
+                Some(topk::TopK::new(k, request.min)),
+            ),
+            (Some(_), None) => return Err(Error::TopNeedsBy),
+            (None, Some(_)) => return Err(Error::ByNeedsTop),
+            (None, None) if request.min => return Err(Error::MinNeedsTop),
             (None, None) => (None, None),
         };
         let objectives = match &request.pareto {
@@ -384,9 +388,8 @@ impl Reducer {
         spec: &Spec,
         dir: &Path,
         record: serde_json::Value,
-    ) -> Result<Vec<PathBuf>, String> {
+    ) -> Result<Vec<PathBuf>, Error> {
         let mut files = Vec::new();
-        let io_err = |p: &Path, e: std::io::Error| format!("writing {}: {e}", p.display());
         let row_labels = || {
             self.columns.names[1..]
                 .iter()
@@ -414,7 +417,7 @@ impl Reducer {
                 text.push_str(&line);
             }
             let p = dir.join("top.csv");
-            io::write_atomic(&p, text.as_bytes()).map_err(|e| io_err(&p, e))?;
+            io::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))?;
             files.push(p);
         }
         if self.front.is_some() {
@@ -440,12 +443,12 @@ impl Reducer {
                 text.push_str(&line);
             }
             let p = dir.join("pareto.csv");
-            io::write_atomic(&p, text.as_bytes()).map_err(|e| io_err(&p, e))?;
+            io::write_atomic(&p, text.as_bytes()).map_err(Error::write(&p))?;
             files.push(p);
         }
         if let Some(js) = self.summary_json(spec) {
             let p = dir.join("summary.json");
-            io::write_atomic(&p, io::json_pretty(&js).as_bytes()).map_err(|e| io_err(&p, e))?;
+            io::write_atomic(&p, io::json_pretty(&js).as_bytes()).map_err(Error::write(&p))?;
             files.push(p);
         }
         let p = dir.join("reductions.json");
@@ -459,7 +462,7 @@ impl Reducer {
             "pareto_points": self.front.as_ref().map(|f| f.points.len()),
             "run": record,
         });
-        io::write_atomic(&p, io::json_pretty(&js).as_bytes()).map_err(|e| io_err(&p, e))?;
+        io::write_atomic(&p, io::json_pretty(&js).as_bytes()).map_err(Error::write(&p))?;
         files.push(p);
         Ok(files)
     }
@@ -508,10 +511,10 @@ pub struct KeptWriter {
 }
 
 impl KeptWriter {
-    pub fn create(dir: &Path, columns: &Columns, single: bool) -> Result<KeptWriter, String> {
+    pub fn create(dir: &Path, columns: &Columns, single: bool) -> Result<KeptWriter, Error> {
         let path = dir.join("kept.csv");
         let temp = io::temp_path(&path);
-        let err = |e: std::io::Error| format!("writing {}: {e}", path.display());
+        let err = Error::write(&path);
         let f = std::fs::File::create(&temp).map_err(err)?;
         let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
         let head = io::csv::header(&columns.names, &columns.units).map_err(err)?;
@@ -526,18 +529,18 @@ impl KeptWriter {
         })
     }
     /// Appends kept rows (`index` first, as [`Reducer::take_kept`] gives them).
-    pub fn write(&mut self, rows: &[f64]) -> Result<(), String> {
+    pub fn write(&mut self, rows: &[f64]) -> Result<(), Error> {
         for r in rows.chunks_exact(self.width) {
             csv_row(&mut self.line, &[r[0] as u64], &[], &r[1..], self.single);
             self.out
                 .write_all(self.line.as_bytes())
-                .map_err(|e| format!("writing {}: {e}", self.path.display()))?;
+                .map_err(Error::write(&self.path))?;
         }
         Ok(())
     }
     /// Syncs and renames into place.
-    pub fn finish(mut self) -> Result<PathBuf, String> {
-        let err = |e: std::io::Error| format!("writing {}: {e}", self.path.display());
+    pub fn finish(mut self) -> Result<PathBuf, Error> {
+        let err = Error::write(&self.path);
         self.out.flush().map_err(err)?;
         self.out.get_ref().sync_all().map_err(err)?;
         std::fs::rename(&self.temp, &self.path).map_err(err)?;

@@ -3,13 +3,16 @@
 //!
 //! Objectives are turned into minimisation (a `max:` objective is negated). Point p dominates q
 //! when p ≤ q in every objective and p < q in one, or p = q in all and p's index is lower — so of
-//! equal objective vectors only the lowest index stays. This is a strict partial order, so the
-//! front of a union is the front of the union of the parts' fronts, whatever the split.
+//! equal objective vectors only the lowest index stays (−0 and +0 are equal). This is a strict
+//! partial order, so the front of a union is the front of the union of the parts' fronts,
+//! whatever the split.
 //!
 //! The filter (Kung's sort-based idea): sort by the objectives lexicographically, then by index;
 //! a point can be dominated only by one before it, and if by any, then by one already kept. For
 //! 2 objectives that is a running minimum of the second (O(n log n)); for 3–4 each point is
 //! checked against the kept ones. Each chunk's candidates are merged with the archive this way.
+
+use super::numeric_cmp;
 
 /// The objectives' senses and the smallest and largest count allowed.
 pub const MIN_OBJECTIVES: usize = 2;
@@ -40,7 +43,7 @@ pub fn front(mut pts: Vec<Point>) -> Vec<Point> {
         p.obj
             .iter()
             .zip(&q.obj)
-            .map(|(a, b)| a.total_cmp(b))
+            .map(|(a, b)| numeric_cmp(*a, *b))
             .find(|o| o.is_ne())
             .unwrap_or(std::cmp::Ordering::Equal)
             .then(p.index.cmp(&q.index))
@@ -158,6 +161,25 @@ mod tests {
             let mut got: Vec<u64> = a.points.iter().map(|p| p.index).collect();
             got.sort();
             assert_eq!(got, brute(&pts), "{m} objectives, streamed");
+        }
+    }
+
+    /// −0 and +0 are equal objectives: of points equal but for the sign of zero, only the
+    /// lowest index stays, whichever comes first.
+    #[test]
+    fn signed_zeros_are_equal_objectives() {
+        for m in 2..=4 {
+            let pts: Vec<Point> = [(-0.0, 9), (0.0, 1), (-0.0, 4)]
+                .iter()
+                .map(|(z, index)| Point {
+                    obj: vec![*z; m],
+                    index: *index,
+                    row: vec![],
+                })
+                .collect();
+            assert_eq!(brute(&pts), [1]);
+            let got: Vec<u64> = front(pts).iter().map(|p| p.index).collect();
+            assert_eq!(got, [1], "{m} objectives");
         }
     }
 }

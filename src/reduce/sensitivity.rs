@@ -19,6 +19,7 @@
 //! mean ± t·s/√batches.
 
 use super::summary::{Stats, Sum};
+use super::Error;
 use crate::sampling::sobol;
 
 /// The most parameters: 2D Sobol' dimensions are needed.
@@ -340,19 +341,19 @@ pub fn run(
     second_order: bool,
     batches: usize,
     mut evaluations: Option<&mut crate::io::TableWriter>,
-) -> Result<Accumulator, String> {
+) -> Result<Accumulator, Error> {
     use crate::backend::{row_width, Points};
     let d = spec.axes.len();
     if d == 0 || d > MAX_PARAMETERS {
-        return Err(format!(
-            "{}: sensitivity needs 1 to {MAX_PARAMETERS} swept parameters (2D Sobol' dimensions), and the spec sweeps {d}",
-            spec.source
-        ));
+        return Err(Error::Parameters {
+            source: spec.source.clone(),
+            swept: d,
+        });
     }
     let design = Design { d, second_order };
     let per = design.per_base();
     let mut acc = Accumulator::new(design, n, batches, outputs.len());
-    let points = Points::new(engine, spec)?;
+    let points = Points::new(engine, spec).map_err(Error::Engine)?;
     let width = row_width(d);
     let base_per_chunk = (ROWS_PER_CHUNK / per as u64).max(1);
     let (mut unit, mut values, mut written) = (Vec::new(), Vec::new(), Vec::new());
@@ -368,7 +369,7 @@ pub fn run(
             unit.chunks_exact(d)
                 .flat_map(|u| spec.axes.iter().zip(u).map(|(a, x)| a.sample(*x))),
         );
-        let rows = points.rows(&values)?;
+        let rows = points.rows(&values).map_err(Error::Engine)?;
         for (i, base) in rows.chunks_exact(width * per).enumerate() {
             let valid = base.chunks_exact(width).all(|r| r[width - 1] == 1.0);
             let f: Vec<Vec<f64>> = outputs
@@ -388,8 +389,7 @@ pub fn run(
                         .map(|&o| if ok { r[d + o] } else { f64::NAN }),
                 );
             }
-            w.write_f64(&written)
-                .map_err(|e| format!("writing the evaluations: {e}"))?;
+            w.write_f64(&written).map_err(Error::Evaluations)?;
         }
         start += m;
     }

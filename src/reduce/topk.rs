@@ -1,8 +1,9 @@
 //! `--top K --by EXPR [--min]`: the K best rows by an objective, ties broken by the lower
 //! index, so the answer is one whatever the chunking. A bounded heap whose top is the worst row
 //! kept; two heaps merge by pushing one's rows into the other, so the top K of a union is the
-//! top K of the parts' top K.
+//! top K of the parts' top K. Keys are compared as numbers (−0 and +0 tie).
 
+use super::numeric_cmp;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -20,9 +21,9 @@ impl Ranked {
     /// Better rows compare *less*: the heap's greatest element is the worst kept.
     fn rank(&self, other: &Self) -> Ordering {
         let by_key = if self.minimize {
-            self.key.total_cmp(&other.key)
+            numeric_cmp(self.key, other.key)
         } else {
-            other.key.total_cmp(&self.key)
+            numeric_cmp(other.key, self.key)
         };
         by_key.then(self.index.cmp(&other.index))
     }
@@ -134,5 +135,23 @@ mod tests {
         }
         let idx: Vec<u64> = t.sorted().iter().map(|r| r.index).collect();
         assert_eq!(idx, [4, 1]);
+    }
+
+    /// −0 and +0 are one key: the lower index wins, in one heap or merged from two.
+    #[test]
+    fn signed_zeros_tie() {
+        for k in 1..=3 {
+            let rows = [(0.0, 5), (-0.0, 2), (0.0, 1), (-0.0, 7), (-1.0, 0)];
+            let mut whole = TopK::new(k, false);
+            let (mut a, mut b) = (TopK::new(k, false), TopK::new(k, false));
+            for (i, (key, index)) in rows.iter().enumerate() {
+                whole.offer(*key, *index, &[]);
+                if i % 2 == 0 { &mut a } else { &mut b }.offer(*key, *index, &[]);
+            }
+            a.merge(b);
+            let idx = |t: &TopK| t.sorted().iter().map(|r| r.index).collect::<Vec<_>>();
+            assert_eq!(idx(&whole), [1, 2, 5][..k]);
+            assert_eq!(idx(&a), idx(&whole));
+        }
     }
 }

@@ -81,7 +81,9 @@ pub fn run_reduced(
     let width = crate::backend::row_width(spec.axes.len());
     let mut producer = Producer::new(spec, engine, width, opts.chunk_rows, false)?;
     let mut kept = match reducer.keep {
-        Some(_) => Some(KeptWriter::create(dir, &reducer.columns, reducer.single)?),
+        Some(_) => Some(
+            KeptWriter::create(dir, &reducer.columns, reducer.single).map_err(|e| e.to_string())?,
+        ),
         None => None,
     };
     let bar = progress_bar(total, opts.quiet, super::ROWS);
@@ -122,7 +124,7 @@ pub fn run_reduced(
         if let Some(k) = &mut kept {
             if let Err(e) = k.write(&reducer.take_kept()) {
                 bar.abandon();
-                return fail(kept, e);
+                return fail(kept, e.to_string());
             }
         }
         producer.sizer.observe(n, tc.elapsed());
@@ -144,9 +146,13 @@ pub fn run_reduced(
         record["fallback_to_cpu"] = r.clone().into();
     }
     if let Some(k) = kept {
-        report.files.push(k.finish()?);
+        report.files.push(k.finish().map_err(|e| e.to_string())?);
     }
-    report.files.extend(reducer.write(spec, dir, record)?);
+    report.files.extend(
+        reducer
+            .write(spec, dir, record)
+            .map_err(|e| e.to_string())?,
+    );
     // With --force: no file of an earlier run is left beside this run's.
     for f in FILES {
         let p = dir.join(f);

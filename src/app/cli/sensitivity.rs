@@ -176,7 +176,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
             if let Some(w) = writer {
                 w.abandon();
             }
-            return Err(e);
+            return Err(e.to_string());
         }
     };
     if let (Some(w), Some(p)) = (writer, &a.evaluations) {

@@ -306,7 +306,7 @@ fn run_reduced(
     default_out: &std::path::Path,
     request: &Request,
 ) -> Result<(), String> {
-    let mut reducer = Reducer::new(spec, request)?;
+    let mut reducer = Reducer::new(spec, request).map_err(|e| e.to_string())?;
     let out = a
         .out
         .clone()

@@ -17,7 +17,7 @@ const SOBOL_N: u64 = 1 << 11;
 pub(super) fn run(out: &mut Out) -> Result<(), String> {
     out.text("design-space.toml", SPEC)?;
     let spec = Spec::parse(SPEC, "design-space.toml", &out.dir).map_err(|e| e.to_string())?;
-    let mut reducer = Reducer::new(&spec, &spec.output)?;
+    let mut reducer = Reducer::new(&spec, &spec.output).map_err(|e| e.to_string())?;
     let (mut engine, _) = Engine::open(BackendKind::Reference, None)?;
     let opts = run::Options::replacing(out.dir.clone());
     let r = run::reduced::run_reduced(
@@ -64,7 +64,8 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         col("lift_mean") - spec.axes.len(),
         col("power_mean") - spec.axes.len(),
     ];
-    let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16, None)?;
+    let acc = sensitivity::run(&spec, &engine, &outs, SOBOL_N, false, 16, None)
+        .map_err(|e| e.to_string())?;
     let mut table = Vec::new();
     let mut sentences = Vec::new();
     let mut bars = Vec::new();

@@ -1,0 +1,85 @@
+//! What can go wrong in a reduction: a request that does not compile, a file that cannot be
+//! written, and (`flapsweep sensitivity`) a spec without the parameters a Saltelli design needs
+//! or an engine that fails.
+
+use super::{expr, pareto};
+use std::fmt;
+use std::path::PathBuf;
+
+/// A reduction's error.
+#[derive(Debug)]
+pub enum Error {
+    /// An expression of `--keep`, `--by` or `--pareto` (the flag) that does not compile.
+    Expr {
+        flag: &'static str,
+        error: expr::Error,
+    },
+    /// `--pareto` with fewer or more objectives than allowed.
+    ObjectiveCount { text: String, given: usize },
+    /// A `--pareto` objective that starts with neither `max:` nor `min:`.
+    ObjectiveSense { text: String, objective: String },
+    /// `--top 0`.
+    TopOutOfRange,
+    /// `--top` without `--by`.
+    TopNeedsBy,
+    /// `--by` without `--top`.
+    ByNeedsTop,
+    /// `--min` without `--top`.
+    MinNeedsTop,
+    /// A file of the reductions that could not be written.
+    Write {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    /// A sensitivity analysis of a spec sweeping no parameter, or more than a design takes.
+    Parameters { source: String, swept: usize },
+    /// The engine failed (as it says).
+    Engine(String),
+    /// The evaluations of a sensitivity analysis could not be written.
+    Evaluations(std::io::Error),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Expr { flag, error } => write!(f, "{flag}: {error}"),
+            Error::ObjectiveCount { text, given } => write!(
+                f,
+                "--pareto \"{text}\": {given} objective{} given, {}–{} allowed (as \"max:lift_mean,min:power_mean\")",
+                if *given == 1 { "" } else { "s" },
+                pareto::MIN_OBJECTIVES,
+                pareto::MAX_OBJECTIVES
+            ),
+            Error::ObjectiveSense { text, objective } => write!(
+                f,
+                "--pareto \"{text}\": objective \"{objective}\" must start with `max:` or `min:`"
+            ),
+            Error::TopOutOfRange => f.write_str("--top 0 is out of range: must be ≥ 1"),
+            Error::TopNeedsBy => f.write_str(
+                "--top needs --by EXPR, the objective to rank by (as --by \"lift_mean / power_mean\")",
+            ),
+            Error::ByNeedsTop => f.write_str("--by ranks rows for --top K: give --top too"),
+            Error::MinNeedsTop => f.write_str("--min applies to --top: give --top K --by EXPR"),
+            Error::Write { path, error } => write!(f, "writing {}: {error}", path.display()),
+            Error::Parameters { source, swept } => write!(
+                f,
+                "{source}: sensitivity needs 1 to {} swept parameters (2D Sobol' dimensions), and the spec sweeps {swept}",
+                super::sensitivity::MAX_PARAMETERS
+            ),
+            Error::Engine(m) => f.write_str(m),
+            Error::Evaluations(e) => write!(f, "writing the evaluations: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl Error {
+    /// A failure writing `path` (for `map_err`).
+    pub(super) fn write(path: &std::path::Path) -> impl Fn(std::io::Error) -> Error + Copy + '_ {
+        move |error| Error::Write {
+            path: path.to_path_buf(),
+            error,
+        }
+    }
+}
