@@ -8,7 +8,7 @@ mod common;
 
 use flapsweep::backend::cpu_rows;
 use flapsweep::core::model::QUANTITIES;
-use flapsweep::reduce::{Reducer, Request};
+use flapsweep::reduce::{write_merged, Reducer, Request, State};
 use flapsweep::spec::Spec;
 
 /// 3 × 4 × 3 × 2 = 72 combinations; alpha_mid_deg and the amplitude repeat across many rows, so
@@ -455,4 +455,100 @@ fn f32_chunks_larger_than_a_slice_reduce_the_same() {
             );
         }
     }
+}
+
+/// The files a reducer writes, by name.
+fn written(m: &Map, r: &Reducer) -> Vec<(String, Vec<u8>)> {
+    let dir = tempfile::tempdir().unwrap();
+    let files = r
+        .write(&m.spec, dir.path(), serde_json::json!({"backend": "test"}))
+        .unwrap();
+    files
+        .iter()
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            (name, std::fs::read(p).unwrap())
+        })
+        .collect()
+}
+
+/// A map split into 3 parts, each fed apart (in chunks of its own size) and its state saved as
+/// JSON, loaded and merged: the same state, and the same files byte for byte, as one reducer fed
+/// every row.
+#[test]
+fn saved_states_merge_into_the_files_of_the_unsplit_sweep() {
+    let m = Map::new();
+    let n = m.n();
+    for req in requests() {
+        let mut whole = Reducer::new(&m.spec, &req).unwrap();
+        m.feed(&mut whole, 0, n, 7);
+        let want = written(&m, &whole);
+        let names: Vec<&str> = want.iter().map(|f| f.0.as_str()).collect();
+        assert!(names.contains(&"reductions.json") && names.contains(&"pareto.csv"));
+        let want_state = serde_json::to_string(&whole.state()).unwrap();
+        for cuts in [[24, 48], [0, 1], [5, 70], [36, 36], [71, 72]] {
+            let bounds = [0, cuts[0], cuts[1], n];
+            let saved: Vec<String> = bounds
+                .windows(2)
+                .enumerate()
+                .map(|(k, w)| {
+                    let mut part = Reducer::new(&m.spec, &req).unwrap();
+                    m.feed(&mut part, w[0], w[1], 1 + 4 * k);
+                    serde_json::to_string(&part.state()).unwrap()
+                })
+                .collect();
+            let load = || {
+                saved
+                    .iter()
+                    .map(|s| serde_json::from_str::<State>(s).unwrap())
+            };
+            let merged = Reducer::from_states(&m.spec, &req, load()).unwrap();
+            assert_eq!(
+                serde_json::to_string(&merged.state()).unwrap(),
+                want_state,
+                "cuts {cuts:?}"
+            );
+            assert_eq!(written(&m, &merged), want, "cuts {cuts:?}");
+            let dir = tempfile::tempdir().unwrap();
+            let files = write_merged(
+                &m.spec,
+                &req,
+                load(),
+                dir.path(),
+                serde_json::json!({"backend": "test"}),
+            )
+            .unwrap();
+            for (p, (name, bytes)) in files.iter().zip(&want) {
+                assert!(p.ends_with(name));
+                assert_eq!(&std::fs::read(p).unwrap(), bytes, "{name}, cuts {cuts:?}");
+            }
+        }
+    }
+}
+
+/// A state loads only into a reducer of its own request and columns.
+#[test]
+fn a_state_of_another_request_is_refused() {
+    let m = Map::new();
+    let reqs = requests();
+    let mut r = Reducer::new(&m.spec, &reqs[0]).unwrap();
+    m.feed(&mut r, 0, 10, 10);
+    let e = Reducer::from_state(&m.spec, &reqs[1], r.state())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("the saved reductions are of another request (")
+            && e.contains("\"top\":5")
+            && e.contains("\"top\":10"),
+        "{e}"
+    );
+    let mut other = r.state();
+    other.columns.pop();
+    let e = Reducer::from_state(&m.spec, &reqs[0], other)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("the saved reductions are of another set of columns"),
+        "{e}"
+    );
 }

@@ -1,6 +1,6 @@
 //! What can go wrong in a reduction: a request that does not compile, a file that cannot be
-//! written, and (`flapsweep sensitivity`) a spec without the parameters a Saltelli design needs
-//! or an engine that fails.
+//! written, a saved state that is not of this request, and (`flapsweep sensitivity`) a spec
+//! without the parameters a Saltelli design needs or an engine that fails.
 
 use super::{expr, pareto};
 use std::fmt;
@@ -31,6 +31,14 @@ pub enum Error {
         path: PathBuf,
         error: std::io::Error,
     },
+    /// A saved state of another request or other columns (`what`), with both descriptions.
+    OtherState {
+        what: &'static str,
+        saved: String,
+        here: String,
+    },
+    /// A saved state whose content does not fit its own request (as said).
+    BadState(&'static str),
     /// A sensitivity analysis of a spec sweeping no parameter, or more than a design takes.
     Parameters { source: String, swept: usize },
     /// The engine failed (as it says).
@@ -61,6 +69,11 @@ impl fmt::Display for Error {
             Error::ByNeedsTop => f.write_str("--by ranks rows for --top K: give --top too"),
             Error::MinNeedsTop => f.write_str("--min applies to --top: give --top K --by EXPR"),
             Error::Write { path, error } => write!(f, "writing {}: {error}", path.display()),
+            Error::OtherState { what, saved, here } => write!(
+                f,
+                "the saved reductions are of another {what} ({saved}), not this run's ({here})"
+            ),
+            Error::BadState(what) => write!(f, "the saved reductions are damaged: {what}"),
             Error::Parameters { source, swept } => write!(
                 f,
                 "{source}: sensitivity needs 1 to {} swept parameters (2D Sobol' dimensions), and the spec sweeps {swept}",

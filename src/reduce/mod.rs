@@ -4,20 +4,24 @@
 //! in-stream over Saltelli's design ([`sensitivity`]).
 //!
 //! A [`Reducer`] is fed chunk after chunk (`feed`, in index order or not) and holds only bounded
-//! state: the K best rows, the current front, fixed-size sums. Every part merges exactly with
-//! another part of disjoint combinations ([`Reducer::merge`]), so a sweep split into shards
-//! reduces to the same answer. With `--keep`, the top K and the front are of the kept rows;
+//! state: the K best rows, the current front, exact sums. Every part merges exactly with
+//! another part of disjoint combinations ([`Reducer::merge`]), and its state can be saved and
+//! loaded ([`State`]), so a sweep split into shards reduces to the same files, byte for byte
+//! ([`write_merged`]). With `--keep`, the top K and the front are of the kept rows;
 //! the summary describes every row. Rows never enter a front or a top K, and are never kept, when
 //! their `valid` flag is 0 or their objective is not finite.
 
 mod error;
+pub mod exact;
 pub mod expr;
 pub mod pareto;
 pub mod sensitivity;
+mod state;
 pub mod summary;
 pub mod topk;
 
 pub use error::Error;
+pub use state::{write_merged, State};
 
 use crate::core::model::QUANTITIES;
 use crate::io;
@@ -298,8 +302,10 @@ impl Reducer {
     }
 
     /// Takes in another part's reductions (same spec and request, disjoint combinations).
-    /// Kept rows are not merged: each part streams its own.
+    /// Kept rows are not merged: each part streams its own. Rows are written as f32 only when
+    /// both parts' are.
     pub fn merge(&mut self, o: Reducer) {
+        self.single &= o.single;
         self.rows += o.rows;
         self.invalid += o.invalid;
         self.kept_rows += o.kept_rows;
@@ -326,17 +332,22 @@ impl Reducer {
         let s = self.summary.as_ref()?;
         let mut outputs = serde_json::Map::new();
         for (q, st) in QUANTITIES.iter().zip(&s.stats) {
-            let mut v = serde_json::to_value(st).unwrap();
-            let empty = st.count == 0;
-            let o = v.as_object_mut().unwrap();
-            o.insert("std".into(), num(st.std()));
-            o.insert("unit".into(), q.unit.into());
-            if empty {
-                for k in ["min", "max", "mean", "index_of_min", "index_of_max"] {
-                    o.insert(k.into(), serde_json::Value::Null);
-                }
-            }
-            outputs.insert(q.name.into(), v);
+            // An empty output has no extremes, mean or indices.
+            let (count, empty) = (st.moments.count, st.moments.count == 0);
+            let or_null = |v: serde_json::Value| if empty { serde_json::Value::Null } else { v };
+            outputs.insert(
+                q.name.into(),
+                serde_json::json!({
+                    "count": count,
+                    "min": or_null(num(st.min)),
+                    "index_of_min": or_null(st.index_of_min.into()),
+                    "max": or_null(num(st.max)),
+                    "index_of_max": or_null(st.index_of_max.into()),
+                    "mean": or_null(num(st.moments.mean())),
+                    "std": num(st.moments.std()),
+                    "unit": q.unit,
+                }),
+            );
         }
         let marginals = s.radix.as_ref().map(|_| {
             let mut m = serde_json::Map::new();
@@ -344,10 +355,8 @@ impl Reducer {
                 let mut per = serde_json::Map::new();
                 per.insert("values".into(), serde_json::json!(a.values));
                 for (qi, q) in QUANTITIES.iter().enumerate() {
-                    let mean: Vec<serde_json::Value> = cells
-                        .iter()
-                        .map(|c| num(c[qi].sum.value() / c[qi].count as f64))
-                        .collect();
+                    let mean: Vec<serde_json::Value> =
+                        cells.iter().map(|c| num(c[qi].mean())).collect();
                     let max: Vec<serde_json::Value> =
                         cells.iter().map(|c| num(c[qi].max)).collect();
                     let imax: Vec<serde_json::Value> = cells

@@ -13,16 +13,19 @@
 //! checked against the kept ones. Each chunk's candidates are merged with the archive this way.
 
 use super::numeric_cmp;
+use super::state::floats;
 
 /// The objectives' senses and the smallest and largest count allowed.
 pub const MIN_OBJECTIVES: usize = 2;
 pub const MAX_OBJECTIVES: usize = 4;
 
 /// A point on (or offered to) the front: its objectives as minimised, index and columns.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Point {
+    #[serde(with = "floats")]
     pub obj: Vec<f64>,
     pub index: u64,
+    #[serde(with = "floats")]
     pub row: Vec<f64>,
 }
 

@@ -14,19 +14,22 @@
 //! makes S_i and S_ij independent of a constant added to f (ST and V are anyway): the sums are
 //! kept uncentred together with Σ(f_ABi − f_A) and Σ(f_BAi + f_ABj − f_A − f_B), and centred
 //! exactly at the end. Only sums are kept, per parameter and output, so memory does not grow
-//! with N. Confidence intervals come from batch means: the N base points are split into
-//! contiguous batches, each batch gives its own indices (S1, ST and S2), and the interval is the
-//! mean ± t·s/√batches.
+//! with N; they are exact ([`Sum`]), so sums of base points merged in any grouping are the same
+//! bit for bit, and they are saved and loaded with serde. Confidence intervals come from batch
+//! means: the N base points are split into contiguous batches, each batch gives its own indices
+//! (S1, ST and S2), and the interval is the mean ± t·s/√batches.
 
-use super::summary::{Stats, Sum};
+use super::exact::Sum;
+use super::summary::Moments;
 use super::Error;
 use crate::sampling::sobol;
+use serde::{Deserialize, Serialize};
 
 /// The most parameters: 2D Sobol' dimensions are needed.
 pub const MAX_PARAMETERS: usize = sobol::MAX_DIMS / 2;
 
 /// The Saltelli design over D parameters.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Design {
     pub d: usize,
     pub second_order: bool,
@@ -62,23 +65,23 @@ impl Design {
 }
 
 /// The sums of one output over some base points.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Sums {
     d: usize,
     pub n: u64,
     /// f over A and B together (for V).
-    var: Stats,
+    var: Moments,
     /// Σ f over every evaluation (for the centring f̄), and how many.
     all: Sum,
     all_n: u64,
     /// Σ f_B (f_ABi − f_A) and Σ (f_ABi − f_A), per i.
-    first: Vec<f64>,
-    first_shift: Vec<f64>,
+    first: Vec<Sum>,
+    first_shift: Vec<Sum>,
     /// Σ (f_A − f_ABi)², per i.
-    total: Vec<f64>,
+    total: Vec<Sum>,
     /// Σ (f_BAi f_ABj − f_A f_B) and Σ (f_BAi + f_ABj − f_A − f_B), i < j, row-major.
-    second: Vec<f64>,
-    second_shift: Vec<f64>,
+    second: Vec<Sum>,
+    second_shift: Vec<Sum>,
 }
 
 /// Indices estimated from some sums.
@@ -97,14 +100,14 @@ impl Sums {
         Sums {
             d,
             n: 0,
-            var: Stats::default(),
+            var: Moments::default(),
             all: Sum::default(),
             all_n: 0,
-            first: vec![0.0; d],
-            first_shift: vec![0.0; d],
-            total: vec![0.0; d],
-            second: vec![0.0; pairs],
-            second_shift: vec![0.0; pairs],
+            first: vec![Sum::default(); d],
+            first_shift: vec![Sum::default(); d],
+            total: vec![Sum::default(); d],
+            second: vec![Sum::default(); pairs],
+            second_shift: vec![Sum::default(); pairs],
         }
     }
 
@@ -113,24 +116,24 @@ impl Sums {
         let d = self.d;
         let (fa, fb) = (f[0], f[f.len() - 1]);
         self.n += 1;
-        self.var.push(fa, 0);
-        self.var.push(fb, 0);
+        self.var.push(fa);
+        self.var.push(fb);
         for &x in f {
             self.all.add(x);
         }
         self.all_n += f.len() as u64;
         for i in 0..d {
             let fab = f[1 + i];
-            self.first[i] += fb * (fab - fa);
-            self.first_shift[i] += fab - fa;
-            self.total[i] += (fa - fab) * (fa - fab);
+            self.first[i].add(fb * (fab - fa));
+            self.first_shift[i].add(fab - fa);
+            self.total[i].add((fa - fab) * (fa - fab));
         }
         if !self.second.is_empty() {
             for i in 0..d {
                 for j in i + 1..d {
                     let (fba, fab) = (f[1 + d + i], f[1 + j]);
-                    self.second[i * d + j] += fba * fab - fa * fb;
-                    self.second_shift[i * d + j] += fba + fab - fa - fb;
+                    self.second[i * d + j].add(fba * fab - fa * fb);
+                    self.second_shift[i * d + j].add(fba + fab - fa - fb);
                 }
             }
         }
@@ -150,15 +153,14 @@ impl Sums {
             (&mut self.second_shift, &o.second_shift),
         ] {
             for (a, b) in mine.iter_mut().zip(theirs) {
-                *a += b;
+                a.merge(b);
             }
         }
     }
 
     /// The variance of the output over A and B.
     pub fn variance(&self) -> f64 {
-        let s = self.var.std();
-        s * s
+        self.var.variance()
     }
 
     /// The mean f̄ of the output over every evaluation (the centring).
@@ -170,9 +172,13 @@ impl Sums {
         let (n, v, d, m) = (self.n as f64, self.variance(), self.d, self.mean());
         // Σ (f_B − f̄)(f_ABi − f_A) = Σ f_B (f_ABi − f_A) − f̄ Σ (f_ABi − f_A).
         let first: Vec<f64> = (0..d)
-            .map(|i| (self.first[i] - m * self.first_shift[i]) / n / v)
+            .map(|i| (self.first[i].value() - m * self.first_shift[i].value()) / n / v)
             .collect();
-        let total = self.total.iter().map(|s| s / (2.0 * n) / v).collect();
+        let total = self
+            .total
+            .iter()
+            .map(|s| s.value() / (2.0 * n) / v)
+            .collect();
         let second = (!self.second.is_empty()).then(|| {
             (0..d)
                 .map(|i| {
@@ -180,7 +186,7 @@ impl Sums {
                         .map(|j| {
                             let k = i * d + j;
                             if j > i {
-                                (self.second[k] - m * self.second_shift[k]) / n / v
+                                (self.second[k].value() - m * self.second_shift[k].value()) / n / v
                                     - first[i]
                                     - first[j]
                             } else {
@@ -200,7 +206,7 @@ impl Sums {
 }
 
 /// Sums per batch of base points and per output.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Accumulator {
     pub design: Design,
     /// Base points in all.
@@ -256,6 +262,17 @@ impl Accumulator {
         let b = ((j as u128 * self.batches.len() as u128) / self.n as u128) as usize;
         for (s, fo) in self.batches[b].iter_mut().zip(f) {
             s.push(fo);
+        }
+    }
+
+    /// Takes in another part's sums (other base points of the same design, `n` and batches):
+    /// exact, so the parts of a split design give the whole's indices bit for bit.
+    pub fn merge(&mut self, o: &Accumulator) {
+        self.skipped += o.skipped;
+        for (a, b) in self.batches.iter_mut().zip(&o.batches) {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.merge(y);
+            }
         }
     }
 
@@ -477,6 +494,42 @@ mod tests {
             );
         }
         assert!(s2[1][0].is_none() && s2[1][1].is_none());
+    }
+
+    /// Base points split into parts at any point (within a batch too), each part's sums saved
+    /// as JSON, loaded and merged: the same sums, stored byte for byte, and the same estimates.
+    #[test]
+    fn parts_saved_and_merged_give_the_whole() {
+        let design = Design {
+            d: 2,
+            second_order: true,
+        };
+        let n = 200u64;
+        let f = |x: &[f64]| (3.0 * x[0]).sin() + 1e3 * x[1] * x[1] + x[0] * x[1];
+        let mut pts = Vec::new();
+        let mut feed = |acc: &mut Accumulator, js: std::ops::Range<u64>| {
+            for j in js {
+                pts.clear();
+                design.points(j, &mut pts);
+                let y: Vec<f64> = pts.chunks_exact(2).map(f).collect();
+                acc.push(j, (j % 37 != 5).then_some(&[y][..]));
+            }
+        };
+        let mut whole = Accumulator::new(design, n, 8, 1);
+        feed(&mut whole, 0..n);
+        let want = serde_json::to_string(&whole).unwrap();
+        for cuts in [[0, 101], [13, 14], [77, 190]] {
+            let bounds = [0, cuts[0], cuts[1], n];
+            let mut merged = Accumulator::new(design, n, 8, 1);
+            for w in bounds.windows(2) {
+                let mut part = Accumulator::new(design, n, 8, 1);
+                feed(&mut part, w[0]..w[1]);
+                let saved = serde_json::to_string(&part).unwrap();
+                merged.merge(&serde_json::from_str(&saved).unwrap());
+            }
+            assert_eq!(serde_json::to_string(&merged).unwrap(), want, "{cuts:?}");
+            assert_eq!(merged.estimates(0), whole.estimates(0), "{cuts:?}");
+        }
     }
 
     /// Centred by the mean of every evaluation (as SALib), S1 and S2 do not move when a constant

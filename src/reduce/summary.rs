@@ -1,41 +1,98 @@
 //! `--summary`: each output's count, min, max (with the index of each, ties to the lower index),
-//! mean and standard deviation over the valid rows (Welford's update in f64, parts merged by
-//! Chan et al.'s formula), and for a grid, per axis value, each output's marginal mean
-//! (compensated sums, which add) and max.
+//! mean and standard deviation over the valid rows, and for a grid, per axis value, each output's
+//! marginal mean and max.
+//!
+//! Every sum is exact ([`Sum`]) and every statistic a function of exact sums alone, so a summary
+//! is the same, bit for bit, however its rows were chunked or split into parts and merged.
 
-/// One output's running statistics.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Stats {
+use super::exact::Sum;
+use super::state::float;
+use serde::{Deserialize, Serialize};
+
+/// Count, Σx and Σx² (x² exactly, as hi + lo), from which the mean and the variance follow.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Moments {
     pub count: u64,
+    sum: Sum,
+    squares: Sum,
+}
+
+impl Moments {
+    pub fn push(&mut self, x: f64) {
+        self.count += 1;
+        self.sum.add(x);
+        self.squares.add_product(x, x);
+    }
+
+    pub fn merge(&mut self, o: &Moments) {
+        self.count += o.count;
+        self.sum.merge(&o.sum);
+        self.squares.merge(&o.squares);
+    }
+
+    /// Σx / n, from Σx correctly rounded (NaN when empty).
+    pub fn mean(&self) -> f64 {
+        self.sum.value() / self.count as f64
+    }
+
+    /// The population variance D / n², where D = n Σx² − (Σx)² is summed exactly from the
+    /// canonical expansions of the two sums (every product split into hi + lo by an FMA) and
+    /// then rounded once: no cancellation is left, and D depends on the exact sums alone. D ≥ 0
+    /// (Cauchy–Schwarz); products that underflow could take it below, hence the clamp.
+    pub fn variance(&self) -> f64 {
+        let n = self.count as f64;
+        let mut d = Sum::default();
+        for q in self.squares.expansion() {
+            d.add_product(q, n);
+        }
+        let s = self.sum.expansion();
+        for a in &s {
+            for b in &s {
+                d.add_product(-a, *b);
+            }
+        }
+        let d = d.value();
+        // (A NaN D stays NaN.)
+        if d < 0.0 {
+            0.0
+        } else {
+            d / (n * n)
+        }
+    }
+
+    /// The population standard deviation.
+    pub fn std(&self) -> f64 {
+        self.variance().sqrt()
+    }
+}
+
+/// One output's statistics.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Stats {
+    pub moments: Moments,
+    #[serde(with = "float")]
     pub min: f64,
     pub index_of_min: u64,
+    #[serde(with = "float")]
     pub max: f64,
     pub index_of_max: u64,
-    pub mean: f64,
-    #[serde(skip)]
-    m2: f64,
 }
 
 impl Default for Stats {
     fn default() -> Stats {
         Stats {
-            count: 0,
+            moments: Moments::default(),
             min: f64::INFINITY,
             index_of_min: u64::MAX,
             max: f64::NEG_INFINITY,
             index_of_max: u64::MAX,
-            mean: 0.0,
-            m2: 0.0,
         }
     }
 }
 
 impl Stats {
     pub fn push(&mut self, x: f64, index: u64) {
-        self.count += 1;
-        let d = x - self.mean;
-        self.mean += d / self.count as f64;
-        self.m2 += d * (x - self.mean);
+        self.moments.push(x);
         self.extremes(x, index, x, index);
     }
 
@@ -50,61 +107,18 @@ impl Stats {
         }
     }
 
-    /// Chan, Golub & LeVeque's pairwise combination of two parts' mean and M2.
     pub fn merge(&mut self, o: &Stats) {
-        if o.count == 0 {
-            return;
-        }
-        let (na, nb) = (self.count as f64, o.count as f64);
-        let n = na + nb;
-        let d = o.mean - self.mean;
-        self.mean += d * nb / n;
-        self.m2 += o.m2 + d * d * na * nb / n;
-        self.count += o.count;
+        self.moments.merge(&o.moments);
         self.extremes(o.min, o.index_of_min, o.max, o.index_of_max);
-    }
-
-    /// The population standard deviation.
-    pub fn std(&self) -> f64 {
-        if self.count == 0 {
-            f64::NAN
-        } else {
-            (self.m2 / self.count as f64).sqrt()
-        }
-    }
-}
-
-/// A compensated (Neumaier) sum; two sums add.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sum {
-    hi: f64,
-    lo: f64,
-}
-
-impl Sum {
-    pub fn add(&mut self, x: f64) {
-        let t = self.hi + x;
-        if self.hi.abs() >= x.abs() {
-            self.lo += (self.hi - t) + x;
-        } else {
-            self.lo += (x - t) + self.hi;
-        }
-        self.hi = t;
-    }
-    pub fn merge(&mut self, o: &Sum) {
-        self.add(o.hi);
-        self.add(o.lo);
-    }
-    pub fn value(&self) -> f64 {
-        self.hi + self.lo
     }
 }
 
 /// One output at one axis value: count, sum and max (with its index).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Cell {
     pub count: u64,
     pub sum: Sum,
+    #[serde(with = "float")]
     pub max: f64,
     pub index_of_max: u64,
 }
@@ -132,10 +146,14 @@ impl Cell {
         self.sum.merge(&o.sum);
         self.push_max(o.max, o.index_of_max);
     }
+    /// The marginal mean (NaN when empty).
+    pub fn mean(&self) -> f64 {
+        self.sum.value() / self.count as f64
+    }
 }
 
 /// The summary of the rows seen so far.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
     pub rows: u64,
     pub invalid: u64,
@@ -161,6 +179,16 @@ impl Summary {
             radix,
             cells,
         }
+    }
+
+    /// True when `o` has the outputs and the grid of this summary (so that they merge).
+    pub fn same_layout(&self, o: &Summary) -> bool {
+        self.stats.len() == o.stats.len()
+            && self.radix == o.radix
+            && self.cells.len() == o.cells.len()
+            && self.cells.iter().zip(&o.cells).all(|(a, b)| {
+                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.len() == y.len())
+            })
     }
 
     /// One row's outputs (in [`Summary::stats`] order) at combination `index`.
@@ -209,46 +237,87 @@ mod tests {
     use super::*;
 
     #[test]
-    fn merged_parts_equal_the_whole() {
+    fn moments_match_two_pass_statistics_and_merge_exactly() {
         let xs: Vec<f64> = (0..1000)
             .map(|i| ((i * 37 % 101) as f64 - 50.0) * 1e-3 + 1e3)
             .collect();
-        let mut whole = Stats::default();
-        for (i, x) in xs.iter().enumerate() {
-            whole.push(*x, i as u64);
-        }
-        let mut a = Stats::default();
-        let mut b = Stats::default();
-        for (i, x) in xs.iter().enumerate() {
-            if i % 3 == 0 { &mut a } else { &mut b }.push(*x, i as u64);
-        }
-        b.merge(&a);
         let mean = xs.iter().sum::<f64>() / xs.len() as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
-        for s in [&whole, &b] {
-            assert!((s.mean - mean).abs() <= 1e-12 * mean.abs());
-            assert!((s.std() - var.sqrt()).abs() <= 1e-9 * var.sqrt());
-            assert_eq!((s.min, s.max), (1e3 - 0.05, 1e3 + 0.05));
-            // Ties (the value repeats every 101): the lowest index.
-            assert_eq!(
-                s.index_of_min,
-                xs.iter().position(|x| *x == s.min).unwrap() as u64
-            );
-            assert_eq!(
-                s.index_of_max,
-                xs.iter().position(|x| *x == s.max).unwrap() as u64
-            );
+        let mut whole = Moments::default();
+        xs.iter().for_each(|x| whole.push(*x));
+        let mut a = Moments::default();
+        let mut b = Moments::default();
+        for (i, x) in xs.iter().enumerate() {
+            if i % 3 == 0 { &mut a } else { &mut b }.push(*x);
         }
+        b.merge(&a);
+        assert!((whole.mean() - mean).abs() <= 1e-15 * mean);
+        // Huge mean, small spread: no cancellation is left in D.
+        assert!((whole.std() - var.sqrt()).abs() <= 1e-12 * var.sqrt());
+        assert_eq!(whole.mean().to_bits(), b.mean().to_bits());
+        assert_eq!(whole.std().to_bits(), b.std().to_bits());
+        let empty = Moments::default();
+        assert!(empty.mean().is_nan() && empty.std().is_nan());
     }
 
+    /// A stream of rows split at random points into parts, each fed in random chunks, merged in
+    /// any order: the same summary, stored byte for byte.
     #[test]
-    fn compensated_sum_keeps_small_terms() {
-        let mut s = Sum::default();
-        s.add(1e16);
-        for _ in 0..1000 {
-            s.add(1.0);
+    fn a_summary_does_not_depend_on_the_split() {
+        let radix = vec![3, 5, 4, 7];
+        let n: u64 = 420;
+        let rng = |k: u64| crate::sampling::pcg::pcg(k as u32) as u64;
+        let rows: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let u = rng(i) as f64 / u32::MAX as f64;
+                [(u - 0.3) * 1e-5, 1e3 + u * 1e-9]
+            })
+            .collect();
+        let feed = |s: &mut Summary, from: u64, to: u64| {
+            for i in from..to {
+                s.push(i, &rows[i as usize], i % 11 != 4);
+            }
+        };
+        let mut whole = Summary::new(2, Some(radix.clone()));
+        feed(&mut whole, 0, n);
+        let want = serde_json::to_string(&whole).unwrap();
+        // Stored, each sum is 1–3 numbers.
+        let longest = whole
+            .stats
+            .iter()
+            .flat_map(|s| [&s.moments.sum, &s.moments.squares])
+            .map(|s| s.expansion().len())
+            .max();
+        assert!(longest <= Some(3), "expansions of {longest:?} numbers");
+        for trial in 0..20u64 {
+            let mut cuts: Vec<u64> = (0..1 + trial % 4).map(|k| rng(trial * 7 + k) % n).collect();
+            cuts.extend([0, n]);
+            cuts.sort();
+            let mut parts: Vec<Summary> = cuts
+                .windows(2)
+                .map(|w| {
+                    let mut s = Summary::new(2, Some(radix.clone()));
+                    let mut at = w[0];
+                    while at < w[1] {
+                        let to = (at + 1 + rng(at + trial) % 9).min(w[1]);
+                        feed(&mut s, at, to);
+                        at = to;
+                    }
+                    s
+                })
+                .collect();
+            if trial % 2 == 1 {
+                parts.reverse();
+            }
+            let mut merged = parts.remove(0);
+            parts.iter().for_each(|p| merged.merge(p));
+            assert_eq!(
+                serde_json::to_string(&merged).unwrap(),
+                want,
+                "cuts {cuts:?}"
+            );
+            let back: Summary = serde_json::from_str(&want).unwrap();
+            assert_eq!(serde_json::to_string(&back).unwrap(), want);
         }
-        s.add(-1e16);
-        assert_eq!(s.value(), 1000.0);
     }
 }

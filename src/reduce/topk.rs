@@ -4,16 +4,20 @@
 //! top K of the parts' top K. Keys are compared as numbers (−0 and +0 tie).
 
 use super::numeric_cmp;
+use super::state::{float, floats};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// A row kept: its objective, its combination index and its columns.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Ranked {
+    #[serde(with = "float")]
     pub key: f64,
     pub index: u64,
+    #[serde(with = "floats")]
     pub row: Vec<f64>,
-    /// `--min`: smaller keys rank higher.
+    /// `--min`: smaller keys rank higher (the [`TopK`]'s, not stored).
+    #[serde(skip)]
     minimize: bool,
 }
 
