@@ -1,6 +1,6 @@
 //! Why a run cannot be planned.
 
-use crate::{backend, io, run};
+use crate::{backend, io, reduce, run};
 use std::fmt;
 
 /// A request that cannot run as asked.
@@ -12,7 +12,7 @@ pub enum Error {
     /// The output is there and may not be replaced (no `--force`), or is not writable.
     Refused(String),
     /// The reductions asked for do not compile against the spec's columns.
-    Reduce(String),
+    Reduce(reduce::Error),
     /// The output or an input could not be used (it exists, it is of the wrong kind).
     Io(io::Error),
     /// The backend could not be opened.
@@ -24,7 +24,8 @@ pub enum Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Error::Invalid(m) | Error::Refused(m) | Error::Reduce(m) => f.write_str(m),
+            Error::Invalid(m) | Error::Refused(m) => f.write_str(m),
+            Error::Reduce(e) => e.fmt(f),
             Error::Io(e) => e.fmt(f),
             Error::Backend(e) => e.fmt(f),
             Error::Run(e) => e.fmt(f),
@@ -36,9 +37,10 @@ impl std::error::Error for Error {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Error::Io(e) => Some(e),
+            Error::Reduce(e) => Some(e),
             Error::Backend(e) => Some(e),
             Error::Run(e) => Some(e),
-            Error::Invalid(_) | Error::Refused(_) | Error::Reduce(_) => None,
+            Error::Invalid(_) | Error::Refused(_) => None,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! What can end a run with an error.
 
-use crate::{backend, io};
+use crate::{backend, io, reduce};
 use std::fmt;
 
 /// A run's error. Every message names the output and says what of it was kept.
@@ -18,6 +18,8 @@ pub enum Error {
     Output(String),
     /// The output could not be taken or read (locked by another run, exists, not a sweep's).
     Io(io::Error),
+    /// The reductions could not be written.
+    Reduce(reduce::Error),
 }
 
 impl fmt::Display for Error {
@@ -27,6 +29,7 @@ impl fmt::Display for Error {
             Error::Interrupted { cause, kept } => write!(f, "{cause}{kept}"),
             Error::Refused(m) | Error::Output(m) => f.write_str(m),
             Error::Io(e) => e.fmt(f),
+            Error::Reduce(e) => e.fmt(f),
         }
     }
 }
@@ -36,6 +39,7 @@ impl std::error::Error for Error {
         match self {
             Error::Backend(e) | Error::Interrupted { cause: e, .. } => Some(e),
             Error::Io(e) => Some(e),
+            Error::Reduce(e) => Some(e),
             Error::Refused(_) | Error::Output(_) => None,
         }
     }
@@ -50,5 +54,11 @@ impl From<backend::Error> for Error {
 impl From<io::Error> for Error {
     fn from(e: io::Error) -> Error {
         Error::Io(e)
+    }
+}
+
+impl From<reduce::Error> for Error {
+    fn from(e: reduce::Error) -> Error {
+        Error::Reduce(e)
     }
 }

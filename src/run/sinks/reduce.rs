@@ -100,8 +100,7 @@ impl Sink for ReduceSink<'_> {
 
     fn create(&mut self) -> Result<(), Error> {
         if self.reducer.keep.is_some() {
-            let k = KeptWriter::create(&self.dir, &self.reducer.columns, self.reducer.single)
-                .map_err(Error::Output)?;
+            let k = KeptWriter::create(&self.dir, &self.reducer.columns, self.reducer.single)?;
             self.kept = Some(k);
         }
         Ok(())
@@ -115,7 +114,7 @@ impl Sink for ReduceSink<'_> {
         if let Some(k) = &mut self.kept {
             if let Err(e) = k.write(&self.reducer.take_kept()) {
                 self.abandon_kept();
-                return Err(Error::Output(e));
+                return Err(e.into());
             }
         }
         Ok(())
@@ -126,12 +125,11 @@ impl Sink for ReduceSink<'_> {
             self.record["fallback_to_cpu"] = reason.clone().into();
         }
         if let Some(k) = self.kept.take() {
-            self.files.push(k.finish().map_err(Error::Output)?);
+            self.files.push(k.finish()?);
         }
         let written = self
             .reducer
-            .write(self.spec, &self.dir, self.record.clone())
-            .map_err(Error::Output)?;
+            .write(self.spec, &self.dir, self.record.clone())?;
         self.files.extend(written);
         // With --force: no file of an earlier run is left beside this run's.
         for f in FILES {
