@@ -1,6 +1,7 @@
 //! `sweep --shard I/N` and `flapsweep merge`, on the CPU path: shards put back together give the
-//! unsharded file byte for byte; a finished shard re-run is a no-op; gaps, overlaps and shards
-//! of another sweep are refused, naming the shard and its combinations, with nothing written.
+//! unsharded file byte for byte — and the shards of a reduced sweep the unsharded folder of
+//! reductions; a finished shard re-run is a no-op; gaps, overlaps and shards of another sweep are
+//! refused, naming the shard and its combinations, with nothing written.
 
 use std::path::{Path, PathBuf};
 
@@ -280,23 +281,6 @@ fn gaps_overlaps_and_foreign_shards_are_refused_and_nothing_is_written() {
     let err = merge(&["whole.npy"]);
     assert!(err.contains("not a shard's output"), "{err}");
 
-    let err = run_err(
-        &d,
-        &[
-            "sweep",
-            "s.toml",
-            "--out",
-            "red",
-            "--shard",
-            "0/4",
-            "--summary",
-        ],
-    );
-    assert!(
-        err.contains("--shard with --keep, --top, --pareto or --summary"),
-        "{err}"
-    );
-    assert!(!d.join("red").exists(), "nothing written: {err}");
     let err = run_err(&d, &["sweep", "s.toml", "--out", "x.npy", "--shard", "4/4"]);
     assert!(err.contains("--shard 4/4 is out of range"), "{err}");
     let err = run_err(
@@ -314,4 +298,88 @@ fn gaps_overlaps_and_foreign_shards_are_refused_and_nothing_is_written() {
     );
     assert!(err.contains("must be an .npy file"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The reductions of a sweep split into shards and merged are the unsharded sweep's folder,
+/// byte for byte: kept rows in index order, the top K and the front with ties to the lower
+/// index, the summary from exact sums; on the f32 fast path and the f64 reference.
+#[test]
+fn reduced_shards_merge_into_the_unsharded_folder_byte_for_byte() {
+    let reductions = [
+        "--keep",
+        "lift_mean > 0",
+        "--top",
+        "7",
+        "--by",
+        "lift_mean / power_mean",
+        "--pareto",
+        "max:lift_mean,min:power_mean",
+        "--summary",
+    ];
+    for (backend, n) in [("cpu", 3), ("reference", 5)] {
+        let d = workdir(&format!("reduced-{backend}-{n}"));
+        let sweep = |out: &str, shard: Option<String>| {
+            let mut args = vec!["sweep", "s.toml", "--out", out, "--backend", backend, "-q"];
+            args.extend_from_slice(&reductions);
+            if let Some(s) = &shard {
+                args.extend(["--shard", s]);
+            }
+            run_ok(&d, &args);
+        };
+        sweep("whole.reduced", None);
+        for i in 0..n {
+            sweep("parts.reduced", Some(format!("{i}/{n}")));
+        }
+        let parts: Vec<String> = (0..n)
+            .map(|i| format!("parts.shard-{i}-of-{n}.reduced"))
+            .collect();
+        let mut merge = vec!["merge", "--out", "merged.reduced", "-q"];
+        merge.extend(parts.iter().map(String::as_str));
+        run_ok(&d, &merge);
+        let files = |dir: &str| {
+            let mut names: Vec<String> = std::fs::read_dir(d.join(dir))
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter(|n| !n.starts_with('.'))
+                .collect();
+            names.sort();
+            names
+        };
+        let names = files("whole.reduced");
+        assert_eq!(
+            names,
+            [
+                "kept.csv",
+                "pareto.csv",
+                "reductions.json",
+                "summary.json",
+                "top.csv"
+            ]
+        );
+        assert_eq!(files("merged.reduced"), names);
+        for f in &names {
+            let (a, b) = (
+                std::fs::read(d.join("whole.reduced").join(f)).unwrap(),
+                std::fs::read(d.join("merged.reduced").join(f)).unwrap(),
+            );
+            assert!(a == b, "{backend}, {n} shards: {f} differs");
+        }
+
+        // A missing or a doubled shard is refused, and nothing is written.
+        let err = run_err(&d, &["merge", "--out", "gap.reduced", &parts[0], &parts[2]]);
+        assert!(err.contains(&format!("shard 1 of {n} is missing")), "{err}");
+        let err = run_err(
+            &d,
+            &[
+                "merge",
+                "--out",
+                "twice.reduced",
+                &parts[0],
+                &parts[0],
+                &parts[1],
+            ],
+        );
+        assert!(err.contains("is given twice"), "{err}");
+        assert!(!d.join("gap.reduced").exists() && !d.join("twice.reduced").exists());
+    }
 }

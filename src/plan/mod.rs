@@ -242,7 +242,8 @@ impl Plan {
                     None => serde_json::Value::Null,
                 };
                 let single = backend.dtype() == crate::io::Dtype::F32;
-                let mut sink = ReduceSink::new(spec, dir, (**reducer).clone(), single, record);
+                let mut sink =
+                    ReduceSink::new(spec, dir, (**reducer).clone(), single, record, shard);
                 outcome.report = drive(&mut sink, range, control)?;
                 outcome.files = std::mem::take(&mut sink.files);
                 outcome.reducer = Some(sink.reducer);

@@ -126,17 +126,14 @@ fn reduced(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
     if r.resume {
         return Err(Error::Invalid(RESUME_REFUSED.into()));
     }
-    if r.shard.is_some() {
-        return Err(Error::Invalid(
-            "--shard with --keep, --top, --pareto or --summary: a reduced sweep runs \
-             in one process for now; shard the plain sweep (and merge it) instead"
-                .into(),
-        ));
-    }
+    // A shard reduces its slice into a folder of its own beside the whole sweep's, for
+    // `flapsweep merge` to combine.
+    let dir = r.shard.map_or(dir.clone(), |s| s.path(&dir));
     check_folder(&dir, r.force).map_err(|e| Error::Refused(e.to_string()))?;
+    let range = r.shard.map_or(0..n, |s| s.range(n));
     Ok((
-        None,
-        0..n,
+        r.shard,
+        range,
         Output::Reduced {
             dir,
             reducer: Box::new(reducer),

@@ -40,16 +40,9 @@ impl Request {
         self.keep.is_some() || self.top.is_some() || self.pareto.is_some() || self.summary
     }
 
-    /// The request as recorded in `reductions.json`.
+    /// The request as recorded in `reductions.json` (and in a shard's saved state).
     pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({
-            "keep": self.keep,
-            "top": self.top,
-            "by": self.by,
-            "min": self.min,
-            "pareto": self.pareto,
-            "summary": self.summary,
-        })
+        serde_json::to_value(self).expect("plain data")
     }
 }
 

@@ -8,7 +8,8 @@ use super::{keys, SpecError};
 use toml_edit::TableLike;
 
 /// The reductions asked for.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// As a record, it is what `reductions.json` writes under `request`.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Output {
     /// A condition: only the rows where it holds are written.
     pub keep: Option<String>,

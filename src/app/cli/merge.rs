@@ -2,6 +2,7 @@
 
 use crate::app::progress::{Bar, BYTES};
 use crate::run::merge;
+use crate::run::sinks::reduce::merge_shards;
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -16,12 +17,17 @@ spec, backend and flapsweep version; anything else is refused, naming the shard 
 combinations, and nothing is written. The rows are streamed: memory stays small for any size.\n\n\
 Shards of a Zarr store (`sweep --out big.zarr --shard I/N`) write into the one store, so there is \
 nothing to join: `flapsweep merge --out big.zarr` (no shard files) checks that every shard left \
-its completion record, of one spec and backend, and names the missing ones.")]
+its completion record, of one spec and backend, and names the missing ones.\n\n\
+Shards of a reduced sweep (`sweep big.toml --top 20 --by … --shard I/N --out big.reduced`) each \
+write a folder big.shard-I-of-N.reduced with their kept rows and the reductions' saved state: \
+`flapsweep merge --out big.reduced big.shard-*.reduced` writes exactly the folder that the \
+unsharded reduced sweep writes (the top K and the Pareto front ties to the lower index, the \
+summary from exact sums).")]
 pub struct MergeArgs {
-    /// The shards' NPY files (their .json sidecars beside them), in any order (none for a
-    /// .zarr --out).
+    /// The shards' NPY files (their .json sidecars beside them), or a reduced sweep's shard
+    /// folders, in any order (none for a .zarr --out).
     pub shards: Vec<PathBuf>,
-    /// The merged output (.npy; its sidecar goes beside it).
+    /// The merged output (.npy, its sidecar beside it; or a reduced sweep's folder).
     #[arg(long)]
     pub out: PathBuf,
     /// Replace an existing output.
@@ -52,6 +58,22 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
             v.rows,
             crate::sampling::shard::spec_hash(&v.side.spec)
         );
+        return Ok(());
+    }
+    if a.shards.first().is_some_and(|p| p.is_dir()) {
+        let m = merge_shards(&a.out, &a.shards, a.force).map_err(|e| e.to_string())?;
+        if !a.quiet {
+            eprintln!(
+                "merged {} shards of a reduced sweep of {} combinations into {} in {:.2} s",
+                m.shards,
+                m.rows,
+                a.out.display(),
+                t0.elapsed().as_secs_f64()
+            );
+            for f in &m.files {
+                eprintln!("  wrote {}", f.display());
+            }
+        }
         return Ok(());
     }
     let r = merge::merge(&a.out, &a.shards, a.force, &mut Bar::new(BYTES, a.quiet))

@@ -2,9 +2,11 @@
 //! task (`sweep --shard slurm --resume`), and merge the shards in a job that waits for the
 //! array (`--dependency=afterok`).
 
+use super::sweep::ReductionArgs;
 use super::BackendArg;
 use crate::app::signals::EXIT_STOPPED;
 use crate::backend::Kind;
+use crate::reduce::Reducer;
 use crate::sampling::Shard;
 use crate::spec::Spec;
 use clap::Args;
@@ -65,6 +67,10 @@ pub struct SlurmArgs {
     /// Passed to each task's sweep (tests only).
     #[arg(long, hide = true)]
     pub test_faults: Option<String>,
+    /// A reduced sweep: each task reduces its shard into its own folder (a requeued task
+    /// starts its shard again) and the merge job joins them into the --out folder.
+    #[command(flatten)]
+    pub reductions: ReductionArgs,
 }
 
 /// Seconds before a task's time limit that SLURM warns it (`--signal=B:USR1@…`), enough for a
@@ -102,7 +108,8 @@ pub struct Scripts {
 
 /// The scripts for `a`: they run in `cwd`, where `spec` and `out` (the merged output) are
 /// as given, so that the sidecars record the spec's path as a sweep run there would; `exe`
-/// (the binary) and `logs` are absolute.
+/// (the binary) and `logs` are absolute. `reduced`: the sweep has reductions (from the flags or
+/// the spec's `[output]` table), so `out` and the shards are folders.
 pub fn scripts(
     a: &SlurmArgs,
     cwd: &Path,
@@ -110,6 +117,7 @@ pub fn scripts(
     out: &Path,
     exe: &Path,
     logs: &Path,
+    reduced: bool,
 ) -> Scripts {
     let stem = out
         .file_stem()
@@ -147,21 +155,26 @@ pub fn scripts(
     let backend = a.backend.0.name();
     let writes = if zarr {
         format!("its own chunks of {stem}.zarr (all tasks write into the one store)")
+    } else if reduced {
+        format!("the folder {stem}.shard-I-of-{}.reduced", a.tasks)
     } else {
         format!("{stem}.shard-I-of-{}.npy", a.tasks)
     };
+    // A reduced shard keeps nothing partial: a requeued task starts it again.
+    let again = if reduced { "--force" } else { "--resume" };
     array.push_str(&format!(
         "# One shard per task: task I writes {writes}. The task id is the shard\n\
          # index (not `--shard slurm`, which counts the array's tasks), so that one task can be\n\
          # resubmitted alone: sbatch --array=I this-script. --resume makes a requeued or\n\
-         # resubmitted task continue its shard, and a finished one exit 0 at once.\n\
+         # resubmitted task continue its shard, and a finished one exit 0 at once (a reduced\n\
+         # shard, which keeps nothing partial, starts again: --force).\n\
          set -uo pipefail\n\
          # SIGUSR1 (sent {WARN_S} s before the time limit, with --time) stops the sweep at its next safe\n\
          # point, every finished row kept; it then exits {stopped} and the task is requeued.\n\
          stopping=0 pid=\n\
          trap 'stopping=1; kill -USR1 \"$pid\" 2>/dev/null' USR1\n\
          {} sweep {} --out {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" \
-         --resume --quiet --backend {backend}",
+         {again} --quiet --backend {backend}",
         quote(&exe.display().to_string()),
         quote(&spec.display().to_string()),
         quote(&out.display().to_string()),
@@ -177,6 +190,7 @@ pub fn scripts(
     if let Some(f) = &a.test_faults {
         array.push_str(&format!(" --test-faults {}", quote(f)));
     }
+    array.push_str(&a.reductions.to_args(quote));
     array.push_str(&format!(
         " &\n\
          pid=$!\n\
@@ -279,16 +293,28 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             a.tasks
         );
     }
+    let request = a.reductions.request(&spec);
+    let reduced = request.any();
     let out = match &a.out {
         Some(o) => o.clone(),
         None => a
             .spec
-            .with_extension("npy")
+            .with_extension(if reduced { "reduced" } else { "npy" })
             .file_name()
             .map(PathBuf::from)
             .unwrap_or_else(|| "map.npy".into()),
     };
-    if crate::io::zarr::is_store(&out) {
+    if reduced {
+        // Checked here, not in every task: the expressions, and that the output is a folder.
+        Reducer::new(&spec, &request).map_err(|e| e.to_string())?;
+        if crate::io::zarr::is_store(&out) || crate::io::Format::from_path(&out).is_ok() {
+            return Err(format!(
+                "--out {}: with --keep, --top, --pareto or --summary the output is a folder for \
+                 the reductions' files (the shards' folders merge into it), not a file",
+                out.display()
+            ));
+        }
+    } else if crate::io::zarr::is_store(&out) {
         crate::io::zarr::layout(&spec, crate::io::Dtype::F32, crate::io::zarr::CHUNK_BYTES)?;
     } else if crate::io::Format::from_path(&out)? != crate::io::Format::Npy {
         return Err(format!(
@@ -308,7 +334,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         .unwrap_or_else(|| "map".into());
     let logs = absolute(&out.with_file_name(format!("{stem}.logs")))?;
     std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
-    let s = scripts(&a, &cwd, &a.spec, &out, &exe, &logs);
+    let s = scripts(&a, &cwd, &a.spec, &out, &exe, &logs, reduced);
     let array_path = out.with_file_name(format!("{stem}.array.sbatch"));
     let merge_path = out.with_file_name(format!("{stem}.merge.sbatch"));
     for (p, text) in [(&array_path, &s.array), (&merge_path, &s.merge)] {
@@ -357,6 +383,7 @@ mod tests {
     fn scripts_for(args: &[&str], out: &str, exe: &Path) -> Scripts {
         let cli = Cli::parse_from(["slurm"].iter().chain(args));
         let d = Path::new("/work/x");
+        let reduced = cli.a.reductions.request(&Spec::hover_map()).any();
         scripts(
             &cli.a,
             d,
@@ -364,6 +391,7 @@ mod tests {
             Path::new(out),
             exe,
             &d.join("logs"),
+            reduced,
         )
     }
 
@@ -480,6 +508,40 @@ mod tests {
             npy.merge.contains("'big.shard-2-of-3.npy'"),
             "{}",
             npy.merge
+        );
+    }
+
+    /// With reductions, each task reduces its shard into a folder of its own, passes the flags
+    /// on and starts again when requeued (it keeps nothing partial); the merge job joins the
+    /// folders.
+    #[test]
+    fn a_reduced_sweep_has_each_task_reduce_its_shard_and_the_merge_job_join_them() {
+        let args = [
+            "s.toml",
+            "--tasks",
+            "3",
+            "--top",
+            "5",
+            "--by",
+            "lift_mean / power_mean",
+            "--summary",
+        ];
+        let s = scripts_for(&args, "big.reduced", Path::new("/bin/fs"));
+        assert!(
+            s.array.contains(
+                "--force --quiet --backend auto --top '5' --by 'lift_mean / power_mean' --summary"
+            ),
+            "{}",
+            s.array
+        );
+        assert!(!s.array.contains("--resume"), "{}", s.array);
+        assert!(s.array.contains("big.shard-I-of-3.reduced"), "{}", s.array);
+        assert!(
+            s.merge.contains("merge --force --out 'big.reduced'")
+                && s.merge.contains("'big.shard-0-of-3.reduced'")
+                && s.merge.contains("'big.shard-2-of-3.reduced'"),
+            "{}",
+            s.merge
         );
     }
 }

@@ -93,6 +93,16 @@ pub struct SweepArgs {
     /// What to do when the GPU fails mid-sweep.
     #[arg(long, value_enum, default_value_t = OnDeviceErrorArg(OnDeviceError::Fail))]
     pub on_device_error: OnDeviceErrorArg,
+    #[command(flatten)]
+    pub reductions: ReductionArgs,
+    /// Injected faults for the tests (`run::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
+    #[arg(long, hide = true, value_name = "FAULTS")]
+    pub test_faults: Option<FaultPlan>,
+}
+
+/// The reductions of a sweep as it streams (`sweep`, and each task of `slurm`).
+#[derive(Args, Clone, Debug, Default)]
+pub struct ReductionArgs {
     /// Reduce as the sweep streams (no dense map; `--out` is then a folder): write only the rows
     /// where this condition on outputs and swept parameters holds, to kept.csv (--top and
     /// --pareto then rank only these rows; --summary describes all). Arithmetic,
@@ -115,9 +125,41 @@ pub struct SweepArgs {
     /// marginal mean and max (summary.json).
     #[arg(long, help_heading = "Reductions")]
     pub summary: bool,
-    /// Injected faults for the tests (`run::FaultPlan`): `fail-chunk=N,poll-timeout-ms=T,chunk-delay-ms=T`.
-    #[arg(long, hide = true, value_name = "FAULTS")]
-    pub test_faults: Option<FaultPlan>,
+}
+
+impl ReductionArgs {
+    /// The reductions asked for: these flags over the spec's `[output]` table.
+    pub fn request(&self, spec: &Spec) -> Request {
+        let o = &spec.output;
+        Request {
+            keep: self.keep.clone().or(o.keep.clone()),
+            top: self.top.or(o.top),
+            by: self.by.clone().or(o.by.clone()),
+            min: self.min || o.min,
+            pareto: self.pareto.clone().or(o.pareto.clone()),
+            summary: self.summary || o.summary,
+        }
+    }
+
+    /// The flags again, as a command line passes them on (each quoted by `quote`).
+    pub fn to_args(&self, quote: impl Fn(&str) -> String) -> String {
+        let mut out = String::new();
+        let mut text = |flag: &str, v: &Option<String>| {
+            if let Some(v) = v {
+                out.push_str(&format!(" --{flag} {}", quote(v)));
+            }
+        };
+        text("keep", &self.keep);
+        text("top", &self.top.map(|k| k.to_string()));
+        text("by", &self.by);
+        text("pareto", &self.pareto);
+        for (flag, on) in [("min", self.min), ("summary", self.summary)] {
+            if on {
+                out.push_str(&format!(" --{flag}"));
+            }
+        }
+        out
+    }
 }
 
 /// `--pose-pre-pass`: the GPU shares a grid's kinematics across runs of combinations or not.
@@ -154,15 +196,7 @@ fn request(a: &SweepArgs) -> Result<SweepRequest, String> {
         ),
         None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
     };
-    let o = &spec.output;
-    let reductions = Request {
-        keep: a.keep.clone().or(o.keep.clone()),
-        top: a.top.or(o.top),
-        by: a.by.clone().or(o.by.clone()),
-        min: a.min || o.min,
-        pareto: a.pareto.clone().or(o.pareto.clone()),
-        summary: a.summary || o.summary,
-    };
+    let reductions = a.reductions.request(&spec);
     let shard = a
         .shard
         .map(|s| s.resolve(|k| std::env::var(k).ok()))

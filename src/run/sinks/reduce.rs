@@ -2,25 +2,52 @@
 //! reductions, into a folder (`kept.csv`, `top.csv`, `pareto.csv`, `summary.json` and
 //! `reductions.json`). Memory is bounded by one chunk and the reductions' state.
 //!
+//! A shard (`--shard I/N`) writes its kept rows and its saved state (`state.json`: the
+//! reductions' mergeable state with the shard's record, the spec and the run) into a folder of
+//! its own; [`merge_shards`] combines the shards' folders into exactly the folder the unsharded
+//! sweep writes.
+//!
 //! `--resume` is refused: the reductions' state lives in memory, so a killed run starts again.
 //! A stop ends the run at the next chunk with nothing written (the folder is left as it was).
 
 use crate::backend::Rows;
 use crate::io::{self, sidecar::Fallback};
-use crate::reduce::{KeptWriter, Reducer};
+use crate::reduce::{KeptWriter, Reducer, State};
 use crate::run::sink::{Chunk, Finished, Resume, Sink};
 use crate::run::Error;
+use crate::sampling::ShardRecord;
 use crate::spec::Spec;
 use std::path::{Path, PathBuf};
 
-/// The files a reduced sweep may write in its folder.
-pub const FILES: [&str; 5] = [
+/// The files a reduced sweep (or a shard of one) may write in its folder.
+pub const FILES: [&str; 6] = [
     "kept.csv",
     "top.csv",
     "pareto.csv",
     "summary.json",
     "reductions.json",
+    STATE,
 ];
+
+/// A shard's saved state, in its folder.
+pub const STATE: &str = "state.json";
+
+/// What [`ShardState::format`] says.
+const STATE_FORMAT: &str = "flapsweep reduced shard";
+
+/// A shard's saved reductions and what made them: what [`merge_shards`] reads.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct ShardState {
+    /// [`STATE_FORMAT`].
+    pub format: String,
+    pub shard: ShardRecord,
+    /// The spec's text and where it came from.
+    pub spec: String,
+    pub spec_source: String,
+    /// What `reductions.json` records of the run.
+    pub run: serde_json::Value,
+    pub reductions: State,
+}
 
 /// Why `--resume` is refused with reductions.
 pub const RESUME_REFUSED: &str = "--resume cannot continue a sweep with --keep, --top, --pareto \
@@ -55,6 +82,8 @@ pub struct ReduceSink<'a> {
     pub reducer: Reducer,
     /// What `reductions.json` records of the run (backend, tolerance, …).
     record: serde_json::Value,
+    /// The shard this run is (it saves its state instead of writing the reductions).
+    shard: Option<ShardRecord>,
     lock: Option<io::OutputLock>,
     kept: Option<KeptWriter>,
     /// The files written, once finished.
@@ -69,6 +98,7 @@ impl<'a> ReduceSink<'a> {
         mut reducer: Reducer,
         single: bool,
         record: serde_json::Value,
+        shard: Option<ShardRecord>,
     ) -> ReduceSink<'a> {
         reducer.single = single;
         ReduceSink {
@@ -76,6 +106,7 @@ impl<'a> ReduceSink<'a> {
             dir: dir.to_path_buf(),
             reducer,
             record,
+            shard,
             lock: None,
             kept: None,
             files: Vec::new(),
@@ -127,10 +158,29 @@ impl Sink for ReduceSink<'_> {
         if let Some(k) = self.kept.take() {
             self.files.push(k.finish()?);
         }
-        let written = self
-            .reducer
-            .write(self.spec, &self.dir, self.record.clone())?;
-        self.files.extend(written);
+        match &self.shard {
+            Some(shard) => {
+                let state = ShardState {
+                    format: STATE_FORMAT.into(),
+                    shard: shard.clone(),
+                    spec: self.spec.text.clone(),
+                    spec_source: self.spec.source.clone(),
+                    run: self.record.clone(),
+                    reductions: self.reducer.state(),
+                };
+                let p = self.dir.join(STATE);
+                let json = serde_json::to_string_pretty(&state).expect("plain data");
+                io::write_atomic(&p, json.as_bytes())
+                    .map_err(|e| Error::Output(format!("writing {}: {e}", p.display())))?;
+                self.files.push(p);
+            }
+            None => {
+                let written = self
+                    .reducer
+                    .write(self.spec, &self.dir, self.record.clone())?;
+                self.files.extend(written);
+            }
+        }
         // With --force: no file of an earlier run is left beside this run's.
         for f in FILES {
             let p = self.dir.join(f);
@@ -153,4 +203,212 @@ impl Sink for ReduceSink<'_> {
             kept: "; no reductions were written".into(),
         }
     }
+}
+
+/// What [`merge_shards`] did.
+#[derive(Clone, Debug)]
+pub struct Merged {
+    pub shards: usize,
+    /// Combinations of the whole sweep.
+    pub rows: u64,
+    pub files: Vec<PathBuf>,
+}
+
+/// A shard's folder, read.
+struct Part {
+    dir: PathBuf,
+    state: ShardState,
+}
+
+impl Part {
+    fn read(dir: &Path) -> Result<Part, Error> {
+        let p = dir.join(STATE);
+        let text = std::fs::read_to_string(&p).map_err(|e| {
+            Error::Refused(format!(
+                "{}: not a reduced shard's folder ({}: {e}; `sweep --shard I/N` with reductions writes one)",
+                dir.display(),
+                p.display()
+            ))
+        })?;
+        let state: ShardState = serde_json::from_str(&text)
+            .map_err(|e| Error::Refused(format!("{}: {e}", p.display())))?;
+        if state.format != STATE_FORMAT {
+            return Err(Error::Refused(format!(
+                "{}: \"format\" is {:?}, not {STATE_FORMAT:?}",
+                p.display(),
+                state.format
+            )));
+        }
+        Ok(Part {
+            dir: dir.to_path_buf(),
+            state,
+        })
+    }
+
+    fn name(&self) -> String {
+        let s = &self.state.shard;
+        format!(
+            "{} (shard {} of {}, combinations {}..{})",
+            self.dir.display(),
+            s.index,
+            s.count,
+            s.start,
+            s.end
+        )
+    }
+
+    /// The run record, less what one shard may have alone (its fallback to the CPU).
+    fn run(&self) -> serde_json::Value {
+        let mut run = self.state.run.clone();
+        if let Some(o) = run.as_object_mut() {
+            o.remove("fallback_to_cpu");
+        }
+        run
+    }
+}
+
+/// Refuses folders that are not the shards of one reduced sweep, each exactly once.
+fn check(parts: &[Part]) -> Result<(), Error> {
+    let first = &parts[0];
+    let (a, s0) = (&first.state, &first.state.shard);
+    for p in &parts[1..] {
+        let (b, s) = (&p.state, &p.state.shard);
+        let what = if b.spec != a.spec || s.spec_hash != s0.spec_hash {
+            Some("specs")
+        } else if s.count != s0.count || s.total != s0.total {
+            Some("shard counts or sweep sizes")
+        } else if b.reductions.request != a.reductions.request
+            || b.reductions.columns != a.reductions.columns
+        {
+            Some("reductions")
+        } else if p.run() != first.run() {
+            Some("backends")
+        } else {
+            None
+        };
+        if let Some(what) = what {
+            return Err(Error::Refused(format!(
+                "{} and {} are not shards of one sweep: their {what} differ",
+                first.name(),
+                p.name()
+            )));
+        }
+    }
+    let (count, total) = (s0.count, s0.total);
+    for i in 0..count {
+        let want = crate::sampling::Shard::new(i, count)
+            .map_err(Error::Refused)?
+            .range(total);
+        let of_i: Vec<&Part> = parts.iter().filter(|p| p.state.shard.index == i).collect();
+        match of_i.as_slice() {
+            [] => {
+                return Err(Error::Refused(format!(
+                    "shard {i} of {count} is missing: combinations {}..{} are not in any of the folders given",
+                    want.start, want.end
+                )))
+            }
+            [p] if p.state.shard.start != want.start || p.state.shard.end != want.end => {
+                return Err(Error::Refused(format!(
+                    "{}: shard {i} of {count} must hold combinations {}..{}",
+                    p.name(),
+                    want.start,
+                    want.end
+                )))
+            }
+            [_] => {}
+            [a, b, ..] => {
+                return Err(Error::Refused(format!(
+                    "combinations {}..{} overlap: shard {i} of {count} is given twice, as {} and {}",
+                    want.start,
+                    want.end,
+                    a.dir.display(),
+                    b.dir.display()
+                )))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Merges the shards' folders `inputs` into `out`, which then holds exactly the files the
+/// unsharded sweep writes (the kept rows joined in index order, the reductions merged
+/// exactly); `force` replaces earlier reductions there. Nothing is written unless every shard
+/// is there, once, of one sweep.
+pub fn merge_shards(out: &Path, inputs: &[PathBuf], force: bool) -> Result<Merged, Error> {
+    if inputs.is_empty() {
+        return Err(Error::Refused("merge: no shard folders given".into()));
+    }
+    let mut parts = inputs
+        .iter()
+        .map(|d| Part::read(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    check(&parts)?;
+    parts.sort_by_key(|p| p.state.shard.index);
+    check_folder(out, force)?;
+    let first = &parts[0].state;
+    let source = Path::new(&first.spec_source);
+    let spec_dir = source.parent().unwrap_or(Path::new("."));
+    let spec = Spec::parse(&first.spec, &first.spec_source, spec_dir)
+        .map_err(|e| Error::Refused(format!("merge: the shards' spec no longer reads: {e}")))?;
+    let request: crate::reduce::Request = serde_json::from_value(first.reductions.request.clone())
+        .map_err(|e| Error::Refused(format!("{}: the request: {e}", parts[0].dir.display())))?;
+    let mut run = first.run.clone();
+    if let Some(reason) = parts
+        .iter()
+        .find_map(|p| p.state.run.get("fallback_to_cpu"))
+    {
+        run["fallback_to_cpu"] = reason.clone();
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| Error::Output(format!("--out {}: {e}", out.display())))?;
+    let _lock = io::OutputLock::acquire(out)?;
+    let mut files = Vec::new();
+    if request.keep.is_some() {
+        files.push(join_kept(out, &parts)?);
+    }
+    let states = parts.iter().map(|p| p.state.reductions.clone());
+    files.extend(crate::reduce::write_merged(
+        &spec, &request, states, out, run,
+    )?);
+    for f in FILES {
+        let p = out.join(f);
+        if !files.contains(&p) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+    Ok(Merged {
+        shards: parts.len(),
+        rows: parts[0].state.shard.total,
+        files,
+    })
+}
+
+/// `kept.csv` of the whole sweep: the first shard's header, then every shard's rows in order,
+/// streamed through a temporary file that is renamed into place when whole.
+fn join_kept(out: &Path, parts: &[Part]) -> Result<PathBuf, Error> {
+    use std::io::{BufRead, BufReader, BufWriter, Write};
+    let path = out.join("kept.csv");
+    let temp = io::temp_path(&path);
+    let result = (|| -> Result<(), Error> {
+        let fail = |e: std::io::Error| Error::Output(format!("writing {}: {e}", path.display()));
+        let mut w = BufWriter::new(std::fs::File::create(&temp).map_err(fail)?);
+        for (i, p) in parts.iter().enumerate() {
+            let f = p.dir.join("kept.csv");
+            let unreadable = |e: std::io::Error| Error::Refused(format!("{}: {e}", f.display()));
+            let mut r = BufReader::new(std::fs::File::open(&f).map_err(unreadable)?);
+            let mut header = Vec::new();
+            r.read_until(b'\n', &mut header).map_err(unreadable)?;
+            if i == 0 {
+                w.write_all(&header).map_err(fail)?;
+            }
+            std::io::copy(&mut r, &mut w).map_err(fail)?;
+        }
+        let file = w.into_inner().map_err(|e| fail(e.into_error()))?;
+        file.sync_all().map_err(fail)?;
+        std::fs::rename(&temp, &path).map_err(fail)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temp);
+    }
+    result.map(|()| path)
 }
