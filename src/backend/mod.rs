@@ -10,7 +10,7 @@
 //! file implementing both traits and one [`choice::Kind`] that opens it.
 
 pub mod choice;
-pub mod error;
+mod error;
 pub mod fastpath;
 pub mod gpu;
 pub mod reference;

@@ -11,7 +11,7 @@
 //! condition number. Linearity is checked on every fit: F(β̂) must equal F(0) + X β̂ to
 //! round-off, so a coefficient that stops being linear is refused, not silently mis-fitted.
 
-pub mod error;
+mod error;
 
 pub use error::Error;
 

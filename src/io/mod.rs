@@ -5,11 +5,11 @@
 //! complete, the sidecar last ([`atomic`]), so a crash never leaves a half-written file under the
 //! real name and the previous file (if any) stays intact until the new one is whole.
 
-pub mod atomic;
-pub mod csv;
-pub mod error;
-pub mod lock;
-pub mod npy;
+pub(crate) mod atomic;
+pub(crate) mod csv;
+mod error;
+pub(crate) mod lock;
+mod npy;
 pub mod sidecar;
 pub mod zarr;
 

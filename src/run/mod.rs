@@ -8,20 +8,20 @@
 //! [`Observer`]. `--resume` reads the manifest a table or store keeps beside a partial output
 //! ([`manifest`]); [`merge`] joins the shards of a sharded sweep.
 
-pub mod cancel;
-pub mod chunks;
-pub mod driver;
-pub mod error;
-pub mod faults;
-pub mod manifest;
+mod cancel;
+mod chunks;
+pub(crate) mod driver;
+mod error;
+mod faults;
+mod manifest;
 pub mod merge;
-pub mod observe;
-pub mod sink;
+mod observe;
+mod sink;
 pub mod sinks;
 
 pub use cancel::Cancel;
-pub use driver::{drive, Control, OnDeviceError, Points, Report, Work};
+pub use driver::{drive, fallback_notice, Control, OnDeviceError, Points, Report, Work};
 pub use error::Error;
 pub use faults::FaultPlan;
 pub use observe::{Observer, Silent};
-pub use sink::Sink;
+pub use sink::{Chunk, Finished, Progress, Resume, Sink};

@@ -3,7 +3,7 @@
 //! ([`sobol`]) let any backend decode a combination from its index alone.
 
 pub mod pcg;
-pub mod shard;
+pub(crate) mod shard;
 pub mod sobol;
 
 pub use shard::{Shard, ShardArg, ShardRecord};

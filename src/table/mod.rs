@@ -20,9 +20,9 @@
 //! Residuals are measured in units of each quantity's range over the map (max − min), times its
 //! weight, so quantities of different size count alike.
 
-pub mod error;
-pub mod invert;
-pub mod map;
+mod error;
+mod invert;
+mod map;
 
 pub use error::Error;
 pub use invert::{Inversion, InvertOptions, Solution};

@@ -57,9 +57,9 @@ pub struct TableSink<'a> {
 
 impl<'a> TableSink<'a> {
     /// The output `out` (`.npy` or `.csv`, or a special file) of `total` rows of `spec` on
-    /// `backend`.
+    /// `backend`; made by a plan, which has checked the target (unless it is to be resumed).
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         spec: &'a Spec,
         backend: &'a dyn Backend,
         out: &Path,
