@@ -259,13 +259,13 @@ fn fast(a: &BenchArgs, spec: &Spec) -> Result<(u64, Vec<f64>), String> {
 
 /// Any backend through its prepared job, in the chunks it allows: what `auto` runs.
 fn through(a: &BenchArgs, backend: &dyn Backend, spec: &Spec) -> Result<Timing, String> {
-    let mut job = backend.prepare(spec).map_err(|e| e.to_string())?;
+    let mut job = backend.prepare(spec)?;
     let chunk = backend.chunk_rows(spec.layout(), 1 << 20);
     time_path(a.reps, a.seconds, 256, spec.combinations(), |n| {
         let mut start = 0;
         while start < n {
             let m = chunk.min(n - start);
-            std::hint::black_box(job.range(start, m).map_err(|e| e.to_string())?);
+            std::hint::black_box(job.range(start, m)?);
             start += m;
         }
         Ok(())
@@ -275,7 +275,7 @@ fn through(a: &BenchArgs, backend: &dyn Backend, spec: &Spec) -> Result<Timing, 
 /// The GPU path: one dispatch (in chunks the device allows) plus readback. Also returns the
 /// device-timestamp kernel rate (median), where the adapter has timestamp queries.
 fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>), String> {
-    let prep = g.prepare(spec).map_err(|e| e.to_string())?;
+    let prep = g.prepare(spec)?;
     let chunk = g.chunk_rows(spec.layout().width(), 1 << 20);
     let max = spec.combinations();
     let mut kernel: Vec<Option<f64>> = Vec::new();
@@ -344,18 +344,14 @@ fn end_to_end(
         chunk_rows: Some(chunk),
         tolerance: Some(validate::Tolerance::default().describe()),
         ..SweepRequest::new(s.clone(), out.clone(), Choice::default())
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     let reps = a.reps.clamp(1, 3);
     let (mut e2e, mut kern, mut comp, mut wr) = (vec![], vec![], vec![], vec![]);
-    let mut job = engine.prepare(&s).map_err(|e| e.to_string())?;
+    let mut job = engine.prepare(&s)?;
     let mut bytes = 0;
     for _ in 0..reps {
         let t = Instant::now();
-        let r = plan
-            .run(engine, &Cancel::new(), &mut Silent)
-            .map_err(|e| e.to_string())?
-            .report;
+        let r = plan.run(engine, &Cancel::new(), &mut Silent)?.report;
         e2e.push(t.elapsed().as_secs_f64());
         comp.push(r.compute.as_secs_f64());
         wr.push(r.write.as_secs_f64());
@@ -364,7 +360,7 @@ fn end_to_end(
         let mut start = 0;
         while start < rows {
             let m = chunk.min(rows - start);
-            std::hint::black_box(job.range(start, m).map_err(|e| e.to_string())?);
+            std::hint::black_box(job.range(start, m)?);
             start += m;
         }
         kern.push(t.elapsed().as_secs_f64());

@@ -9,3 +9,27 @@ pub mod plot;
 pub mod progress;
 pub mod reproduce;
 pub mod signals;
+
+/// The command line reports an error as its message (`error: …` on stderr, exit status 1), so
+/// every layer's error becomes its text where a command meets it with `?`.
+macro_rules! message {
+    ($($t:ty),* $(,)?) => {
+        $(impl From<$t> for String {
+            fn from(e: $t) -> String {
+                e.to_string()
+            }
+        })*
+    };
+}
+
+message!(
+    crate::io::Error,
+    crate::table::Error,
+    crate::fit::Error,
+    crate::reduce::Error,
+    crate::backend::Error,
+    crate::run::Error,
+    crate::plan::Error,
+    crate::spec::SpecError,
+    crate::core::wing::WingError,
+);

@@ -159,13 +159,6 @@ impl std::error::Error for Error {
     }
 }
 
-/// The message, for callers that still report errors as text (the command line).
-impl From<Error> for String {
-    fn from(e: Error) -> String {
-        e.to_string()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::{check_target, Format};

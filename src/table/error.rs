@@ -77,13 +77,6 @@ impl From<io::Error> for Error {
     }
 }
 
-/// The message, for callers that still report errors as text (the command line).
-impl From<Error> for String {
-    fn from(e: Error) -> String {
-        e.to_string()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::{ForceMap, MapAxis};

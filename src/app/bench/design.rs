@@ -209,7 +209,7 @@ pub fn cpu_measurements(
     progress: &dyn Fn(&str),
 ) -> Result<Vec<Measurement>, String> {
     let threads = rayon::current_num_threads();
-    let auto = Choice::default().open().map_err(|e| e.to_string())?;
+    let auto = Choice::default().open()?;
     let mut ms = Vec::new();
     for (name, spec) in specs {
         progress(&format!("{name}: f64 reference, {threads} threads"));

@@ -127,7 +127,7 @@ pub fn collect(a: &BenchArgs) -> Result<Storage, String> {
         shard_cpu.push(cpu_s() - c);
         let merged = dir.join("merged.npy");
         let t = Instant::now();
-        let m = merge::merge(&merged, &parts, true, &mut Silent).map_err(|e| e.to_string())?;
+        let m = merge::merge(&merged, &parts, true, &mut Silent)?;
         merge_t.push(t.elapsed().as_secs_f64());
         merged_bytes = m.bytes;
         let t = Instant::now();

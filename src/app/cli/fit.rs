@@ -67,7 +67,7 @@ fn window(s: &str) -> Result<(f64, f64), String> {
 
 /// Loads, windows and fits: what `run` does before writing anything.
 pub fn solve(a: &FitArgs) -> Result<(Spec, Samples, fit::Fit), String> {
-    let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
+    let spec = Spec::load(&a.spec)?;
     let free = match &a.free {
         Some(f) if !a.residual_only => fit::parse_free(f)?,
         _ => Vec::new(),

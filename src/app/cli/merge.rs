@@ -61,7 +61,7 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
         return Ok(());
     }
     if a.shards.first().is_some_and(|p| p.is_dir()) {
-        let m = merge_shards(&a.out, &a.shards, a.force).map_err(|e| e.to_string())?;
+        let m = merge_shards(&a.out, &a.shards, a.force)?;
         if !a.quiet {
             eprintln!(
                 "merged {} shards of a reduced sweep of {} combinations into {} in {:.2} s",
@@ -76,8 +76,7 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
         }
         return Ok(());
     }
-    let r = merge::merge(&a.out, &a.shards, a.force, &mut Bar::new(BYTES, a.quiet))
-        .map_err(|e| e.to_string())?;
+    let r = merge::merge(&a.out, &a.shards, a.force, &mut Bar::new(BYTES, a.quiet))?;
     if !a.quiet {
         let secs = t0.elapsed().as_secs_f64();
         eprintln!(

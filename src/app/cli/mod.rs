@@ -58,7 +58,7 @@ value_enum! {
 /// prints the fit's residuals (angle and rate, per angle) to stderr, unless `quiet`, so that one
 /// sees when `terms` is too small (docs/MODEL.md §4).
 pub fn load_spec(path: &Path, quiet: bool) -> Result<Spec, String> {
-    let spec = Spec::load(path).map_err(|e| e.to_string())?;
+    let spec = Spec::load(path)?;
     if let (Some((csv, report)), false) = (&spec.fourier_fit, quiet) {
         eprintln!("kinematics.fourier.csv = {}: {report}", csv.display());
     }

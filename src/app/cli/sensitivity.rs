@@ -90,7 +90,7 @@ pub fn parse_n(s: &str) -> Result<u64, String> {
 }
 
 pub fn run(a: SensitivityArgs) -> Result<(), String> {
-    let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
+    let spec = Spec::load(&a.spec)?;
     let n = parse_n(&a.n)?;
     let plan = Plan::sensitivity(SensitivityRequest {
         spec,
@@ -101,8 +101,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
         evaluations: a.evaluations.clone(),
         force: a.force,
         backend: backend_choice(a.backend.0, a.adapter.as_deref()),
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     if let Some(p) = &a.plot {
         plot::figure_kind("--plot", p)?;
     }
@@ -111,14 +110,13 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
     };
     let (outputs, evaluations) = (&design.outputs, plan.rows());
     let names: Vec<&str> = plan.spec.axes.iter().map(|x| x.name()).collect();
-    let opened = plan.open().map_err(|e| e.to_string())?;
+    let opened = plan.open()?;
     adapter_cache::keep(&opened);
     let engine = &*opened.backend;
     eprintln!("{}", opened.line);
     let t0 = std::time::Instant::now();
     let acc = plan
-        .run(engine, &Cancel::new(), &mut Silent)
-        .map_err(|e| e.to_string())?
+        .run(engine, &Cancel::new(), &mut Silent)?
         .sobol
         .expect("a sensitivity run's sums");
     let mut js = serde_json::Map::new();

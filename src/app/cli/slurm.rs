@@ -258,7 +258,7 @@ fn sbatch(args: &[&str]) -> Result<String, String> {
 }
 
 pub fn run(a: SlurmArgs) -> Result<(), String> {
-    let spec = Spec::load(&a.spec).map_err(|e| e.to_string())?;
+    let spec = Spec::load(&a.spec)?;
     if a.tasks == 0 {
         return Err("--tasks 0 is out of range: must be ≥ 1".into());
     }
@@ -306,7 +306,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
     };
     if reduced {
         // Checked here, not in every task: the expressions, and that the output is a folder.
-        Reducer::new(&spec, &request).map_err(|e| e.to_string())?;
+        Reducer::new(&spec, &request)?;
         if crate::io::zarr::is_store(&out) || crate::io::Format::from_path(&out).is_ok() {
             return Err(format!(
                 "--out {}: with --keep, --top, --pareto or --summary the output is a folder for \

@@ -226,9 +226,9 @@ fn request(a: &SweepArgs) -> Result<SweepRequest, String> {
 }
 
 pub fn run(a: SweepArgs) -> Result<(), String> {
-    let plan = Plan::sweep(request(&a)?).map_err(|e| e.to_string())?;
+    let plan = Plan::sweep(request(&a)?)?;
     let cancel = signals::stop_token()?;
-    let opened = plan.open().map_err(|e| e.to_string())?;
+    let opened = plan.open()?;
     adapter_cache::keep(&opened);
     if !a.quiet {
         for line in plan.describe(&opened) {
@@ -236,9 +236,7 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
         }
     }
     let mut bar = Bar::new(ROWS, a.quiet);
-    let outcome = plan
-        .run(&*opened.backend, &cancel, &mut bar)
-        .map_err(|e| e.to_string())?;
+    let outcome = plan.run(&*opened.backend, &cancel, &mut bar)?;
     match &plan.output {
         Output::Reduced { dir, .. } => said_reduced(&plan, dir, &outcome, a.quiet),
         _ => said_written(&plan, &outcome, a.quiet),

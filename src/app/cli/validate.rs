@@ -41,13 +41,10 @@ pub fn run(a: ValidateArgs) -> Result<(), String> {
         Some(p) => super::load_spec(p, false)?,
         None => Spec::hover_map(),
     };
-    let opened = backend_choice(a.backend.0, a.adapter.as_deref())
-        .open()
-        .map_err(|e| e.to_string())?;
+    let opened = backend_choice(a.backend.0, a.adapter.as_deref()).open()?;
     adapter_cache::keep(&opened);
     eprintln!("{}", opened.line);
-    let report =
-        validate::run(&spec, &*opened.backend, a.sample, a.seed).map_err(|e| e.to_string())?;
+    let report = validate::run(&spec, &*opened.backend, a.sample, a.seed)?;
     print!("{}", report.render(a.worst));
     if report.passed() {
         Ok(())

@@ -22,8 +22,8 @@ pub struct WingArgs {
 
 pub fn run(a: WingArgs) -> Result<(), String> {
     let w = match (&a.preset, &a.csv) {
-        (_, Some(p)) => Wing::from_csv(p).map_err(|e| e.to_string())?,
-        (Some(name), None) => Wing::preset(name).map_err(|e| e.to_string())?,
+        (_, Some(p)) => Wing::from_csv(p)?,
+        (Some(name), None) => Wing::preset(name)?,
         (None, None) => {
             return Err("give --preset NAME (robofly, mfi, drosophila) or --csv FILE".into())
         }

@@ -17,14 +17,13 @@ const SOBOL_N: u64 = 1 << 11;
 
 pub(super) fn run(out: &mut Out) -> Result<(), String> {
     out.text("design-space.toml", SPEC)?;
-    let spec = Spec::parse(SPEC, "design-space.toml", &out.dir).map_err(|e| e.to_string())?;
+    let spec = Spec::parse(SPEC, "design-space.toml", &out.dir)?;
     let reference = Choice::new(Kind::Reference, None);
     let reduced = Plan::sweep(SweepRequest {
         out: Some(out.dir.clone()),
         ..SweepRequest::new(spec.clone(), out.dir.clone(), reference.clone())
     })
-    .and_then(|p| p.open_and_run())
-    .map_err(|e| e.to_string())?;
+    .and_then(|p| p.open_and_run())?;
     out.files.extend(reduced.files);
     let reducer = reduced.reducer.expect("a reduced run's reducer");
 
@@ -70,8 +69,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         force: false,
         backend: reference,
     })
-    .and_then(|p| p.open_and_run())
-    .map_err(|e| e.to_string())?
+    .and_then(|p| p.open_and_run())?
     .sobol
     .expect("a sensitivity run's sums");
     let mut table = Vec::new();

@@ -105,14 +105,12 @@ impl Out {
     /// Writes a spec, sweeps it on the f64 reference and loads the map.
     fn sweep(&mut self, stem: &str, spec_text: &str) -> Result<ForceMap, String> {
         self.text(&format!("{stem}.toml"), spec_text)?;
-        let spec = Spec::parse(spec_text, &format!("{stem}.toml"), &self.dir)
-            .map_err(|e| e.to_string())?;
+        let spec = Spec::parse(spec_text, &format!("{stem}.toml"), &self.dir)?;
         let npy = self.path(&format!("{stem}.npy"));
         self.files.push(io::sidecar_path(&npy));
         let reference = Choice::new(Kind::Reference, None);
         Plan::sweep(SweepRequest::new(spec, npy.clone(), reference))
-            .and_then(|p| p.open_and_run())
-            .map_err(|e| e.to_string())?;
+            .and_then(|p| p.open_and_run())?;
         Ok(ForceMap::load(&npy)?)
     }
 
@@ -131,8 +129,7 @@ impl Out {
     /// A trace CSV (`flapsweep trace`'s columns) of a single-combination spec.
     fn trace(&mut self, stem: &str, spec_text: &str) -> Result<PathBuf, String> {
         self.text(&format!("{stem}.toml"), spec_text)?;
-        let spec = Spec::parse(spec_text, &format!("{stem}.toml"), &self.dir)
-            .map_err(|e| e.to_string())?;
+        let spec = Spec::parse(spec_text, &format!("{stem}.toml"), &self.dir)?;
         let rows = crate::backend::reference::trace(&spec, 0);
         let names: Vec<String> = crate::core::trace::TRACE_COLUMNS
             .iter()
@@ -144,8 +141,7 @@ impl Out {
             .collect();
         let p = self.path(&format!("{stem}.csv"));
         self.files.push(io::sidecar_path(&p));
-        let mut w = TableWriter::create(&p, &names, &units, rows.len() as u64, Dtype::F64)
-            .map_err(|e| e.to_string())?;
+        let mut w = TableWriter::create(&p, &names, &units, rows.len() as u64, Dtype::F64)?;
         let flat: Vec<f64> = rows.iter().flatten().copied().collect();
         w.write_f64(&flat).map_err(|e| e.to_string())?;
         w.finish(&serde_json::json!({"format": "flapsweep trace", "spec": spec_text}))

@@ -50,8 +50,8 @@ blade_elements = 32
     // The sweep gives the trial-mean forces (`trials.npy`); C_rot,exp needs the instantaneous
     // forces, which `trace` computes for each combination of the same spec.
     out.sweep("trials", &spec)?;
-    let parsed = Spec::parse(&spec, "trials.toml", &out.dir).map_err(|e| e.to_string())?;
-    let wing = crate::core::wing::Wing::preset("robofly").map_err(|e| e.to_string())?;
+    let parsed = Spec::parse(&spec, "trials.toml", &out.dir)?;
+    let wing = crate::core::wing::Wing::preset("robofly")?;
     let m = wing.morphology();
     let (rho, ut, cbar, r) = (880.0, 0.272, m.mean_chord_m, m.length_m);
     let col = |n: &str| {
