@@ -186,7 +186,7 @@ fn mfi_eq5_eq6_translational_forces() {
 /// side of the translational normal force while α grows (Ĩ > 0). For the axis through the pivot
 /// and the centre of area (MFI §III-B: Ĩ = 94.9 mm⁴) and a 26° axis through the distal corner
 /// (8, −4) mm (MFI's axis B, Ĩ = −140 mm⁴; its geometry is incomplete in the text — the values
-/// are printed, not asserted, see wing.rs `mfi_eq8_pseudo_area_moment`). Tolerance 1e-12
+/// are printed, not asserted, see src/core/wing/axis.rs `mfi_eq8_pseudo_area_moment`). Tolerance 1e-12
 /// relative: the integrand (¾ − x̂0) c² r = ¾ c² r + y_axis(r) c r is cubic on each segment, so
 /// the Gauss elements are exact.
 #[test]

@@ -141,7 +141,8 @@ fn invert(p: &Params<f64>, el: &[Element]) -> Vec<f64> {
 fn elements() -> Vec<Element> {
     let el = robofly().elements(ELEMENTS, None);
     // Precondition of the round-off claims below: the blade elements integrate ∫r̂ĉ² dr̂ of the
-    // Beta planform to round-off (the rule converges as n^−11.7 for ∫ĉ², see wing.rs).
+    // Beta planform to round-off (the rule converges as n^−11.7 for ∫ĉ², see
+    // src/core/wing/elements.rs).
     let q: f64 = el
         .iter()
         .map(|e| e.w_hat * e.c_hat * e.c_hat * e.r_hat)

@@ -362,8 +362,8 @@ fn stroke_averages_converge_in_time_samples() {
 /// Blade-element quadrature (`Wing::elements`): stroke averages at 4, 8, 16, 32 elements against
 /// 256 (256 time samples), worst error relative to the scales. The robofly Beta planform
 /// (r̂1 = 0.49, r̂2 = 0.55, exponents p = 1.47, q = 1.53) uses Gauss–Legendre after an endpoint-
-/// clustering map; wing.rs states the error falls as n^−6p ≈ n^−8.8 for the ∫ĉ r̂^k moments and as
-/// n^−6(2p−1) ≈ n^−11.7 for ∫ĉ² (rotational force, added mass); observed ≈ n^−9 … n^−11 until
+/// clustering map; src/core/wing/elements.rs states the error falls as n^−6p ≈ n^−8.8 for the
+/// ∫ĉ r̂^k moments and as n^−6(2p−1) ≈ n^−11.7 for ∫ĉ² (rotational force, added mass); observed ≈ n^−9 … n^−11 until
 /// round-off. Asserted for every case: monotone decrease (below 1e-13 counts as converged) to
 /// below 1e-6 at n = 32. The MFI wing (piecewise linear, segments of 5 and 3 mm): the integrands
 /// of pure stroke are polynomials in r on each segment, of degree 3 for the forces (c r², c² r)

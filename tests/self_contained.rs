@@ -242,6 +242,38 @@ fn architecture_names_existing_files() {
     );
 }
 
+/// Every `src/…`, `tests/…` or `shaders/…` path that the README, the docs, the code's comments
+/// and the shaders name exists (a file moved without its mentions is caught here).
+#[test]
+fn the_readme_the_docs_and_the_code_name_existing_files() {
+    let root = root();
+    let mut texts = vec!["README.md".to_string(), "docs/MODEL.md".to_string()];
+    for dir in ["src", "shaders", "benches"] {
+        let mut stack = vec![root.join(dir)];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|x| x == "rs" || x == "wgsl") {
+                    texts.push(p.strip_prefix(&root).unwrap().display().to_string());
+                }
+            }
+        }
+    }
+    let mut missing = Vec::new();
+    for t in &texts {
+        let text = std::fs::read_to_string(root.join(t)).unwrap();
+        for p in named_paths(&text) {
+            if !path_exists(&root, &p) {
+                missing.push(format!("{t}: {p}"));
+            }
+        }
+    }
+    assert!(texts.len() > 50, "{texts:?}");
+    assert!(missing.is_empty(), "paths that do not exist: {missing:#?}");
+}
+
 #[test]
 fn named_paths_reads_the_forms_the_page_uses() {
     let text = "see `src/backend/mod.rs`, src/core/kinematics/<family>.rs. and mysrc/x.rs or \
