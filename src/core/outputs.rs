@@ -78,22 +78,40 @@ pub struct Stroke<'a, T> {
     pub u_tip_mean: T,
 }
 
-impl<T: Real> Stroke<'_, T> {
+/// A [`Stroke`] with its mean force also in the other frames, each turned once: what the
+/// table's values read (as `s`; the stroke's own fields through `Deref`).
+struct Turned<'s, 'p, T> {
+    stroke: &'s Stroke<'p, T>,
     /// The mean force along the body axes (x_b, z_b): the stroke plane pitched up by χ0.
-    fn body(&self) -> (T, T) {
-        turn_xz(self.force.x, self.force.z, self.p[Slot::BodyAngle])
-    }
-
+    body: (T, T),
     /// The mean force in the lab frame (horizontal, vertical): turned by β (docs/MODEL.md §2).
-    fn lab(&self) -> (T, T) {
-        turn_xz(self.force.x, self.force.z, self.p[Slot::StrokePlaneAngle])
+    lab: (T, T),
+}
+
+impl<'s, 'p, T: Real> Turned<'s, 'p, T> {
+    #[inline(always)]
+    fn of(stroke: &'s Stroke<'p, T>) -> Self {
+        let (x, z) = (stroke.force.x, stroke.force.z);
+        Turned {
+            stroke,
+            body: turn_xz(x, z, stroke.p[Slot::BodyAngle]),
+            lab: turn_xz(x, z, stroke.p[Slot::StrokePlaneAngle]),
+        }
+    }
+}
+
+impl<'p, T> std::ops::Deref for Turned<'_, 'p, T> {
+    type Target = Stroke<'p, T>;
+    fn deref(&self) -> &Stroke<'p, T> {
+        self.stroke
     }
 }
 
 /// The output table. Each entry is a [`Summary`] field and a [`QUANTITIES`] entry: `unit`,
 /// `doc` (the sidecar's meaning, and the field's doc before any `///` lines of the entry),
 /// `scale` ([`ErrorScale`]), `accumulation` ([`Accumulation`]) and `value`, an expression in the
-/// [`Stroke`] bound by `|s: Stroke<T>|`. Table order is column order.
+/// [`Stroke`] bound by `|s: Stroke<T>|` (with its force turned once into the body and lab
+/// frames, `s.body` and `s.lab`). Table order is column order.
 macro_rules! outputs {
     (|$s:ident: Stroke<$t:ident>| $(
         $(#[$m:meta])*
@@ -124,7 +142,8 @@ macro_rules! outputs {
 
         impl<$t: Real> Summary<$t> {
             /// Every output from one wingbeat's accumulated values (shared by every CPU path).
-            pub fn from_stroke($s: &Stroke<'_, $t>) -> Self {
+            pub fn from_stroke(stroke: &Stroke<'_, $t>) -> Self {
+                let $s = Turned::of(stroke);
                 Summary { $( $field: $value, )* }
             }
 
@@ -167,14 +186,14 @@ outputs! { |s: Stroke<T>|
         doc: "mean force along the body axis x_b",
         scale: Force,
         accumulation: Mean,
-        value: s.body().0,
+        value: s.body.0,
     }
     force_zb_mean {
         unit: "N",
         doc: "mean force along the body axis z_b",
         scale: Force,
         accumulation: Mean,
-        value: s.body().1,
+        value: s.body.1,
     }
     /// The stroke-plane mean turned by β ([`turn_xz`]).
     vertical_force_mean {
@@ -182,14 +201,14 @@ outputs! { |s: Stroke<T>|
         doc: "mean force up (lab frame), both wings",
         scale: Force,
         accumulation: Mean,
-        value: s.lab().1,
+        value: s.lab.1,
     }
     horizontal_force_mean {
         unit: "N",
         doc: "mean horizontal force in the direction of flight (lab frame), both wings",
         scale: Force,
         accumulation: Mean,
-        value: s.lab().0,
+        value: s.lab.0,
     }
     force_peak {
         unit: "N",
