@@ -142,6 +142,7 @@ macro_rules! outputs {
 
         impl<$t: Real> Summary<$t> {
             /// Every output from one wingbeat's accumulated values (shared by every CPU path).
+            #[inline(always)]
             pub fn from_stroke(stroke: &Stroke<'_, $t>) -> Self {
                 let $s = Turned::of(stroke);
                 Summary { $( $field: $value, )* }
