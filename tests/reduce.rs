@@ -406,7 +406,15 @@ fn bad_requests_are_refused_before_any_row() {
         pareto: Some("max:min(lift_mean, 1),min:power_mean".into()),
         ..Default::default()
     };
-    assert_eq!(Reducer::new(&m.spec, &ok).unwrap().objectives.len(), 2);
+    assert_eq!(
+        Reducer::new(&m.spec, &ok)
+            .unwrap()
+            .pareto
+            .unwrap()
+            .objectives
+            .len(),
+        2
+    );
 }
 
 /// `feed_f32` converts a big chunk a slice at a time: the same answers (indices included) as
@@ -551,4 +559,38 @@ fn a_state_of_another_request_is_refused() {
         e.starts_with("the saved reductions are of another set of columns"),
         "{e}"
     );
+}
+
+/// The registry names every file a reduced folder holds: a request of every kind writes each
+/// kind's files (`kept.csv` streamed apart) and `reductions.json`, and nothing else.
+#[test]
+fn the_registry_names_the_files_each_kind_writes() {
+    let m = Map::new();
+    let mut r = Reducer::new(&m.spec, &requests()[0]).unwrap();
+    m.feed(&mut r, 0, m.n(), 9);
+    let mut got: Vec<String> = written(&m, &r).into_iter().map(|f| f.0).collect();
+    got.insert(0, "kept.csv".into());
+    let want: Vec<&str> = flapsweep::reduce::files().collect();
+    assert_eq!(got, want);
+    assert_eq!(
+        flapsweep::reduce::kind_flags(),
+        "--keep, --top, --pareto or --summary"
+    );
+}
+
+/// `flapsweep params` lists every key of the registry as a key of `[output]`, in the format of
+/// the spec's other keys.
+#[test]
+fn the_output_keys_are_listed_with_the_specs() {
+    let listed = flapsweep::reduce::key_reference();
+    for k in flapsweep::reduce::keys() {
+        let head = format!("  [output] {} ", k.name);
+        assert!(
+            listed
+                .lines()
+                .any(|l| l.starts_with(&head) && l.ends_with(k.doc)),
+            "{}:\n{listed}",
+            k.name
+        );
+    }
 }

@@ -5,8 +5,8 @@ use super::{Error, Output, Plan};
 use crate::backend::choice::Choice;
 use crate::io::sidecar::ToleranceRecord;
 use crate::io::{self, Format};
-use crate::reduce::{Reducer, Request};
-use crate::run::sinks::reduce::{check_folder, RESUME_REFUSED};
+use crate::reduce::{self, Reducer, Request};
+use crate::run::sinks::reduce::{check_folder, resume_refused};
 use crate::run::{FaultPlan, OnDeviceError};
 use crate::sampling::Shard;
 use crate::spec::Spec;
@@ -23,7 +23,8 @@ pub struct SweepRequest {
     pub in_memory: bool,
     pub backend: Choice,
     pub shard: Option<Shard>,
-    /// The reductions (the spec's `[output]` table under the flags).
+    /// The reductions asked for over the spec's `[output]` table: a key given here overrides
+    /// the table's ([`Request::over`]).
     pub reductions: Request,
     pub force: bool,
     pub resume: bool,
@@ -43,7 +44,7 @@ impl SweepRequest {
     /// (change fields with `..`).
     pub fn new(spec: Spec, default_out: PathBuf, backend: Choice) -> SweepRequest {
         SweepRequest {
-            reductions: spec.output.clone(),
+            reductions: Request::default(),
             spec,
             out: None,
             default_out,
@@ -66,11 +67,14 @@ impl Plan {
     /// Checks a sweep request and resolves it into a plan.
     pub fn sweep(r: SweepRequest) -> Result<Plan, Error> {
         let n = r.spec.combinations();
+        let reductions = Request::from_table(&r.spec.output)
+            .map(|table| r.reductions.over(table))
+            .map_err(Error::Reduce)?;
         let (shard, range, output) = if r.in_memory {
             check_chunk_rows(&r)?;
             (None, 0..n, Output::Memory)
-        } else if r.reductions.any() {
-            reduced(&r, n)?
+        } else if reductions.any() {
+            reduced(&r, &reductions, n)?
         } else {
             stored(&r, n)?
         };
@@ -101,19 +105,21 @@ fn check_chunk_rows(r: &SweepRequest) -> Result<(), Error> {
     }
 }
 
-/// A sweep with reductions: compiled and checked before the backend opens, into a folder.
-fn reduced(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
-    let reducer = Reducer::new(&r.spec, &r.reductions).map_err(Error::Reduce)?;
+/// A sweep with the reductions `request`: compiled and checked before the backend opens, into a
+/// folder.
+fn reduced(r: &SweepRequest, request: &Request, n: u64) -> Result<Resolved, Error> {
+    let reducer = Reducer::new(&r.spec, request).map_err(Error::Reduce)?;
     let dir = r
         .out
         .clone()
         .unwrap_or_else(|| r.default_out.with_extension("reduced"));
     if Format::from_path(&dir).is_ok() && !dir.is_dir() {
         return Err(Error::Invalid(format!(
-            "--out {}: with --keep, --top, --pareto or --summary the output is a folder for the \
-             reductions' files (kept.csv, top.csv, pareto.csv, summary.json), not a .npy or .csv \
-             file; name a folder",
-            dir.display()
+            "--out {}: with {} the output is a folder for the reductions' files ({}), not a .npy \
+             or .csv file; name a folder",
+            dir.display(),
+            reduce::kind_flags(),
+            reduce::kind_files()
         )));
     }
     if n > r.max_combinations {
@@ -124,7 +130,7 @@ fn reduced(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
     }
     check_chunk_rows(r)?;
     if r.resume {
-        return Err(Error::Invalid(RESUME_REFUSED.into()));
+        return Err(Error::Invalid(resume_refused()));
     }
     // A shard reduces its slice into a folder of its own beside the whole sweep's, for
     // `flapsweep merge` to combine.

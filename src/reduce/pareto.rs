@@ -11,9 +11,15 @@
 //! a point can be dominated only by one before it, and if by any, then by one already kept. For
 //! 2 objectives that is a running minimum of the second (O(n log n)); for 3–4 each point is
 //! checked against the kept ones. Each chunk's candidates are merged with the archive this way.
+//!
+//! [`Front`] is the kind: its objectives, compiled, and the archive, written as `pareto.csv`.
 
-use super::numeric_cmp;
+use super::expr::{Expr, Type};
 use super::state::floats;
+use super::{numeric_cmp, Chunk, Columns, Context, Error, Folder, Key, Reducer, Reduction};
+use super::{Request, Row, Sees, Takes};
+use std::fmt;
+use std::path::PathBuf;
 
 /// The objectives' senses and the smallest and largest count allowed.
 pub const MIN_OBJECTIVES: usize = 2;
@@ -117,6 +123,217 @@ impl Archive {
         other.flush();
         self.points.append(&mut other.points);
         self.points = front(std::mem::take(&mut self.points));
+    }
+}
+
+/// One `--pareto` objective.
+#[derive(Clone, Debug)]
+pub struct Objective {
+    pub maximize: bool,
+    pub expr: Expr,
+}
+
+/// A `--pareto` text that is not 2–4 objectives, each `max:` or `min:` an expression.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Refused {
+    /// Fewer or more objectives than allowed.
+    Count { text: String, given: usize },
+    /// An objective that starts with neither `max:` nor `min:`.
+    Sense { text: String, objective: String },
+}
+
+impl fmt::Display for Refused {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Refused::Count { text, given } => write!(
+                f,
+                "--pareto \"{text}\": {given} objective{} given, {MIN_OBJECTIVES}–{MAX_OBJECTIVES} allowed (as \"max:lift_mean,min:power_mean\")",
+                if *given == 1 { "" } else { "s" },
+            ),
+            Refused::Sense { text, objective } => write!(
+                f,
+                "--pareto \"{text}\": objective \"{objective}\" must start with `max:` or `min:`"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Refused {}
+
+/// Splits `max:a,min:b` at the commas outside parentheses.
+fn split_objectives(text: &str) -> Vec<&str> {
+    let (mut depth, mut from, mut out) = (0i32, 0, Vec::new());
+    for (i, c) in text.char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth -= 1,
+            ',' if depth == 0 => {
+                out.push(&text[from..i]);
+                from = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(&text[from..]);
+    out
+}
+
+/// Parses `--pareto "max:lift_mean,min:power_mean[,…]"` over `cx`'s columns.
+pub fn objectives(text: &str, cx: &Context<'_>) -> Result<Vec<Objective>, Error> {
+    let refused = |r: Refused| Error::Refused(Box::new(r));
+    let parts = split_objectives(text);
+    if !(MIN_OBJECTIVES..=MAX_OBJECTIVES).contains(&parts.len()) {
+        return Err(refused(Refused::Count {
+            text: text.to_string(),
+            given: parts.len(),
+        }));
+    }
+    parts
+        .iter()
+        .map(|p| {
+            let p = p.trim();
+            let (maximize, rest) = if let Some(r) = p.strip_prefix("max:") {
+                (true, r)
+            } else if let Some(r) = p.strip_prefix("min:") {
+                (false, r)
+            } else {
+                return Err(refused(Refused::Sense {
+                    text: text.to_string(),
+                    objective: p.to_string(),
+                }));
+            };
+            let expr = cx.compile("--pareto", rest.trim(), Type::Number)?;
+            Ok(Objective { maximize, expr })
+        })
+        .collect()
+}
+
+/// The Pareto front kind: the objectives and the archive of the front so far.
+#[derive(Clone, Debug)]
+pub struct Front {
+    pub objectives: Vec<Objective>,
+    pub archive: Archive,
+}
+
+impl Front {
+    /// The front's points, sorted by index.
+    pub fn points(&self) -> Vec<&Point> {
+        let mut v: Vec<&Point> = self.archive.points.iter().collect();
+        v.sort_by_key(|p| p.index);
+        v
+    }
+}
+
+impl Reduction for Front {
+    const KEYS: &'static [Key] = &[Key {
+        name: "pareto",
+        takes: Takes::Text {
+            value: "OBJECTIVES",
+            words: "a string, \"max:a,min:b[,…]\"",
+        },
+        help: "The exact Pareto front of 2–4 objectives (pareto.csv): \"max:lift_mean,min:power_mean\"",
+        doc: "keep the Pareto front of these objectives (sweep --pareto)",
+    }];
+    const FILES: &'static [&'static str] = &["pareto.csv"];
+    const SEES: Sees = Sees::Valid;
+    const UNLIKE: &'static str = "a front where none is asked, or none";
+    /// By index.
+    type State = Vec<Point>;
+
+    fn new(request: &Request, cx: &Context<'_>) -> Result<Option<Front>, Error> {
+        let Some(text) = &request.pareto else {
+            return Ok(None);
+        };
+        Ok(Some(Front {
+            objectives: objectives(text, cx)?,
+            archive: Archive::default(),
+        }))
+    }
+
+    /// Offers the row's objectives (as minimised); its row is copied at the chunk's end, only if
+    /// the point survives the chunk's front.
+    fn take(&mut self, row: &Row<'_>) -> bool {
+        let obj = self
+            .objectives
+            .iter()
+            .map(|o| {
+                let v = o.expr.eval(row.columns);
+                if o.maximize {
+                    -v
+                } else {
+                    v
+                }
+            })
+            .collect();
+        self.archive.offer(obj, row.index, &[]);
+        true
+    }
+
+    fn end_chunk(&mut self, chunk: &Chunk<'_>) {
+        self.archive
+            .flush_with(|index| Some(chunk.row(index).to_vec()));
+    }
+
+    fn merge(&mut self, other: Front) {
+        self.archive.merge(other.archive);
+    }
+
+    fn state(&self) -> Vec<Point> {
+        self.points().into_iter().cloned().collect()
+    }
+
+    fn load(&mut self, points: Vec<Point>, columns: &Columns) -> Result<(), Error> {
+        let m = self.objectives.len();
+        if points
+            .iter()
+            .any(|p| p.obj.len() != m || p.row.len() != columns.row_width())
+        {
+            return Err(Error::BadState(
+                "a front point of other objectives or width",
+            ));
+        }
+        for p in points {
+            self.archive.offer(p.obj, p.index, &p.row);
+        }
+        self.archive.flush();
+        Ok(())
+    }
+
+    /// `pareto.csv`: index, each objective (as asked, not minimised), then the row; by index.
+    fn write(&self, folder: &Folder<'_>) -> Result<Vec<PathBuf>, Error> {
+        let mut head = vec!["index".to_string()];
+        for o in &self.objectives {
+            let sense = if o.maximize { "max" } else { "min" };
+            head.push(format!("{sense}:{}", o.expr.text));
+        }
+        head.extend(folder.row_labels());
+        let (mut text, mut line) = (String::new(), String::new());
+        for p in self.points() {
+            let obj: Vec<f64> = p
+                .obj
+                .iter()
+                .zip(&self.objectives)
+                .map(|(v, o)| if o.maximize { -v } else { *v })
+                .collect();
+            folder.line(&mut line, &[p.index], &obj, &p.row);
+            text.push_str(&line);
+        }
+        Ok(vec![folder.csv("pareto.csv", &head, &text)?])
+    }
+
+    fn counts(this: Option<&Front>) -> Vec<(&'static str, serde_json::Value)> {
+        vec![("pareto_points", this.map(|f| f.archive.points.len()).into())]
+    }
+
+    fn said(&self) -> Option<String> {
+        Some(format!("{} on the Pareto front", self.archive.points.len()))
+    }
+}
+
+impl Reducer {
+    /// The Pareto front's points, sorted by index (none without `--pareto`).
+    pub fn front_points(&self) -> Vec<&Point> {
+        self.pareto.as_ref().map_or_else(Vec::new, Front::points)
     }
 }
 

@@ -1,57 +1,18 @@
 //! A [`Reducer`]'s state, saved and loaded, so that the parts of a sweep (its shards) reduce
 //! apart and merge into the files one unsplit sweep writes, byte for byte ([`write_merged`]).
 //!
-//! The state is everything [`Reducer::write`] reads, with the request and the columns it was
-//! made for (a state loads only into a reducer of the same): the counts, the top K (key, index
-//! and row of each, best first), the front's points (objectives as minimised, index, row; by
-//! index) and the summary (exact sums, stored as canonical expansions). Kept rows are not in it:
-//! each part streams its own `kept.csv`. As JSON (serde_json's `float_roundtrip` reads every
-//! number back exactly), a non-finite value is the string `"NaN"`, `"inf"` or `"-inf"`
-//! ([`float`]).
+//! The state ([`State`], a field per kind) is everything [`Reducer::write`] reads, with the
+//! request and the columns it was made for (a state loads only into a reducer of the same): the
+//! counts and each kind's own state (the top K best first, the front's points by index, the
+//! summary's exact sums stored as canonical expansions). Kept rows are not in it: each part
+//! streams its own `kept.csv`. As JSON (serde_json's `float_roundtrip` reads every number back
+//! exactly), a non-finite value is the string `"NaN"`, `"inf"` or `"-inf"` ([`float`]).
 
-use super::{pareto, summary, topk, Error, Reducer, Request};
+use super::{Error, Reducer, Request, State};
 use crate::spec::Spec;
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// The saved reductions of some of a sweep's combinations.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct State {
-    /// The request, as `reductions.json` records it ([`Request::describe`]).
-    pub request: serde_json::Value,
-    /// The columns the expressions were compiled over ([`super::Columns`]).
-    pub columns: Vec<String>,
-    pub rows: u64,
-    pub invalid: u64,
-    pub kept_rows: u64,
-    /// The rows are f32 values.
-    pub single: bool,
-    /// With `--top`: best first.
-    pub top: Option<Vec<topk::Ranked>>,
-    /// With `--pareto`: by index.
-    pub front: Option<Vec<pareto::Point>>,
-    pub summary: Option<summary::Summary>,
-}
-
 impl Reducer {
-    /// The state of the reductions so far.
-    pub fn state(&self) -> State {
-        State {
-            request: self.request.describe(),
-            columns: self.columns.names.clone(),
-            rows: self.rows,
-            invalid: self.invalid,
-            kept_rows: self.kept_rows,
-            single: self.single,
-            top: self.top.as_ref().map(topk::TopK::sorted),
-            front: self
-                .front
-                .as_ref()
-                .map(|_| self.front_points().into_iter().cloned().collect()),
-            summary: self.summary.clone(),
-        }
-    }
-
     /// A reducer of `request` over `spec`'s rows holding a saved state: refused when the state
     /// is of another request or other columns, or does not fit its own.
     pub fn from_state(spec: &Spec, request: &Request, state: State) -> Result<Reducer, Error> {
@@ -71,51 +32,7 @@ impl Reducer {
                 here: r.columns.names.join(", "),
             });
         }
-        let width = r.columns.row_width();
-        match (&mut r.top, state.top) {
-            (Some(top), Some(rows)) => {
-                if rows.iter().any(|t| t.row.len() != width) {
-                    return Err(Error::BadState("a top row of another width"));
-                }
-                for t in rows {
-                    top.offer(t.key, t.index, &t.row);
-                }
-            }
-            (None, None) => {}
-            _ => return Err(Error::BadState("a top K where none is asked, or none")),
-        }
-        match (&mut r.front, state.front) {
-            (Some(front), Some(points)) => {
-                let m = r.objectives.len();
-                if points
-                    .iter()
-                    .any(|p| p.obj.len() != m || p.row.len() != width)
-                {
-                    return Err(Error::BadState(
-                        "a front point of other objectives or width",
-                    ));
-                }
-                for p in points {
-                    front.offer(p.obj, p.index, &p.row);
-                }
-                front.flush();
-            }
-            (None, None) => {}
-            _ => return Err(Error::BadState("a front where none is asked, or none")),
-        }
-        match (&mut r.summary, state.summary) {
-            (Some(s), Some(saved)) if s.same_layout(&saved) => *s = saved,
-            (None, None) => {}
-            _ => {
-                return Err(Error::BadState(
-                    "a summary not of this spec's outputs and grid",
-                ))
-            }
-        }
-        r.rows = state.rows;
-        r.invalid = state.invalid;
-        r.kept_rows = state.kept_rows;
-        r.single = state.single;
+        r.load(state)?;
         Ok(r)
     }
 

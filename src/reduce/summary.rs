@@ -4,10 +4,15 @@
 //!
 //! Every sum is exact ([`Sum`]) and every statistic a function of exact sums alone, so a summary
 //! is the same, bit for bit, however its rows were chunked or split into parts and merged.
+//! [`Summarize`] is the kind, written as `summary.json`.
 
 use super::exact::Sum;
 use super::state::float;
+use super::{Columns, Context, Error, Folder, Key, Reducer, Reduction, Request, Row, Sees, Takes};
+use crate::core::model::QUANTITIES;
+use crate::spec::{Sampling, Spec};
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// Count, Σx and Σx² (x² exactly, as hi + lo), from which the mean and the variance follow.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -229,6 +234,146 @@ impl Summary {
                 }
             }
         }
+    }
+}
+
+/// The summary kind: the statistics of every output, from the column of the first.
+#[derive(Clone, Debug)]
+pub struct Summarize {
+    /// Where a row's outputs start (after the axes).
+    first: usize,
+    pub summary: Summary,
+}
+
+impl Reduction for Summarize {
+    const KEYS: &'static [Key] = &[Key {
+        name: "summary",
+        takes: Takes::Switch,
+        help: "Each output's min, max (with their indices), mean and std, and per grid axis value \
+the marginal mean and max (summary.json)",
+        doc: "write a summary of every output (sweep --summary)",
+    }];
+    const FILES: &'static [&'static str] = &["summary.json"];
+    /// Every row: the summary counts the invalid ones.
+    const SEES: Sees = Sees::Every;
+    const UNLIKE: &'static str = "a summary not of this spec's outputs and grid";
+    type State = Summary;
+
+    fn new(request: &Request, cx: &Context<'_>) -> Result<Option<Summarize>, Error> {
+        let spec = cx.spec;
+        let radix = matches!(spec.sampling, Sampling::Grid)
+            .then(|| spec.axes.iter().map(|a| a.values.len()).collect());
+        Ok(request.summary.then(|| Summarize {
+            first: cx.columns.n_axes,
+            summary: Summary::new(QUANTITIES.len(), radix),
+        }))
+    }
+
+    fn take(&mut self, row: &Row<'_>) -> bool {
+        let outputs = &row.values()[self.first..self.first + QUANTITIES.len()];
+        self.summary.push(row.index, outputs, row.valid);
+        true
+    }
+
+    fn merge(&mut self, other: Summarize) {
+        self.summary.merge(&other.summary);
+    }
+
+    fn state(&self) -> Summary {
+        self.summary.clone()
+    }
+
+    fn load(&mut self, saved: Summary, _: &Columns) -> Result<(), Error> {
+        if !self.summary.same_layout(&saved) {
+            return Err(Error::BadState(Self::UNLIKE));
+        }
+        self.summary = saved;
+        Ok(())
+    }
+
+    fn write(&self, folder: &Folder<'_>) -> Result<Vec<PathBuf>, Error> {
+        Ok(vec![folder.json("summary.json", &self.json(folder.spec))?])
+    }
+}
+
+impl Summarize {
+    /// The summary as JSON (`summary.json`).
+    pub fn json(&self, spec: &Spec) -> serde_json::Value {
+        let s = &self.summary;
+        let mut outputs = serde_json::Map::new();
+        for (q, st) in QUANTITIES.iter().zip(&s.stats) {
+            // An empty output has no extremes, mean or indices.
+            let (count, empty) = (st.moments.count, st.moments.count == 0);
+            let or_null = |v: serde_json::Value| if empty { serde_json::Value::Null } else { v };
+            outputs.insert(
+                q.name.into(),
+                serde_json::json!({
+                    "count": count,
+                    "min": or_null(num(st.min)),
+                    "index_of_min": or_null(st.index_of_min.into()),
+                    "max": or_null(num(st.max)),
+                    "index_of_max": or_null(st.index_of_max.into()),
+                    "mean": or_null(num(st.moments.mean())),
+                    "std": num(st.moments.std()),
+                    "unit": q.unit,
+                }),
+            );
+        }
+        let marginals = s.radix.as_ref().map(|_| {
+            let mut m = serde_json::Map::new();
+            for (a, cells) in spec.axes.iter().zip(&s.cells) {
+                let mut per = serde_json::Map::new();
+                per.insert("values".into(), serde_json::json!(a.values));
+                for (qi, q) in QUANTITIES.iter().enumerate() {
+                    let mean: Vec<serde_json::Value> =
+                        cells.iter().map(|c| num(c[qi].mean())).collect();
+                    let max: Vec<serde_json::Value> =
+                        cells.iter().map(|c| num(c[qi].max)).collect();
+                    let imax: Vec<serde_json::Value> = cells
+                        .iter()
+                        .map(|c| match c[qi].count {
+                            0 => serde_json::Value::Null,
+                            _ => c[qi].index_of_max.into(),
+                        })
+                        .collect();
+                    per.insert(
+                        q.name.into(),
+                        serde_json::json!({"mean": mean, "max": max, "index_of_max": imax}),
+                    );
+                }
+                per.insert(
+                    "valid_rows".into(),
+                    serde_json::json!(cells
+                        .iter()
+                        .map(|c| c.first().map_or(0, |c| c.count))
+                        .collect::<Vec<_>>()),
+                );
+                m.insert(a.name().into(), serde_json::Value::Object(per));
+            }
+            serde_json::Value::Object(m)
+        });
+        serde_json::json!({
+            "rows": s.rows,
+            "invalid_rows": s.invalid,
+            "outputs": outputs,
+            "marginals": marginals,
+        })
+    }
+}
+
+impl Reducer {
+    /// The summary as JSON (`summary.json`; none without `--summary`).
+    pub fn summary_json(&self, spec: &Spec) -> Option<serde_json::Value> {
+        self.summary.as_ref().map(|s| s.json(spec))
+    }
+}
+
+/// A finite number as JSON, else null.
+fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        x.into()
+    } else {
+        serde_json::Value::Null
     }
 }
 

@@ -1,12 +1,17 @@
 //! `--top K --by EXPR [--min]`: the K best rows by an objective, ties broken by the lower
-//! index, so the answer is one whatever the chunking. A bounded heap whose top is the worst row
-//! kept; two heaps merge by pushing one's rows into the other, so the top K of a union is the
-//! top K of the parts' top K. Keys are compared as numbers (−0 and +0 tie).
+//! index, so the answer is one whatever the chunking ([`Top`], written as `top.csv`). A bounded
+//! heap whose top is the worst row kept; two heaps merge by pushing one's rows into the other, so
+//! the top K of a union is the top K of the parts' top K. Keys are compared as numbers (−0 and +0
+//! tie).
 
-use super::numeric_cmp;
+use super::expr::{Expr, Type};
 use super::state::{float, floats};
+use super::Takes;
+use super::{numeric_cmp, Columns, Context, Error, Folder, Key, Reduction, Request, Row, Sees};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::fmt;
+use std::path::PathBuf;
 
 /// A row kept: its objective, its combination index and its columns.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -115,6 +120,140 @@ impl TopK {
         let mut v = self.heap.clone().into_vec();
         v.sort();
         v
+    }
+}
+
+/// The top K kind: the objective and the best rows by it.
+#[derive(Clone, Debug)]
+pub struct Top {
+    pub by: Expr,
+    pub top: TopK,
+}
+
+impl Top {
+    /// The rows kept, best first.
+    pub fn sorted(&self) -> Vec<Ranked> {
+        self.top.sorted()
+    }
+}
+
+/// Keys of `--top` that do not go together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refused {
+    /// `--top 0`.
+    OutOfRange,
+    /// `--top` without `--by`.
+    NeedsBy,
+    /// `--by` without `--top`.
+    ByNeedsTop,
+    /// `--min` without `--top`.
+    MinNeedsTop,
+}
+
+impl fmt::Display for Refused {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Refused::OutOfRange => "--top 0 is out of range: must be ≥ 1",
+            Refused::NeedsBy => {
+                "--top needs --by EXPR, the objective to rank by (as --by \"lift_mean / power_mean\")"
+            }
+            Refused::ByNeedsTop => "--by ranks rows for --top K: give --top too",
+            Refused::MinNeedsTop => "--min applies to --top: give --top K --by EXPR",
+        })
+    }
+}
+
+impl std::error::Error for Refused {}
+
+impl Reduction for Top {
+    const KEYS: &'static [Key] = &[
+        Key {
+            name: "top",
+            takes: Takes::Count {
+                value: "K",
+                what: "how many rows",
+            },
+            help: "Keep the K best rows by --by (top.csv); ties go to the lower index",
+            doc: "keep the best rows, ranked by `by` (sweep --top)",
+        },
+        Key {
+            name: "by",
+            takes: Takes::Text {
+                value: "EXPR",
+                words: "a string, an expression",
+            },
+            help: "The objective --top ranks by, an expression: \"lift_mean / power_mean\"",
+            doc: "what `top` ranks by (sweep --by)",
+        },
+        Key {
+            name: "min",
+            takes: Takes::Switch,
+            help: "--top takes the smallest --by values instead of the largest",
+            doc: "rank `top` by the smallest `by` (sweep --min)",
+        },
+    ];
+    const FILES: &'static [&'static str] = &["top.csv"];
+    const SEES: Sees = Sees::Valid;
+    const UNLIKE: &'static str = "a top K where none is asked, or none";
+    /// Best first.
+    type State = Vec<Ranked>;
+
+    fn new(request: &Request, cx: &Context<'_>) -> Result<Option<Top>, Error> {
+        let refused = |r: Refused| Err(Error::Refused(Box::new(r)));
+        match (request.top, &request.by) {
+            (Some(0), Some(_)) => refused(Refused::OutOfRange),
+            (Some(k), Some(by)) => Ok(Some(Top {
+                by: cx.compile("--by", by, Type::Number)?,
+                top: TopK::new(k, request.min),
+            })),
+            (Some(_), None) => refused(Refused::NeedsBy),
+            (None, Some(_)) => refused(Refused::ByNeedsTop),
+            (None, None) if request.min => refused(Refused::MinNeedsTop),
+            (None, None) => Ok(None),
+        }
+    }
+
+    fn take(&mut self, row: &Row<'_>) -> bool {
+        let key = self.by.eval(row.columns);
+        if self.top.admits(key, row.index) {
+            self.top.offer(key, row.index, row.values());
+        }
+        true
+    }
+
+    fn merge(&mut self, other: Top) {
+        self.top.merge(other.top);
+    }
+
+    fn state(&self) -> Vec<Ranked> {
+        self.sorted()
+    }
+
+    fn load(&mut self, rows: Vec<Ranked>, columns: &Columns) -> Result<(), Error> {
+        if rows.iter().any(|t| t.row.len() != columns.row_width()) {
+            return Err(Error::BadState("a top row of another width"));
+        }
+        for t in rows {
+            self.top.offer(t.key, t.index, &t.row);
+        }
+        Ok(())
+    }
+
+    /// `top.csv`: rank, index, the objective, then the row.
+    fn write(&self, folder: &Folder<'_>) -> Result<Vec<PathBuf>, Error> {
+        let sense = if self.top.minimize { "min" } else { "max" };
+        let mut head = vec![
+            "rank".to_string(),
+            "index".to_string(),
+            format!("{sense} {}", self.by.text),
+        ];
+        head.extend(folder.row_labels());
+        let (mut text, mut line) = (String::new(), String::new());
+        for (r, t) in self.sorted().iter().enumerate() {
+            folder.line(&mut line, &[(r + 1) as u64, t.index], &[t.key], &t.row);
+            text.push_str(&line);
+        }
+        Ok(vec![folder.csv("top.csv", &head, &text)?])
     }
 }
 

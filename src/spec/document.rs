@@ -20,9 +20,14 @@ impl Ctx<'_> {
     pub fn err(&self, span: Option<Range<usize>>, message: impl Into<String>) -> SpecError {
         SpecError {
             file: self.file.to_string(),
-            line: span.map(|s| line_col(self.text, s.start)),
+            line: self.place(span),
             message: message.into(),
         }
+    }
+
+    /// The line and column where `span` starts.
+    pub fn place(&self, span: Option<Range<usize>>) -> Option<(usize, usize)> {
+        span.map(|s| line_col(self.text, s.start))
     }
 
     /// Parses the text as TOML whose top level holds only the sections of [`keys::SECTIONS`],

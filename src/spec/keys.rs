@@ -1,9 +1,10 @@
 //! The spec's keys that are not parameter slots, in one table ([`KEYS`]): the wing's shape, the
-//! kinematics preset and Fourier series, the resolution, the sampling and the reductions. Each
-//! entry names its table, what it takes, its default and what it does. The section parsers take
-//! their lists of allowed keys (and the suggestions for unknown ones) from here, and
-//! `flapsweep params` prints it after the slots ([`slot_reference`], [`key_reference`]), so a new
-//! key is one entry here plus its parsing.
+//! kinematics preset and Fourier series, the resolution and the sampling. Each entry names its
+//! table, what it takes, its default and what it does. The section parsers take their lists of
+//! allowed keys (and the suggestions for unknown ones) from here, and `flapsweep params` prints it
+//! after the slots ([`slot_reference`], [`key_reference`]), so a new key is one entry here plus
+//! its parsing. The keys of `[output]` are the reductions' (`crate::reduce`), printed in the same
+//! format ([`key_line`]).
 
 use super::document::one_of;
 use super::kinematics::DEFAULT_FOURIER_TERMS;
@@ -102,7 +103,7 @@ const fn key(
 const DEGREES: Takes = Takes::Words("a number, deg");
 const DEGREE_LIST: Takes = Takes::Words("a list of at most `terms` numbers, deg");
 /// No upper bound on a [`Takes::Whole`].
-const NO_MAX: u64 = u64::MAX;
+pub const NO_MAX: u64 = u64::MAX;
 
 /// Every non-slot key, section by section in [`SECTIONS`] order; within a table in the order
 /// error messages list them.
@@ -135,12 +136,6 @@ pub const KEYS: &[Key] = &[
     key("sampling", "mode", Takes::Choice(SAMPLING_MODES), DefaultValue::Name(DEFAULT_MODE), "every combination of the axes, or `count` random or Sobol' points"),
     key("sampling", "count", Takes::Whole { min: 1, max: NO_MAX }, DefaultValue::None, "how many points mode = \"random\" or \"sobol\" draws (required there)"),
     key("sampling", "seed", Takes::Whole { min: 0, max: NO_MAX }, DefaultValue::Whole(DEFAULT_SEED), "seed of the random points or of the Sobol' scrambling"),
-    key("output", "keep", Takes::Words("a string, an expression"), DefaultValue::None, "write only the rows where this condition holds (sweep --keep)"),
-    key("output", "top", Takes::Whole { min: 1, max: NO_MAX }, DefaultValue::None, "keep the best rows, ranked by `by` (sweep --top)"),
-    key("output", "by", Takes::Words("a string, an expression"), DefaultValue::None, "what `top` ranks by (sweep --by)"),
-    key("output", "min", Takes::Bool, DefaultValue::Toml("false"), "rank `top` by the smallest `by` (sweep --min)"),
-    key("output", "pareto", Takes::Words("a string, \"max:a,min:b[,…]\""), DefaultValue::None, "keep the Pareto front of these objectives (sweep --pareto)"),
-    key("output", "summary", Takes::Bool, DefaultValue::Toml("false"), "write a summary of every output (sweep --summary)"),
 ];
 
 /// The keys of `table` (a section or an inline table), in table order.
@@ -222,36 +217,39 @@ fn default_text(s: Slot) -> String {
 }
 
 /// The keys that are not slots (they take one setting and are never swept), in the slots'
-/// format: `[section] key = default  (what it takes) doc`, section by section.
+/// format: `[section] key = default  (what it takes) doc`, section by section; the keys of
+/// `[output]`, last, are the reductions' (`crate::reduce::key_reference`).
 pub fn key_reference() -> String {
     let mut out = String::from("Settings (one value each, never swept):\n");
     for section in SECTIONS {
         for key in KEYS.iter().filter(|k| k.place().0 == *section) {
-            let (_, path) = key.place();
-            let default = match key.default {
-                DefaultValue::None => String::new(),
-                DefaultValue::Whole(n) => format!(" = {n}"),
-                DefaultValue::Name(s) => format!(" = \"{s}\""),
-                DefaultValue::Toml(s) => format!(" = {s}"),
-            };
-            let takes = match key.takes {
-                Takes::Choice(names) => one_of(names),
-                Takes::Whole { min, max: NO_MAX } => format!("a whole number ≥ {min}"),
-                Takes::Whole { min, max } => format!("a whole number from {min} to {max}"),
-                Takes::Bool => "true or false".into(),
-                Takes::Table => format!(
-                    "a table {{ {} }}",
-                    listed(&format!("{}.{}", key.table, key.name))
-                ),
-                Takes::Words(w) => w.to_string(),
-            };
-            out.push_str(&format!(
-                "  [{section}] {path}{default}  ({takes}) {}\n",
-                key.doc
-            ));
+            out.push_str(&key_line(key));
         }
     }
     out
+}
+
+/// One key in the format of [`key_reference`]: `  [section] key = default  (what it takes) doc`.
+pub fn key_line(key: &Key) -> String {
+    let (section, path) = key.place();
+    let default = match key.default {
+        DefaultValue::None => String::new(),
+        DefaultValue::Whole(n) => format!(" = {n}"),
+        DefaultValue::Name(s) => format!(" = \"{s}\""),
+        DefaultValue::Toml(s) => format!(" = {s}"),
+    };
+    let takes = match key.takes {
+        Takes::Choice(names) => one_of(names),
+        Takes::Whole { min, max: NO_MAX } => format!("a whole number ≥ {min}"),
+        Takes::Whole { min, max } => format!("a whole number from {min} to {max}"),
+        Takes::Bool => "true or false".into(),
+        Takes::Table => format!(
+            "a table {{ {} }}",
+            listed(&format!("{}.{}", key.table, key.name))
+        ),
+        Takes::Words(w) => w.to_string(),
+    };
+    format!("  [{section}] {path}{default}  ({takes}) {}\n", key.doc)
 }
 
 #[cfg(test)]
@@ -282,13 +280,6 @@ blade_elements = 4
 mode = "random"
 count = 8
 seed = 3
-[output]
-keep = "lift_mean > 0"
-top = 2
-by = "lift_mean"
-min = true
-pareto = "max:lift_mean,min:power_mean"
-summary = true
 "#,
         "[wing]\npreset = \"mfi\"\n[kinematics]\nfamily = \"fourier\"\n\
          fourier = { csv = \"angles.csv\", terms = 2 }\n",
@@ -346,11 +337,13 @@ summary = true
         }
     }
 
-    /// Each section and inline table refuses a key that is neither in the table nor a slot.
+    /// Each section and inline table refuses a key that is neither in the table nor a slot
+    /// (but `[output]`, whose keys the reductions check: `crate::reduce`).
     #[test]
     fn a_key_outside_the_table_is_refused() {
         let mut cases: Vec<(String, String)> = SECTIONS
             .iter()
+            .filter(|s| **s != "output")
             .map(|s| (format!("[{s}]\nnot_a_key = 1\n"), s.to_string()))
             .collect();
         for k in KEYS.iter().filter(|k| k.takes == Takes::Table) {

@@ -80,7 +80,8 @@ pub struct Spec {
     pub time_samples: usize,
     pub blade_elements: usize,
     pub sampling: Sampling,
-    /// The `[output]` table: reductions of the sweep ([`output`]).
+    /// The `[output]` table, as written: the reductions of the sweep ([`output`]; checked by
+    /// `crate::reduce`).
     pub output: Output,
 }
 
@@ -128,7 +129,7 @@ impl Spec {
         slots::check_dickinson_form(&cx, root, &base, &axes)?;
         let (time_samples, blade_elements) = resolution::parse(&cx, section(root, "resolution"))?;
         let sampling = sampling::parse(&cx, section(root, "sampling"))?;
-        let output = output::parse(&cx, section(root, "output"))?;
+        let output = output::parse(&cx, section(root, "output"));
         sampling::check_axes(&cx, section(root, "sampling"), sampling, &axes)?;
         kinematics::check_vectors(&cx, root, &base, &axes)?;
         sampling::grid_size(&cx, sampling, &axes)?;

@@ -1,85 +1,101 @@
-//! The spec's `[output]` table: the reductions of a sweep (`keep`, `top`, `by`, `min`,
-//! `pareto`, `summary`), the same keys as the `sweep` flags (which override them). Only the
-//! text is checked here; the expressions are compiled against the sweep's columns by
-//! `reduce::Reducer::new`, before the sweep starts.
+//! The spec's `[output]` table: the reductions of a sweep, as written. Its keys are the
+//! reductions' own (`crate::reduce`, a later layer, checks them against its registry of kinds);
+//! the spec keeps each key with its value and their places in the file, so that the reductions'
+//! errors name `file:line:col` as every spec error does ([`Output::unknown`], [`Output::wrong`]).
 
 use super::document::{key_span, show, suggest, Ctx};
-use super::{keys, SpecError};
-use toml_edit::TableLike;
+use super::SpecError;
+use toml_edit::{Item, TableLike};
 
-/// The reductions asked for.
-/// As a record, it is what `reductions.json` writes under `request`.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+/// The `[output]` table (empty without one).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Output {
-    /// A condition: only the rows where it holds are written.
-    pub keep: Option<String>,
-    /// How many best rows to keep, ranked by `by`.
-    pub top: Option<usize>,
-    pub by: Option<String>,
-    /// Rank `top` by the smallest `by` instead of the largest.
-    pub min: bool,
-    /// `"max:a,min:b[,…]"`: the objectives of a Pareto front.
-    pub pareto: Option<String>,
-    /// Write a summary of every output.
-    pub summary: bool,
+    /// The spec's name, for errors.
+    file: String,
+    /// The keys in the order the spec gives them.
+    pub keys: Vec<Entry>,
 }
 
-/// `[output]`, or no reductions without it.
-pub(super) fn parse(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<Output, SpecError> {
-    let mut out = Output::default();
-    let Some(t) = t else {
-        return Ok(out);
-    };
-    for (key, item) in t.iter() {
-        let span = item.span().or(key_span(t, key));
-        let text = || {
-            item.as_str().map(str::to_string).ok_or_else(|| {
-                cx.err(
-                    span.clone(),
-                    format!(
-                        "output.{key} must be a string (an expression), not {}",
-                        show(item)
-                    ),
-                )
-            })
-        };
-        let flag = || {
-            item.as_bool().ok_or_else(|| {
-                cx.err(
-                    span.clone(),
-                    format!("output.{key} must be true or false, not {}", show(item)),
-                )
-            })
-        };
-        match key {
-            "keep" => out.keep = Some(text()?),
-            "by" => out.by = Some(text()?),
-            "pareto" => out.pareto = Some(text()?),
-            "min" => out.min = flag()?,
-            "summary" => out.summary = flag()?,
-            "top" => match item.as_integer() {
-                Some(k) if k >= 1 => out.top = Some(k as usize),
-                _ => {
-                    return Err(cx.err(
-                        span,
-                        format!(
-                            "output.top must be a whole number ≥ 1 (how many rows), not {}",
-                            show(item)
-                        ),
-                    ))
-                }
-            },
-            _ => {
-                return Err(cx.err(
-                    key_span(t, key),
-                    format!(
-                        "unknown key `output.{key}`{}; allowed are {}",
-                        suggest(key, keys::names("output")),
-                        keys::listed("output")
-                    ),
-                ))
-            }
+/// One key of `[output]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Entry {
+    pub key: String,
+    pub value: Value,
+    /// The value as the spec wrote it (a table by its kind).
+    pub shown: String,
+    /// Line and column of the key, and of the value.
+    key_at: Option<(usize, usize)>,
+    value_at: Option<(usize, usize)>,
+}
+
+/// A value of `[output]`, as far as the reductions read one.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    String(String),
+    Integer(i64),
+    Bool(bool),
+    /// A float, a date, an array or a table.
+    Other,
+}
+
+impl Output {
+    /// `unknown key `output.KEY` (did you mean …); allowed are …`, at the key.
+    pub fn unknown(&self, entry: &Entry, allowed: &[&str]) -> SpecError {
+        let key = &entry.key;
+        self.error(
+            entry.key_at,
+            format!(
+                "unknown key `output.{key}`{}; allowed are {}",
+                suggest(key, allowed.iter().copied()),
+                allowed.join(", ")
+            ),
+        )
+    }
+
+    /// `output.KEY must be WANTS, not VALUE`, at the value.
+    pub fn wrong(&self, entry: &Entry, wants: &str) -> SpecError {
+        self.error(
+            entry.value_at,
+            format!("output.{} must be {wants}, not {}", entry.key, entry.shown),
+        )
+    }
+
+    fn error(&self, line: Option<(usize, usize)>, message: String) -> SpecError {
+        SpecError {
+            file: self.file.clone(),
+            line,
+            message,
         }
     }
-    Ok(out)
+}
+
+/// `[output]`, or an empty table without it.
+pub(super) fn parse(cx: &Ctx, t: Option<&dyn TableLike>) -> Output {
+    let keys = t.map_or_else(Vec::new, |t| {
+        t.iter()
+            .map(|(key, item)| Entry {
+                key: key.to_string(),
+                value: value(item),
+                shown: show(item),
+                key_at: cx.place(key_span(t, key)),
+                value_at: cx.place(item.span().or(key_span(t, key))),
+            })
+            .collect()
+    });
+    Output {
+        file: cx.file.to_string(),
+        keys,
+    }
+}
+
+fn value(item: &Item) -> Value {
+    if let Some(s) = item.as_str() {
+        Value::String(s.to_string())
+    } else if let Some(i) = item.as_integer() {
+        Value::Integer(i)
+    } else if let Some(b) = item.as_bool() {
+        Value::Bool(b)
+    } else {
+        Value::Other
+    }
 }

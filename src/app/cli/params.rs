@@ -12,9 +12,10 @@ pub struct ParamsArgs {}
 
 pub fn run(_: ParamsArgs) -> Result<(), String> {
     print!(
-        "{}\n{}",
+        "{}\n{}{}",
         crate::spec::slot_reference(),
-        crate::spec::key_reference()
+        crate::spec::key_reference(),
+        crate::reduce::key_reference()
     );
     Ok(())
 }

@@ -6,7 +6,7 @@ use super::sweep::ReductionArgs;
 use super::BackendArg;
 use crate::app::signals::EXIT_STOPPED;
 use crate::backend::Kind;
-use crate::reduce::Reducer;
+use crate::reduce::{self, Reducer};
 use crate::sampling::Shard;
 use crate::spec::Spec;
 use clap::Args;
@@ -293,7 +293,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             a.tasks
         );
     }
-    let request = a.reductions.request(&spec);
+    let request = a.reductions.request(&spec).map_err(|e| e.to_string())?;
     let reduced = request.any();
     let out = match &a.out {
         Some(o) => o.clone(),
@@ -309,9 +309,10 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         Reducer::new(&spec, &request).map_err(|e| e.to_string())?;
         if crate::io::zarr::is_store(&out) || crate::io::Format::from_path(&out).is_ok() {
             return Err(format!(
-                "--out {}: with --keep, --top, --pareto or --summary the output is a folder for \
-                 the reductions' files (the shards' folders merge into it), not a file",
-                out.display()
+                "--out {}: with {} the output is a folder for the reductions' files (the \
+                 shards' folders merge into it), not a file",
+                out.display(),
+                reduce::kind_flags()
             ));
         }
     } else if crate::io::zarr::is_store(&out) {
@@ -383,7 +384,7 @@ mod tests {
     fn scripts_for(args: &[&str], out: &str, exe: &Path) -> Scripts {
         let cli = Cli::parse_from(["slurm"].iter().chain(args));
         let d = Path::new("/work/x");
-        let reduced = cli.a.reductions.request(&Spec::hover_map()).any();
+        let reduced = cli.a.reductions.request(&Spec::hover_map()).unwrap().any();
         scripts(
             &cli.a,
             d,

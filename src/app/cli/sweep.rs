@@ -7,11 +7,12 @@ use crate::app::signals::{self, EXIT_STOPPED};
 use crate::backend::choice::{Choice, GpuSettings};
 use crate::backend::{validate, Kind};
 use crate::plan::{Outcome, Output, Plan, SweepRequest};
-use crate::reduce::Request;
+use crate::reduce::{self, Key, Request, Takes, Value};
 use crate::run::{FaultPlan, OnDeviceError};
 use crate::sampling::ShardArg;
 use crate::spec::Spec;
-use clap::Args;
+use clap::parser::ValueSource;
+use clap::{value_parser, Arg, ArgAction, ArgMatches, Args, Command, FromArgMatches};
 use std::path::PathBuf;
 
 /// Default guard against accidental huge sweeps.
@@ -100,62 +101,82 @@ pub struct SweepArgs {
     pub test_faults: Option<FaultPlan>,
 }
 
-/// The reductions of a sweep as it streams (`sweep`, and each task of `slurm`).
-#[derive(Args, Clone, Debug, Default)]
+/// The reductions of a sweep as it streams (`sweep`, and each task of `slurm`): a flag per key
+/// of [`reduce::KINDS`] (`--name`, under "Reductions"), the keys given.
+#[derive(Clone, Debug, Default)]
 pub struct ReductionArgs {
-    /// Reduce as the sweep streams (no dense map; `--out` is then a folder): write only the rows
-    /// where this condition on outputs and swept parameters holds, to kept.csv (--top and
-    /// --pareto then rank only these rows; --summary describes all). Arithmetic,
-    /// comparisons, `&& || !`, abs sqrt min max: "lift_mean > 2e-5 && power_mean / lift_mean < 0.3".
-    #[arg(long, value_name = "EXPR", help_heading = "Reductions")]
-    pub keep: Option<String>,
-    /// Keep the K best rows by --by (top.csv); ties go to the lower index.
-    #[arg(long, value_name = "K", help_heading = "Reductions")]
-    pub top: Option<usize>,
-    /// The objective --top ranks by, an expression: "lift_mean / power_mean".
-    #[arg(long, value_name = "EXPR", help_heading = "Reductions")]
-    pub by: Option<String>,
-    /// --top takes the smallest --by values instead of the largest.
-    #[arg(long, help_heading = "Reductions")]
-    pub min: bool,
-    /// The exact Pareto front of 2–4 objectives (pareto.csv): "max:lift_mean,min:power_mean".
-    #[arg(long, value_name = "OBJECTIVES", help_heading = "Reductions")]
-    pub pareto: Option<String>,
-    /// Each output's min, max (with their indices), mean and std, and per grid axis value the
-    /// marginal mean and max (summary.json).
-    #[arg(long, help_heading = "Reductions")]
-    pub summary: bool,
+    /// The flags given (a key not given is `None` or `false`).
+    pub given: Request,
+}
+
+/// A key's flag.
+fn flag(key: &Key) -> Arg {
+    let arg = Arg::new(key.name)
+        .long(key.name)
+        .help(key.help)
+        .help_heading("Reductions");
+    match key.takes {
+        Takes::Text { value, .. } => arg.value_name(value).value_parser(value_parser!(String)),
+        Takes::Count { value, .. } => arg.value_name(value).value_parser(value_parser!(usize)),
+        Takes::Switch => arg.action(ArgAction::SetTrue),
+    }
+}
+
+impl clap::Args for ReductionArgs {
+    fn augment_args(cmd: Command) -> Command {
+        reduce::keys().fold(cmd, |cmd, key| cmd.arg(flag(key)))
+    }
+    fn augment_args_for_update(cmd: Command) -> Command {
+        Self::augment_args(cmd)
+    }
+}
+
+impl FromArgMatches for ReductionArgs {
+    fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
+        let mut a = ReductionArgs::default();
+        a.update_from_arg_matches(m)?;
+        Ok(a)
+    }
+
+    /// Takes the flags given on the command line.
+    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
+        for key in reduce::keys() {
+            if m.value_source(key.name) != Some(ValueSource::CommandLine) {
+                continue;
+            }
+            let value = match key.takes {
+                Takes::Text { .. } => m.get_one::<String>(key.name).cloned().map(Value::Text),
+                Takes::Count { .. } => m.get_one::<usize>(key.name).copied().map(Value::Count),
+                Takes::Switch => Some(Value::Switch(m.get_flag(key.name))),
+            };
+            if let Some(v) = value {
+                self.given.set(key.name, v);
+            }
+        }
+        Ok(())
+    }
 }
 
 impl ReductionArgs {
     /// The reductions asked for: these flags over the spec's `[output]` table.
-    pub fn request(&self, spec: &Spec) -> Request {
-        let o = &spec.output;
-        Request {
-            keep: self.keep.clone().or(o.keep.clone()),
-            top: self.top.or(o.top),
-            by: self.by.clone().or(o.by.clone()),
-            min: self.min || o.min,
-            pareto: self.pareto.clone().or(o.pareto.clone()),
-            summary: self.summary || o.summary,
-        }
+    pub fn request(&self, spec: &Spec) -> Result<Request, reduce::Error> {
+        Request::from_table(&spec.output).map(|table| self.given.over(table))
     }
 
-    /// The flags again, as a command line passes them on (each quoted by `quote`).
+    /// The flags again, as a command line passes them on (each value quoted by `quote`): those
+    /// with a value, then the switches.
     pub fn to_args(&self, quote: impl Fn(&str) -> String) -> String {
+        let (switches, values): (Vec<&Key>, Vec<&Key>) =
+            reduce::keys().partition(|k| k.takes == Takes::Switch);
         let mut out = String::new();
-        let mut text = |flag: &str, v: &Option<String>| {
-            if let Some(v) = v {
-                out.push_str(&format!(" --{flag} {}", quote(v)));
-            }
-        };
-        text("keep", &self.keep);
-        text("top", &self.top.map(|k| k.to_string()));
-        text("by", &self.by);
-        text("pareto", &self.pareto);
-        for (flag, on) in [("min", self.min), ("summary", self.summary)] {
-            if on {
-                out.push_str(&format!(" --{flag}"));
+        for key in values.into_iter().chain(switches) {
+            match self.given.get(key.name) {
+                Some(Value::Text(v)) => out.push_str(&format!(" --{} {}", key.name, quote(&v))),
+                Some(Value::Count(k)) => {
+                    out.push_str(&format!(" --{} {}", key.name, quote(&k.to_string())))
+                }
+                Some(Value::Switch(_)) => out.push_str(&format!(" --{}", key.name)),
+                None => {}
             }
         }
         out
@@ -196,7 +217,6 @@ fn request(a: &SweepArgs) -> Result<SweepRequest, String> {
         ),
         None => (Spec::hover_map(), PathBuf::from("hover-map.npy")),
     };
-    let reductions = a.reductions.request(&spec);
     let shard = a
         .shard
         .map(|s| s.resolve(|k| std::env::var(k).ok()))
@@ -212,7 +232,7 @@ fn request(a: &SweepArgs) -> Result<SweepRequest, String> {
     Ok(SweepRequest {
         out: a.out.clone(),
         shard,
-        reductions,
+        reductions: a.reductions.given.clone(),
         force: a.force,
         resume: a.resume,
         chunk_rows: a.chunk_rows,
@@ -304,20 +324,64 @@ fn said_reduced(plan: &Plan, dir: &std::path::Path, outcome: &Outcome, quiet: bo
     let reducer = outcome.reducer.as_ref().expect("a reduced run's reducer");
     let secs = r.elapsed.as_secs_f64();
     eprintln!(
-        "reduced {} rows in {secs:.2} s ({:.0} combinations/s): {} invalid{}{}",
+        "reduced {} rows in {secs:.2} s ({:.0} combinations/s): {} invalid{}",
         r.rows,
         r.rows as f64 / secs.max(1e-9),
         reducer.invalid,
-        reducer
-            .keep
-            .as_ref()
-            .map_or(String::new(), |_| format!(", {} kept", reducer.kept_rows)),
-        reducer.front.as_ref().map_or(String::new(), |f| format!(
-            ", {} on the Pareto front",
-            f.points.len()
-        )),
+        reducer.said(),
     );
     for f in &outcome.files {
         eprintln!("  wrote {}", f.display());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{CommandFactory, Parser};
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        r: ReductionArgs,
+    }
+
+    /// Each key of the registry is a flag under "Reductions"; the flags given are read into
+    /// the request and passed on as given.
+    #[test]
+    fn the_reduction_flags_are_the_registry_keys() {
+        let cmd = Cli::command();
+        for key in reduce::keys() {
+            let arg = cmd.get_arguments().find(|a| a.get_id() == key.name);
+            let arg = arg.unwrap_or_else(|| panic!("--{}", key.name));
+            assert_eq!(arg.get_long(), Some(key.name));
+            assert_eq!(arg.get_help_heading(), Some("Reductions"));
+        }
+        let a = Cli::parse_from([
+            "x",
+            "--summary",
+            "--pareto",
+            "max:lift_mean,min:power_mean",
+            "--top",
+            "5",
+            "--min",
+            "--by",
+            "lift_mean",
+        ])
+        .r;
+        let want = Request {
+            top: Some(5),
+            by: Some("lift_mean".into()),
+            min: true,
+            pareto: Some("max:lift_mean,min:power_mean".into()),
+            summary: true,
+            ..Request::default()
+        };
+        assert_eq!(a.given, want);
+        assert_eq!(
+            a.to_args(|s| format!("'{s}'")),
+            " --top '5' --by 'lift_mean' --pareto 'max:lift_mean,min:power_mean' --min --summary"
+        );
+        assert_eq!(Cli::parse_from(["x"]).r.given, Request::default());
     }
 }

@@ -150,7 +150,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         &fig,
         "sobol.png",
     )?;
-    let hover = reducer.kept_rows;
+    let hover = reducer.kept_rows();
     out.text(
         "README.md",
         &format!(
@@ -168,7 +168,7 @@ every design in grey;\n\
 - `sobol.csv`, `sobol.png`: Sobol' indices of mean lift and mean power over the swept ranges \
 (N = {SOBOL_N}, {} evaluations; 95 % intervals from 16 batches).\n\n\
 What the Sobol' indices say:\n\n{}\n",
-            reducer.front.as_ref().map_or(0, |f| f.points.len()),
+            reducer.front_points().len(),
             SOBOL_N * (spec.axes.len() as u64 + 2),
             sentences.join("\n")
         ),

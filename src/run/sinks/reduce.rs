@@ -1,6 +1,6 @@
 //! The rows reduced as they stream ([`crate::reduce`]): no dense map is written, only the
-//! reductions, into a folder (`kept.csv`, `top.csv`, `pareto.csv`, `summary.json` and
-//! `reductions.json`). Memory is bounded by one chunk and the reductions' state.
+//! reductions, into a folder (each kind's files and `reductions.json`: [`crate::reduce::files`]).
+//! Memory is bounded by one chunk and the reductions' state.
 //!
 //! A shard (`--shard I/N`) writes its kept rows and its saved state (`state.json`: the
 //! reductions' mergeable state with the shard's record, the spec and the run) into a folder of
@@ -12,22 +12,18 @@
 
 use crate::backend::Rows;
 use crate::io::{self, sidecar::Fallback};
-use crate::reduce::{KeptWriter, Reducer, State};
+use crate::reduce::{self, KeptWriter, Reducer, State};
 use crate::run::sink::{Chunk, Finished, Resume, Sink};
 use crate::run::Error;
 use crate::sampling::ShardRecord;
 use crate::spec::Spec;
 use std::path::{Path, PathBuf};
 
-/// The files a reduced sweep (or a shard of one) may write in its folder.
-pub const FILES: [&str; 6] = [
-    "kept.csv",
-    "top.csv",
-    "pareto.csv",
-    "summary.json",
-    "reductions.json",
-    STATE,
-];
+/// The files a reduced sweep (or a shard of one) may write in its folder: the reductions', then
+/// a shard's [`STATE`].
+pub fn folder_files() -> impl Iterator<Item = &'static str> {
+    reduce::files().chain([STATE])
+}
 
 /// A shard's saved state, in its folder.
 pub const STATE: &str = "state.json";
@@ -50,21 +46,26 @@ pub struct ShardState {
 }
 
 /// Why `--resume` is refused with reductions.
-pub const RESUME_REFUSED: &str = "--resume cannot continue a sweep with --keep, --top, --pareto \
-or --summary: the reductions are held in memory, not on disk, so a killed run starts again \
-(run it without --resume)";
+pub fn resume_refused() -> String {
+    format!(
+        "--resume cannot continue a sweep with {}: the reductions are held in memory, not on \
+         disk, so a killed run starts again (run it without --resume)",
+        reduce::kind_flags()
+    )
+}
 
 /// Checks the output folder of a reduced sweep before any work: not a file, and holding no
 /// earlier reductions unless `force`.
 pub fn check_folder(dir: &Path, force: bool) -> Result<(), Error> {
     if dir.exists() && !dir.is_dir() {
         return Err(Error::Refused(format!(
-            "--out {}: with --keep, --top, --pareto or --summary the output is a folder (the reductions' files go in it), and this is a file",
-            dir.display()
+            "--out {}: with {} the output is a folder (the reductions' files go in it), and this is a file",
+            dir.display(),
+            reduce::kind_flags()
         )));
     }
     if !force {
-        if let Some(f) = FILES.iter().map(|f| dir.join(f)).find(|p| p.exists()) {
+        if let Some(f) = folder_files().map(|f| dir.join(f)).find(|p| p.exists()) {
             return Err(Error::Refused(format!(
                 "--out {}: holds {} of an earlier run; pass --force to replace it (it is left as it is)",
                 dir.display(),
@@ -182,7 +183,7 @@ impl Sink for ReduceSink<'_> {
             }
         }
         // With --force: no file of an earlier run is left beside this run's.
-        for f in FILES {
+        for f in folder_files() {
             let p = self.dir.join(f);
             if !self.files.contains(&p) {
                 let _ = std::fs::remove_file(p);
@@ -370,7 +371,7 @@ pub fn merge_shards(out: &Path, inputs: &[PathBuf], force: bool) -> Result<Merge
     files.extend(crate::reduce::write_merged(
         &spec, &request, states, out, run,
     )?);
-    for f in FILES {
+    for f in folder_files() {
         let p = out.join(f);
         if !files.contains(&p) {
             let _ = std::fs::remove_file(p);
