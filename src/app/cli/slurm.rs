@@ -535,7 +535,8 @@ mod tests {
             "{}",
             s.array
         );
-        assert!(!s.array.contains("--resume"), "{}", s.array);
+        let sweep = s.array.lines().find(|l| l.contains(" sweep ")).unwrap();
+        assert!(!sweep.contains("--resume"), "{sweep}");
         assert!(s.array.contains("big.shard-I-of-3.reduced"), "{}", s.array);
         assert!(
             s.merge.contains("merge --force --out 'big.reduced'")

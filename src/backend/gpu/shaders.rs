@@ -1,4 +1,4 @@
-//! The one list of the kernel's hand-written sources: every `shaders/**/*.wgsl` file, included
+//! The one list of the kernel's hand-written sources: every `.wgsl` file under `shaders/`, included
 //! here and nowhere else, in the order [`wgsl::assemble`](super::wgsl::assemble) joins them ([`sources`]):
 //! the shared declarations, the kinematics dispatch, each family's file in [`Family::ALL`]
 //! order, then the model.
