@@ -82,14 +82,6 @@ pub enum Rows {
 }
 
 impl Rows {
-    /// No rows, of `dtype`.
-    pub fn empty(dtype: Dtype) -> Rows {
-        match dtype {
-            Dtype::F32 => Rows::F32(Vec::new()),
-            Dtype::F64 => Rows::F64(Vec::new()),
-        }
-    }
-
     /// Values in all (rows × width).
     pub fn len(&self) -> usize {
         match self {
@@ -111,11 +103,11 @@ impl Rows {
         }
     }
 
-    /// The rows as f64 (a copy for f32 rows).
-    pub fn to_f64(&self) -> Vec<f64> {
+    /// The rows as f64: borrowed, or widened from f32.
+    pub fn as_f64(&self) -> std::borrow::Cow<'_, [f64]> {
         match self {
             Rows::F32(v) => v.iter().map(|x| f64::from(*x)).collect(),
-            Rows::F64(v) => v.clone(),
+            Rows::F64(v) => std::borrow::Cow::Borrowed(v),
         }
     }
 

@@ -343,7 +343,8 @@ pub fn run(
     let mut job = backend.prepare(spec)?;
     let mut tested: Vec<([f64; N_QUANTITIES], bool)> = Vec::with_capacity(params.len());
     for block in params.chunks(1 << 16) {
-        let rows = job.params(block)?.to_f64();
+        let rows = job.params(block)?;
+        let rows = rows.as_f64();
         for r in rows.chunks_exact(layout.width()) {
             let mut q = [0.0; N_QUANTITIES];
             q.copy_from_slice(&r[layout.quantities()]);

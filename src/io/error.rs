@@ -1,5 +1,5 @@
 //! What can go wrong reading and writing outputs, by what the caller may do about it: an
-//! operating-system failure ([`Error::Os`], a full disk among them: [`Error::is_disk_full`]), a
+//! operating-system failure ([`Error::Os`], a full disk among them: [`is_disk_full`]), a
 //! Zarr store the library could not read or write ([`Error::Zarr`]), an output another process is
 //! writing ([`Error::Locked`]), an output that exists ([`Error::Exists`]: pass `--force`), a file
 //! that is not what it should be ([`Error::Format`]), or an argument that cannot be used
@@ -89,11 +89,6 @@ impl Error {
             path: path.to_path_buf(),
             message: message.into(),
         }
-    }
-
-    /// True when the disk (or quota) is full: free some space and run again.
-    pub fn is_disk_full(&self) -> bool {
-        is_disk_full(self)
     }
 }
 
@@ -204,12 +199,12 @@ mod tests {
             Path::new("map.json"),
             std::io::Error::from_raw_os_error(libc::ENOSPC),
         );
-        assert!(full.is_disk_full());
+        assert!(is_disk_full(&full));
         assert!(full.to_string().starts_with("map.json: "), "{full}");
         let other = Error::os(
             Path::new("map.json"),
             std::io::Error::from_raw_os_error(libc::EACCES),
         );
-        assert!(!other.is_disk_full());
+        assert!(!is_disk_full(&other));
     }
 }

@@ -10,6 +10,9 @@ use crate::io;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The file of the kept rows.
+pub const FILE: &str = "kept.csv";
+
 /// The filter, and the rows it kept.
 #[derive(Clone, Debug)]
 pub struct Keep {
@@ -34,7 +37,7 @@ then rank only these rows; --summary describes all). Arithmetic, comparisons, `&
 min max: \"lift_mean > 2e-5 && power_mean / lift_mean < 0.3\"",
         doc: "write only the rows where this condition holds (sweep --keep)",
     }];
-    const FILES: &'static [&'static str] = &["kept.csv"];
+    const FILES: &'static [&'static str] = &[FILE];
     const SEES: Sees = Sees::Valid;
     const UNLIKE: &'static str = "kept rows where none are asked, or none";
     /// The rows kept (the rows themselves are in the part's `kept.csv`).
@@ -114,7 +117,7 @@ pub struct KeptWriter {
 
 impl KeptWriter {
     pub fn create(dir: &Path, columns: &Columns, single: bool) -> Result<KeptWriter, Error> {
-        let path = dir.join("kept.csv");
+        let path = dir.join(FILE);
         let temp = io::temp_path(&path);
         let err = Error::write(&path);
         let f = std::fs::File::create(&temp).map_err(err)?;
@@ -140,6 +143,13 @@ impl KeptWriter {
         }
         Ok(())
     }
+    /// Appends rows already written as this file's lines (another part's, after its header).
+    pub fn append(&mut self, lines: &mut impl std::io::Read) -> Result<(), Error> {
+        std::io::copy(lines, &mut self.out)
+            .map(drop)
+            .map_err(Error::write(&self.path))
+    }
+
     /// Syncs and renames into place.
     pub fn finish(mut self) -> Result<PathBuf, Error> {
         let err = Error::write(&self.path);

@@ -215,9 +215,7 @@ impl Reduction for Top {
 
     fn take(&mut self, row: &Row<'_>) -> bool {
         let key = self.by.eval(row.columns);
-        if self.top.admits(key, row.index) {
-            self.top.offer(key, row.index, row.values());
-        }
+        self.top.offer(key, row.index, row.values());
         true
     }
 

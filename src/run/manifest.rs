@@ -2,9 +2,10 @@
 //! many rows are durable), and what `--resume` finds at an output — a partial run to continue,
 //! a complete output of the same spec and backend, or nothing.
 
+use super::sink::{Progress, Resume};
 use super::Error;
 use crate::backend::Backend;
-use crate::io::sidecar::{columns, Sidecar};
+use crate::io::sidecar::{columns, Fallback, Sidecar};
 use crate::io::{self, Format};
 use crate::sampling::shard::{fnv1a, ShardRecord};
 use crate::spec::Spec;
@@ -22,6 +23,36 @@ pub struct Manifest {
     pub fallback_reason: Option<String>,
     #[serde(default)]
     pub fallback_chunks: u64,
+}
+
+impl Manifest {
+    /// The manifest of a partial output after `progress` (`rows_done` rows of it, `bytes_done`
+    /// bytes of the file where it has one).
+    pub fn new(fingerprint: &str, rows_done: u64, bytes_done: u64, progress: &Progress) -> Self {
+        Manifest {
+            fingerprint: fingerprint.to_string(),
+            rows_done,
+            bytes_done,
+            fallback_reason: progress.fallback.as_ref().map(|f| f.reason.clone()),
+            fallback_chunks: progress.fallback.as_ref().map_or(0, |f| f.chunks_on_cpu),
+        }
+    }
+
+    /// Where a run continues from this manifest.
+    pub fn resume(&self) -> Resume {
+        Resume::At {
+            rows: self.rows_done,
+            fallback: self.fallback_reason.clone().map(|reason| Fallback {
+                chunks_on_cpu: self.fallback_chunks,
+                reason,
+            }),
+        }
+    }
+
+    /// Writes it to `path`, atomically.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        io::write_atomic(path, serde_json::to_string(self).unwrap().as_bytes())
+    }
 }
 
 /// The manifest beside `out`: `map.npy` → `.map.npy.manifest.json`.

@@ -12,7 +12,7 @@
 
 use crate::backend::Rows;
 use crate::io::{self, sidecar::Fallback};
-use crate::reduce::{self, KeptWriter, Reducer, State};
+use crate::reduce::{self, keep, Columns, KeptWriter, Reducer, State};
 use crate::run::sink::{Chunk, Finished, Resume, Sink};
 use crate::run::Error;
 use crate::sampling::ShardRecord;
@@ -170,7 +170,7 @@ impl Sink for ReduceSink<'_> {
                     reductions: self.reducer.state(),
                 };
                 let p = self.dir.join(STATE);
-                let json = serde_json::to_string_pretty(&state).expect("plain data");
+                let json = io::json_pretty(&serde_json::to_value(&state).expect("plain data"));
                 io::write_atomic(&p, json.as_bytes())
                     .map_err(|e| Error::Output(format!("writing {}: {e}", p.display())))?;
                 self.files.push(p);
@@ -365,7 +365,7 @@ pub fn merge_shards(out: &Path, inputs: &[PathBuf], force: bool) -> Result<Merge
     let _lock = io::OutputLock::acquire(out)?;
     let mut files = Vec::new();
     if request.keep.is_some() {
-        files.push(join_kept(out, &parts)?);
+        files.push(join_kept(out, &spec, first.reductions.single, &parts)?);
     }
     let states = parts.iter().map(|p| p.state.reductions.clone());
     files.extend(crate::reduce::write_merged(
@@ -384,32 +384,23 @@ pub fn merge_shards(out: &Path, inputs: &[PathBuf], force: bool) -> Result<Merge
     })
 }
 
-/// `kept.csv` of the whole sweep: the first shard's header, then every shard's rows in order,
-/// streamed through a temporary file that is renamed into place when whole.
-fn join_kept(out: &Path, parts: &[Part]) -> Result<PathBuf, Error> {
-    use std::io::{BufRead, BufReader, BufWriter, Write};
-    let path = out.join("kept.csv");
-    let temp = io::temp_path(&path);
-    let result = (|| -> Result<(), Error> {
-        let fail = |e: std::io::Error| Error::Output(format!("writing {}: {e}", path.display()));
-        let mut w = BufWriter::new(std::fs::File::create(&temp).map_err(fail)?);
-        for (i, p) in parts.iter().enumerate() {
-            let f = p.dir.join("kept.csv");
-            let unreadable = |e: std::io::Error| Error::Refused(format!("{}: {e}", f.display()));
-            let mut r = BufReader::new(std::fs::File::open(&f).map_err(unreadable)?);
-            let mut header = Vec::new();
-            r.read_until(b'\n', &mut header).map_err(unreadable)?;
-            if i == 0 {
-                w.write_all(&header).map_err(fail)?;
-            }
-            std::io::copy(&mut r, &mut w).map_err(fail)?;
+/// `kept.csv` of the whole sweep: the header, then every shard's rows in order
+/// ([`KeptWriter`], renamed into place when whole).
+fn join_kept(out: &Path, spec: &Spec, single: bool, parts: &[Part]) -> Result<PathBuf, Error> {
+    use std::io::BufRead;
+    let mut w = KeptWriter::create(out, &Columns::of(spec), single)?;
+    let joined = parts.iter().try_for_each(|p| {
+        let f = p.dir.join(keep::FILE);
+        let unreadable = |e: std::io::Error| Error::Refused(format!("{}: {e}", f.display()));
+        let mut r = std::io::BufReader::new(std::fs::File::open(&f).map_err(unreadable)?);
+        r.read_until(b'\n', &mut Vec::new()).map_err(unreadable)?; // its header
+        w.append(&mut r).map_err(Error::from)
+    });
+    match joined {
+        Ok(()) => Ok(w.finish()?),
+        Err(e) => {
+            w.abandon();
+            Err(e)
         }
-        let file = w.into_inner().map_err(|e| fail(e.into_error()))?;
-        file.sync_all().map_err(fail)?;
-        std::fs::rename(&temp, &path).map_err(fail)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temp);
     }
-    result.map(|()| path)
 }

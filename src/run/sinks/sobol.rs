@@ -3,7 +3,6 @@
 //! [`crate::reduce::sensitivity`]); optionally every evaluation also written, in design order,
 //! for an independent implementation to read (`--evaluations`).
 
-use crate::backend::Rows;
 use crate::io::{Dtype, TableWriter};
 use crate::reduce::sensitivity::{Accumulator, Design};
 use crate::run::driver::Points;
@@ -120,10 +119,7 @@ impl Sink for SobolSink<'_> {
         let layout = self.spec.layout();
         let (d, width) = (layout.n_axes, layout.width());
         let per = self.acc.design.per_base();
-        let rows = match chunk.rows {
-            Rows::F64(v) => std::borrow::Cow::Borrowed(&v[..]),
-            Rows::F32(_) => std::borrow::Cow::Owned(chunk.rows.to_f64()),
-        };
+        let rows = chunk.rows.as_f64();
         let first_base = chunk.first / per as u64;
         for (i, base) in rows.chunks_exact(width * per).enumerate() {
             let valid = base.chunks_exact(width).all(|r| layout.is_valid(r));

@@ -8,7 +8,7 @@
 //! partial file, manifest or sidecar. One process at a time writes an output ([`io::lock`]).
 
 use crate::backend::Backend;
-use crate::io::sidecar::{Fallback, Sidecar, ToleranceRecord};
+use crate::io::sidecar::{Sidecar, ToleranceRecord};
 use crate::io::{self, TableWriter};
 use crate::run::manifest::{self, Found, Manifest};
 use crate::run::sink::{Chunk, Finished, Progress, Resume, Sink};
@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 /// An I/O error while writing `out`, with what to do about a full disk.
 fn write_error(out: &Path, e: &std::io::Error, resumable: bool) -> Error {
-    let full = e.raw_os_error() == Some(28) || e.kind() == std::io::ErrorKind::StorageFull;
+    let full = crate::io::is_disk_full(e);
     let again = if resumable {
         "; the rows done so far are kept: `--resume` continues from there"
     } else {
@@ -109,13 +109,7 @@ impl Sink for TableSink<'_> {
             Found::Nothing => Resume::Fresh,
             Found::Complete => Resume::Complete,
             Found::Partial(m) => {
-                let resume = Resume::At {
-                    rows: m.rows_done,
-                    fallback: m.fallback_reason.clone().map(|reason| Fallback {
-                        chunks_on_cpu: m.fallback_chunks,
-                        reason,
-                    }),
-                };
+                let resume = m.resume();
                 self.partial = Some(m);
                 resume
             }
@@ -174,18 +168,9 @@ impl Sink for TableSink<'_> {
         }
         let io_err = |e: std::io::Error| write_error(&self.out, &e, true);
         let bytes_done = std::fs::metadata(w.temp_path()).map_err(io_err)?.len();
-        let m = Manifest {
-            fingerprint: self.fingerprint.clone(),
-            rows_done: progress.rows_done,
-            bytes_done,
-            fallback_reason: progress.fallback.as_ref().map(|f| f.reason.clone()),
-            fallback_chunks: progress.fallback.as_ref().map_or(0, |f| f.chunks_on_cpu),
-        };
-        io::write_atomic(
-            &self.manifest_file(),
-            serde_json::to_string(&m).unwrap().as_bytes(),
-        )
-        .map_err(io_err)
+        Manifest::new(&self.fingerprint, progress.rows_done, bytes_done, progress)
+            .write(&self.manifest_file())
+            .map_err(io_err)
     }
 
     fn finish(&mut self, finished: &Finished) -> Result<(), Error> {

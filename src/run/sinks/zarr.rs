@@ -233,13 +233,7 @@ impl Sink for ZarrSink<'_> {
         match (&progress, self.resume) {
             (Some(m), true) if m.fingerprint == self.fingerprint => {
                 self.flushed = self.range.start + m.rows_done;
-                return Ok(Resume::At {
-                    rows: m.rows_done,
-                    fallback: m.fallback_reason.clone().map(|reason| Fallback {
-                        chunks_on_cpu: m.fallback_chunks,
-                        reason,
-                    }),
-                });
+                return Ok(m.resume());
             }
             (Some(_), true) => {
                 return Err(Error::Refused(format!(
@@ -301,18 +295,10 @@ impl Sink for ZarrSink<'_> {
             return Ok(());
         }
         let (_, progress_file, _) = self.files();
-        let m = Manifest {
-            fingerprint: self.fingerprint.clone(),
-            rows_done: self.flushed - self.range.start,
-            bytes_done: 0,
-            fallback_reason: progress.fallback.as_ref().map(|f| f.reason.clone()),
-            fallback_chunks: progress.fallback.as_ref().map_or(0, |f| f.chunks_on_cpu),
-        };
-        io::write_atomic(
-            &progress_file,
-            serde_json::to_string(&m).unwrap().as_bytes(),
-        )
-        .map_err(|e| Error::Output(format!("writing {}: {e}", progress_file.display())))
+        let rows_done = self.flushed - self.range.start;
+        Manifest::new(&self.fingerprint, rows_done, 0, progress)
+            .write(&progress_file)
+            .map_err(|e| Error::Output(format!("writing {}: {e}", progress_file.display())))
     }
 
     fn finish(&mut self, finished: &Finished) -> Result<(), Error> {
