@@ -82,16 +82,7 @@ fn part(path: &Path) -> Result<Part, Error> {
 /// Refuses shards that are not of one sweep, or that do not cover it exactly once.
 fn check(parts: &[Part]) -> Result<(), Error> {
     let first = &parts[0];
-    let name = |p: &Part| {
-        format!(
-            "{} (shard {} of {}, combinations {}..{})",
-            p.path.display(),
-            p.shard.index,
-            p.shard.count,
-            p.shard.start,
-            p.shard.end
-        )
-    };
+    let name = |p: &Part| shard_name(&p.path, &p.shard);
     for p in &parts[1..] {
         let differs = |what: &str| {
             Err(Error::Refused(format!(
@@ -120,34 +111,52 @@ fn check(parts: &[Part]) -> Result<(), Error> {
             return differs("flapsweep versions");
         }
     }
-    let (count, total) = (first.shard.count, first.shard.total);
+    let cover: Vec<_> = parts.iter().map(|p| (&p.shard, p.path.as_path())).collect();
+    check_cover(&cover, "files")
+}
+
+/// `PATH (shard I of N, combinations A..B)`, as a refusal names a shard.
+pub(crate) fn shard_name(path: &Path, s: &ShardRecord) -> String {
+    format!(
+        "{} (shard {} of {}, combinations {}..{})",
+        path.display(),
+        s.index,
+        s.count,
+        s.start,
+        s.end
+    )
+}
+
+/// Refuses shards of one sweep (each its record and path) that do not cover it exactly once,
+/// each with its own range; `given` names what the shards were given as ("files").
+pub(crate) fn check_cover(parts: &[(&ShardRecord, &Path)], given: &str) -> Result<(), Error> {
+    let (count, total) = (parts[0].0.count, parts[0].0.total);
     for i in 0..count {
-        let of_i: Vec<&Part> = parts.iter().filter(|p| p.shard.index == i).collect();
         let want = Shard::new(i, count).map_err(Error::Refused)?.range(total);
+        let of_i: Vec<_> = parts.iter().filter(|(s, _)| s.index == i).collect();
         match of_i.as_slice() {
             [] => {
                 return Err(Error::Refused(format!(
-                    "shard {i} of {count} is missing: combinations {}..{} are not in any of the files given",
+                    "shard {i} of {count} is missing: combinations {}..{} are not in any of the {given} given",
                     want.start, want.end
                 )))
             }
-            [p] => {
-                if p.shard.start != want.start || p.shard.end != want.end {
-                    return Err(Error::Refused(format!(
-                        "{}: shard {i} of {count} must hold combinations {}..{}",
-                        name(p),
-                        want.start,
-                        want.end
-                    )));
-                }
+            [(s, path)] if s.start != want.start || s.end != want.end => {
+                return Err(Error::Refused(format!(
+                    "{}: shard {i} of {count} must hold combinations {}..{}",
+                    shard_name(path, s),
+                    want.start,
+                    want.end
+                )))
             }
-            [a, b, ..] => {
+            [_] => {}
+            [(_, a), (_, b), ..] => {
                 return Err(Error::Refused(format!(
                     "combinations {}..{} overlap: shard {i} of {count} is given twice, as {} and {}",
                     want.start,
                     want.end,
-                    a.path.display(),
-                    b.path.display()
+                    a.display(),
+                    b.display()
                 )))
             }
         }

@@ -13,6 +13,7 @@
 use crate::backend::Rows;
 use crate::io::{self, sidecar::Fallback};
 use crate::reduce::{self, keep, Columns, KeptWriter, Reducer, State};
+use crate::run::merge::{check_cover, shard_name};
 use crate::run::sink::{Chunk, Finished, Resume, Sink};
 use crate::run::Error;
 use crate::sampling::ShardRecord;
@@ -247,15 +248,7 @@ impl Part {
     }
 
     fn name(&self) -> String {
-        let s = &self.state.shard;
-        format!(
-            "{} (shard {} of {}, combinations {}..{})",
-            self.dir.display(),
-            s.index,
-            s.count,
-            s.start,
-            s.end
-        )
+        shard_name(&self.dir, &self.state.shard)
     }
 
     /// The run record, less what one shard may have alone (its fallback to the CPU).
@@ -295,40 +288,11 @@ fn check(parts: &[Part]) -> Result<(), Error> {
             )));
         }
     }
-    let (count, total) = (s0.count, s0.total);
-    for i in 0..count {
-        let want = crate::sampling::Shard::new(i, count)
-            .map_err(Error::Refused)?
-            .range(total);
-        let of_i: Vec<&Part> = parts.iter().filter(|p| p.state.shard.index == i).collect();
-        match of_i.as_slice() {
-            [] => {
-                return Err(Error::Refused(format!(
-                    "shard {i} of {count} is missing: combinations {}..{} are not in any of the folders given",
-                    want.start, want.end
-                )))
-            }
-            [p] if p.state.shard.start != want.start || p.state.shard.end != want.end => {
-                return Err(Error::Refused(format!(
-                    "{}: shard {i} of {count} must hold combinations {}..{}",
-                    p.name(),
-                    want.start,
-                    want.end
-                )))
-            }
-            [_] => {}
-            [a, b, ..] => {
-                return Err(Error::Refused(format!(
-                    "combinations {}..{} overlap: shard {i} of {count} is given twice, as {} and {}",
-                    want.start,
-                    want.end,
-                    a.dir.display(),
-                    b.dir.display()
-                )))
-            }
-        }
-    }
-    Ok(())
+    let cover: Vec<_> = parts
+        .iter()
+        .map(|p| (&p.state.shard, p.dir.as_path()))
+        .collect();
+    check_cover(&cover, "folders")
 }
 
 /// Merges the shards' folders `inputs` into `out`, which then holds exactly the files the
