@@ -67,9 +67,7 @@ impl Plan {
     /// Checks a sweep request and resolves it into a plan.
     pub fn sweep(r: SweepRequest) -> Result<Plan, Error> {
         let n = r.spec.combinations();
-        let reductions = Request::from_table(&r.spec.output)
-            .map(|table| r.reductions.over(table))
-            .map_err(Error::Reduce)?;
+        let reductions = r.reductions.over_spec(&r.spec).map_err(Error::Reduce)?;
         let (shard, range, output) = if r.in_memory {
             check_chunk_rows(&r)?;
             (None, 0..n, Output::Memory)

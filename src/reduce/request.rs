@@ -74,6 +74,11 @@ impl Field for bool {
 }
 
 impl Request {
+    /// This request (the flags) over `spec`'s `[output]` table ([`Request::over`]).
+    pub fn over_spec(&self, spec: &crate::spec::Spec) -> Result<Request, Error> {
+        Request::from_table(&spec.output).map(|table| self.over(table))
+    }
+
     /// The request of the spec's `[output]` table: each key one of the registry's, each value
     /// of its kind, else the spec's error at its place.
     pub fn from_table(table: &Output) -> Result<Request, Error> {

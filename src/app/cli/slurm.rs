@@ -293,7 +293,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             a.tasks
         );
     }
-    let request = a.reductions.request(&spec).map_err(|e| e.to_string())?;
+    let request = a.reductions.given.over_spec(&spec)?;
     let reduced = request.any();
     let out = match &a.out {
         Some(o) => o.clone(),
@@ -384,7 +384,13 @@ mod tests {
     fn scripts_for(args: &[&str], out: &str, exe: &Path) -> Scripts {
         let cli = Cli::parse_from(["slurm"].iter().chain(args));
         let d = Path::new("/work/x");
-        let reduced = cli.a.reductions.request(&Spec::hover_map()).unwrap().any();
+        let reduced = cli
+            .a
+            .reductions
+            .given
+            .over_spec(&Spec::hover_map())
+            .unwrap()
+            .any();
         scripts(
             &cli.a,
             d,

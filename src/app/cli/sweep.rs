@@ -158,11 +158,6 @@ impl FromArgMatches for ReductionArgs {
 }
 
 impl ReductionArgs {
-    /// The reductions asked for: these flags over the spec's `[output]` table.
-    pub fn request(&self, spec: &Spec) -> Result<Request, reduce::Error> {
-        Request::from_table(&spec.output).map(|table| self.given.over(table))
-    }
-
     /// The flags again, as a command line passes them on (each value quoted by `quote`): those
     /// with a value, then the switches.
     pub fn to_args(&self, quote: impl Fn(&str) -> String) -> String {
