@@ -276,7 +276,7 @@ fn through(a: &BenchArgs, backend: &dyn Backend, spec: &Spec) -> Result<Timing, 
 /// device-timestamp kernel rate (median), where the adapter has timestamp queries.
 fn gpu_path(a: &BenchArgs, g: &Gpu, spec: &Spec) -> Result<(Timing, Option<f64>), String> {
     let prep = g.prepare(spec)?;
-    let chunk = g.chunk_rows(spec.layout().width(), 1 << 20);
+    let chunk = g.chunk_rows(spec.layout(), 1 << 20);
     let max = spec.combinations();
     let mut kernel: Vec<Option<f64>> = Vec::new();
     let r = time_path(a.reps, a.seconds, 1024, max, |n| {

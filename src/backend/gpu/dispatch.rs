@@ -9,7 +9,6 @@ use super::layout::{SamplingMode, SweepUniforms};
 use super::pipeline::{Options, POSE_MAIN};
 use super::{pose_run_len, Gpu, Prepared, Runs, POSE_FLOATS, WORKGROUP_SIZE};
 use crate::backend::error::{DeviceError, Fault};
-use crate::backend::row_width;
 use crate::core::params::Params;
 use crate::spec::Spec;
 use std::borrow::Cow;
@@ -71,7 +70,7 @@ fn blocks(rows: u64, step: u64) -> impl Iterator<Item = (u64, u64)> {
 
 impl Gpu {
     /// Evaluates combinations `start .. start + rows` and returns their rows (f32,
-    /// `row_width` each).
+    /// a [`RowLayout`](crate::core::row::RowLayout) each).
     pub fn run_chunk(
         &self,
         spec: &Spec,
@@ -147,9 +146,9 @@ impl Gpu {
         self.run(spec, prep, params.len() as u64, dispatches)
     }
 
-    /// Evaluates explicit points: the values of the spec's axes, `n_axes` f32 per row in axis
+    /// Evaluates explicit points: the values of the spec's axes, one f32 per axis a row in axis
     /// order (the kernel sets only those slots over the spec's base, as
-    /// `Spec::params_of_point`); rows `row_width` each. Split into dispatches within the
+    /// `Spec::params_of_point`); rows of the spec's layout each. Split into dispatches within the
     /// binding size, the workgroup count and `max_work_per_dispatch`, double-buffered as
     /// [`Gpu::run_chunk`]; a failed dispatch names its first row.
     pub fn run_points(
@@ -158,7 +157,7 @@ impl Gpu {
         prep: &Prepared,
         values: &[f32],
     ) -> Result<Vec<f32>, DeviceError> {
-        let d = prep.n_axes;
+        let d = spec.axes.len();
         if d == 0 || values.len() % d != 0 {
             return Err(DeviceError {
                 chunk_start: None,
@@ -172,7 +171,7 @@ impl Gpu {
         let rows = (values.len() / d) as u64;
         let step = self
             .rows_per_dispatch(spec)
-            .min(self.chunk_rows(row_width(d), u64::MAX));
+            .min(self.chunk_rows(spec.layout(), u64::MAX));
         let dispatches = blocks(rows, step).map(|(s, k)| {
             let block = &values[(s as usize * d)..((s + k) as usize * d)];
             Ok(Dispatch {
@@ -196,7 +195,7 @@ impl Gpu {
     ) -> Result<Vec<f32>, DeviceError> {
         *self.last_kernel_s.lock().unwrap() = None;
         let mut buffers = prep.buffers.lock().unwrap();
-        let mut out = Vec::with_capacity(rows as usize * row_width(prep.n_axes));
+        let mut out = Vec::with_capacity(rows as usize * spec.layout().width());
         let result = self.pipelined(spec, prep, &mut buffers, dispatches, &mut out);
         if result.is_err() {
             // A failed dispatch may leave its buffers mapped or in use: the next run makes
@@ -246,7 +245,7 @@ impl Gpu {
             return Err(fail(Fault::Lost, msg));
         }
         debug_assert!(d.rows > 0, "wgpu cannot map an empty buffer");
-        let bytes = d.rows * row_width(prep.n_axes) as u64 * 4;
+        let bytes = d.rows * spec.layout().width() as u64 * 4;
         let shared = d.runs.len > 1 && d.runs.count > 0;
         let pose_pipeline = if shared {
             // The pre-pass reads no fixed option.

@@ -26,7 +26,7 @@ impl Backend for Gpu {
     }
 
     fn chunk_rows(&self, layout: RowLayout, cap: u64) -> u64 {
-        Gpu::chunk_rows(self, layout.width(), cap)
+        Gpu::chunk_rows(self, layout, cap)
     }
 
     fn prepare<'a>(&'a self, spec: &'a Spec) -> Result<Box<dyn Job + 'a>, Error> {

@@ -7,7 +7,6 @@ use crate::spec::{Sampling, Spec};
 use bytemuck::{Pod, Zeroable};
 
 use super::{Prepared, Runs, MAX_AXES};
-use crate::backend::row_width;
 
 /// Uniforms of one dispatch. WGSL twin: `struct Sweep` in `shaders/common.wgsl`.
 #[repr(C)]
@@ -58,10 +57,10 @@ impl SweepUniforms {
         runs: Runs,
     ) -> SweepUniforms {
         let mut u = SweepUniforms {
-            n_axes: prep.n_axes as u32,
+            n_axes: spec.axes.len() as u32,
             time_samples: spec.time_samples as u32,
             n_elements: prep.n_elements as u32,
-            row_width: row_width(prep.n_axes) as u32,
+            row_width: spec.layout().width() as u32,
             count: rows as u32,
             sampling: mode as u32,
             index_lo: start as u32,
@@ -89,7 +88,7 @@ impl SweepUniforms {
             (SamplingMode::Sobol, Sampling::Sobol { seed, .. }) => {
                 u.seed_lo = seed as u32;
                 u.seed_hi = (seed >> 32) as u32;
-                for j in 0..prep.n_axes {
+                for j in 0..spec.axes.len() {
                     u.start_digits[j] = crate::sampling::sobol::shift(seed, j);
                 }
             }

@@ -16,6 +16,7 @@
 
 use super::error::Error;
 use crate::core::params::{Slot, N_SLOTS};
+use crate::core::row::RowLayout;
 pub use crate::io::sidecar::AdapterSummary;
 use crate::spec::{Sampling, Spec};
 use std::sync::{Arc, LazyLock, Mutex};
@@ -202,10 +203,10 @@ impl Gpu {
         (runs >= 2).then(|| (runs - 1) * run_len)
     }
 
-    /// Rows per chunk for a row width: within the binding size, the workgroup limit and
-    /// `cap` (which bounds host memory and progress granularity).
-    pub fn chunk_rows(&self, row_width: usize, cap: u64) -> u64 {
-        let by_binding = self.max_binding / (row_width as u64 * 4);
+    /// Rows per chunk of `layout`: within the binding size, the workgroup limit and `cap`
+    /// (which bounds host memory and progress granularity).
+    pub fn chunk_rows(&self, layout: RowLayout, cap: u64) -> u64 {
+        let by_binding = self.max_binding / (layout.width() as u64 * 4);
         by_binding.min(self.max_chunk_rows).min(cap).max(1)
     }
 
@@ -256,7 +257,6 @@ impl Gpu {
             values: storage("axis_values", bytemuck::cast_slice(&values)),
             elements: storage("elements", bytemuck::cast_slice(&elements)),
             tables: storage("tables", bytemuck::cast_slice(&layout::tables_of(spec))),
-            n_axes: spec.axes.len(),
             n_elements: spec_elements.len(),
             axis_varies: spec_elements.iter().any(|e| !e.x0_hat.is_nan()),
             buffers: Mutex::default(),
@@ -274,7 +274,6 @@ pub struct Prepared {
     values: wgpu::Buffer,
     elements: wgpu::Buffer,
     tables: wgpu::Buffer,
-    pub n_axes: usize,
     pub n_elements: usize,
     /// The elements carry their own x̂0 (an axis line or a measured leading edge).
     pub axis_varies: bool,
