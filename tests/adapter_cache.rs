@@ -51,6 +51,27 @@ fn auto_takes_the_adapters_of_an_earlier_run_while_their_key_holds() {
         "auto ran on the fast path both times"
     );
 
+    // A kept list naming a hardware adapter that is gone (a driver broken since, its files
+    // still there): auto opens what is there, finds it a software one, and still runs on
+    // the fast path.
+    planted["adapters"] = serde_json::json!([{
+        "name": "GoneGPU", "backend": "vulkan", "device_type": "DiscreteGpu",
+        "driver": "test", "driver_info": "planted"
+    }]);
+    std::fs::write(&file, planted.to_string()).unwrap();
+    let said = sweep("g.npy", &[]);
+    assert!(
+        said.contains(
+            "backend: cpu (f32, all cores) — auto: the only GPU adapter is the software rasteriser"
+        ),
+        "{said}"
+    );
+    assert_eq!(
+        std::fs::read(d.join("a.npy")).unwrap(),
+        std::fs::read(d.join("g.npy")).unwrap(),
+        "auto ran on the fast path"
+    );
+
     // A variable the Vulkan loader reads changes the key: the adapters are listed again.
     let said = sweep("c.npy", &[("VK_LOADER_DEBUG", "none")]);
     assert!(!said.contains("FakePipe"), "{said}");

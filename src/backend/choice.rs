@@ -180,19 +180,14 @@ impl Choice {
             };
             match adapters.first() {
                 None => return Ok(cpu(no_adapter_line(), listed)),
-                Some(soft) if soft.is_software() => {
-                    let line = format!(
-                        "backend: cpu (f32, all cores) — auto: the only GPU adapter is the \
-                         software rasteriser {} ({}), which runs on these same cores; auto never \
-                         takes a software GPU, `--backend {}` does",
-                        soft.name, soft.backend, soft.backend
-                    );
-                    return Ok(cpu(line, listed));
-                }
+                Some(soft) if soft.is_software() => return Ok(cpu(software_line(soft), listed)),
                 Some(_) => {}
             }
         }
         match Gpu::open(api, self.adapter.as_deref()) {
+            // A kept list that named a hardware adapter no longer there: the rule holds on
+            // what was opened.
+            Ok(g) if auto && g.adapter.is_software() => Ok(cpu(software_line(&g.adapter), listed)),
             Ok(mut g) => {
                 if let Some(on) = self.gpu.share_poses {
                     g.share_poses = on;
@@ -220,6 +215,16 @@ impl Choice {
             Err(e) => Err(e),
         }
     }
+}
+
+/// What `auto` says when the only GPU adapter is `soft`, a software rasteriser.
+fn software_line(soft: &AdapterSummary) -> String {
+    format!(
+        "backend: cpu (f32, all cores) — auto: the only GPU adapter is the software rasteriser \
+         {} ({}), which runs on these same cores; auto never takes a software GPU, `--backend \
+         {}` does",
+        soft.name, soft.backend, soft.backend
+    )
 }
 
 /// What `auto` says when there is no GPU adapter at all.

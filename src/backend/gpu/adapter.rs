@@ -69,26 +69,27 @@ fn instance(api: Api) -> wgpu::Instance {
     wgpu::Instance::new(desc)
 }
 
+/// The adapters of an API (wgpu's no-op one aside), hardware first.
+fn enumerate(api: Api) -> Vec<wgpu::Adapter> {
+    let mut found = pollster::block_on(instance(api).enumerate_adapters(api.backends()));
+    found.retain(|a| a.get_info().backend != wgpu::Backend::Noop);
+    found.sort_by_key(|a| summary_of(&a.get_info()).is_software());
+    found
+}
+
 /// All adapters of an API, hardware first.
 pub fn adapters(api: Api) -> Vec<AdapterSummary> {
-    let inst = instance(api);
-    let mut list: Vec<_> = pollster::block_on(inst.enumerate_adapters(api.backends()))
+    enumerate(api)
         .iter()
         .map(|a| summary_of(&a.get_info()))
-        .filter(|a| a.backend != "noop")
-        .collect();
-    list.sort_by_key(|a| a.is_software());
-    list
+        .collect()
 }
 
 impl Gpu {
     /// Opens the first adapter of `api` whose name contains `name` (case-insensitive), hardware
     /// before software; `None` takes the first.
     pub fn open(api: Api, name: Option<&str>) -> Result<Gpu, Error> {
-        let inst = instance(api);
-        let mut found = pollster::block_on(inst.enumerate_adapters(api.backends()));
-        found.retain(|a| a.get_info().backend != wgpu::Backend::Noop);
-        found.sort_by_key(|a| a.get_info().device_type == wgpu::DeviceType::Cpu);
+        let found = enumerate(api);
         if found.is_empty() {
             return Err(Error::NoAdapter(format!(
                 "no {} adapter found: {}",
