@@ -38,7 +38,7 @@ min max: \"lift_mean > 2e-5 && power_mean / lift_mean < 0.3\"",
         doc: "write only the rows where this condition holds (sweep --keep)",
     }];
     const FILES: &'static [&'static str] = &[FILE];
-    const SEES: Sees = Sees::Valid;
+    const SEES: Sees = Sees::Passed;
     const UNLIKE: &'static str = "kept rows where none are asked, or none";
     /// The rows kept (the rows themselves are in the part's `kept.csv`).
     type State = u64;

@@ -113,11 +113,11 @@ impl Kind {
 /// The rows a kind takes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Sees {
-    /// Every row, invalid ones included ([`Row::valid`]).
-    Every,
+    /// Every valid row, whatever the filters before it hold back.
+    AllValid,
     /// The valid rows that the kinds before it in the registry pass on: a filter
     /// ([`Reduction::take`] returning false) holds a row back from the kinds after it.
-    Valid,
+    Passed,
 }
 
 /// A kind of reduction: one file of this module, one line of the registry.
@@ -138,7 +138,7 @@ pub trait Reduction: Clone + std::fmt::Debug + Sized {
     /// The kind as `request` asks for it over `cx`'s rows (`None`: not asked for), its
     /// expressions compiled; refuses a value, or keys that do not go together.
     fn new(request: &Request, cx: &Context<'_>) -> Result<Option<Self>, Error>;
-    /// Takes a row; false holds it back from the kinds after it ([`Sees::Valid`]).
+    /// Takes a valid row; false holds it back from the kinds after it ([`Sees::Passed`]).
     fn take(&mut self, row: &Row<'_>) -> bool;
     /// After the rows of `chunk`, for work a kind defers to the end of each chunk.
     fn end_chunk(&mut self, _chunk: &Chunk<'_>) {}
@@ -175,13 +175,12 @@ impl Context<'_> {
     }
 }
 
-/// One row as a kind takes it.
+/// One valid row as a kind takes it.
 pub struct Row<'a> {
     /// Its combination.
     pub index: u64,
     /// `index`, then the sweep's row (axes, quantities, `valid`): what an expression reads.
     pub columns: &'a [f64],
-    pub valid: bool,
 }
 
 impl<'a> Row<'a> {
@@ -213,6 +212,9 @@ pub struct Folder<'a> {
     pub columns: &'a Columns,
     /// The rows are f32 values (written as such).
     pub single: bool,
+    /// Rows seen, and of them invalid.
+    pub rows: u64,
+    pub invalid: u64,
 }
 
 impl Folder<'_> {

@@ -143,13 +143,15 @@ impl Reducer {
             let index = start + i as u64;
             let valid = row[width - 1] != 0.0;
             self.rows += 1;
-            self.invalid += u64::from(!valid);
+            if !valid {
+                self.invalid += 1;
+                continue;
+            }
             ext[0] = index as f64;
             ext[1..].copy_from_slice(row);
             self.take(&Row {
                 index,
                 columns: &ext,
-                valid,
             });
         }
         self.ext = ext;
@@ -191,6 +193,8 @@ impl Reducer {
             spec,
             columns: &self.columns,
             single: self.single,
+            rows: self.rows,
+            invalid: self.invalid,
         };
         let mut files = self.write_kinds(&folder)?;
         let mut js = serde_json::json!({

@@ -235,7 +235,7 @@ impl Reduction for Front {
         doc: "keep the Pareto front of these objectives (sweep --pareto)",
     }];
     const FILES: &'static [&'static str] = &["pareto.csv"];
-    const SEES: Sees = Sees::Valid;
+    const SEES: Sees = Sees::Passed;
     const UNLIKE: &'static str = "a front where none is asked, or none";
     /// By index.
     type State = Vec<Point>;

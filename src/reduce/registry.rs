@@ -111,21 +111,18 @@ macro_rules! reductions {
                 })
             }
 
-            /// One row through the kinds: those that see every row, then, if it is valid, the
+            /// One valid row through the kinds: those that see every valid row, then the
             /// others in order until one holds it back.
             fn take(&mut self, row: &Row<'_>) {
                 $(
-                    if let (Sees::Every, Some(k)) =
+                    if let (Sees::AllValid, Some(k)) =
                         (<$module::$kind as Reduction>::SEES, &mut self.$first)
                     {
                         k.take(row);
                     }
                 )*
-                if !row.valid {
-                    return;
-                }
                 $(
-                    if let (Sees::Valid, Some(k)) =
+                    if let (Sees::Passed, Some(k)) =
                         (<$module::$kind as Reduction>::SEES, &mut self.$first)
                     {
                         if !k.take(row) {

@@ -160,8 +160,6 @@ impl Cell {
 /// The summary of the rows seen so far.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
-    pub rows: u64,
-    pub invalid: u64,
     /// Per output.
     pub stats: Vec<Stats>,
     /// For a grid: the axes' sizes (last fastest) and, per axis, per value, per output, a cell.
@@ -178,8 +176,6 @@ impl Summary {
             .map(|&n| vec![vec![Cell::default(); outputs]; n])
             .collect();
         Summary {
-            rows: 0,
-            invalid: 0,
             stats: vec![Stats::default(); outputs],
             radix,
             cells,
@@ -196,13 +192,8 @@ impl Summary {
             })
     }
 
-    /// One row's outputs (in [`Summary::stats`] order) at combination `index`.
-    pub fn push(&mut self, index: u64, outputs: &[f64], valid: bool) {
-        self.rows += 1;
-        if !valid {
-            self.invalid += 1;
-            return;
-        }
+    /// One valid row's outputs (in [`Summary::stats`] order) at combination `index`.
+    pub fn push(&mut self, index: u64, outputs: &[f64]) {
         for (s, x) in self.stats.iter_mut().zip(outputs) {
             s.push(*x, index);
         }
@@ -222,8 +213,6 @@ impl Summary {
 
     /// Takes in another part's summary (of disjoint combinations of the same spec).
     pub fn merge(&mut self, o: &Summary) {
-        self.rows += o.rows;
-        self.invalid += o.invalid;
         for (s, t) in self.stats.iter_mut().zip(&o.stats) {
             s.merge(t);
         }
@@ -254,8 +243,8 @@ the marginal mean and max (summary.json)",
         doc: "write a summary of every output (sweep --summary)",
     }];
     const FILES: &'static [&'static str] = &["summary.json"];
-    /// Every row: the summary counts the invalid ones.
-    const SEES: Sees = Sees::Every;
+    /// Every valid row, also those `--keep` holds back.
+    const SEES: Sees = Sees::AllValid;
     const UNLIKE: &'static str = "a summary not of this spec's outputs and grid";
     type State = Summary;
 
@@ -271,7 +260,7 @@ the marginal mean and max (summary.json)",
 
     fn take(&mut self, row: &Row<'_>) -> bool {
         let outputs = &row.values()[self.first..self.first + QUANTITIES.len()];
-        self.summary.push(row.index, outputs, row.valid);
+        self.summary.push(row.index, outputs);
         true
     }
 
@@ -292,13 +281,14 @@ the marginal mean and max (summary.json)",
     }
 
     fn write(&self, folder: &Folder<'_>) -> Result<Vec<PathBuf>, Error> {
-        Ok(vec![folder.json("summary.json", &self.json(folder.spec))?])
+        let js = self.json(folder.spec, folder.rows, folder.invalid);
+        Ok(vec![folder.json("summary.json", &js)?])
     }
 }
 
 impl Summarize {
-    /// The summary as JSON (`summary.json`).
-    pub fn json(&self, spec: &Spec) -> serde_json::Value {
+    /// The summary as JSON (`summary.json`), of `rows` rows of which `invalid` invalid.
+    pub fn json(&self, spec: &Spec, rows: u64, invalid: u64) -> serde_json::Value {
         let s = &self.summary;
         let mut outputs = serde_json::Map::new();
         for (q, st) in QUANTITIES.iter().zip(&s.stats) {
@@ -353,8 +343,8 @@ impl Summarize {
             serde_json::Value::Object(m)
         });
         serde_json::json!({
-            "rows": s.rows,
-            "invalid_rows": s.invalid,
+            "rows": rows,
+            "invalid_rows": invalid,
             "outputs": outputs,
             "marginals": marginals,
         })
@@ -364,7 +354,8 @@ impl Summarize {
 impl Reducer {
     /// The summary as JSON (`summary.json`; none without `--summary`).
     pub fn summary_json(&self, spec: &Spec) -> Option<serde_json::Value> {
-        self.summary.as_ref().map(|s| s.json(spec))
+        let (rows, invalid) = (self.rows, self.invalid);
+        self.summary.as_ref().map(|s| s.json(spec, rows, invalid))
     }
 }
 
@@ -419,8 +410,8 @@ mod tests {
             })
             .collect();
         let feed = |s: &mut Summary, from: u64, to: u64| {
-            for i in from..to {
-                s.push(i, &rows[i as usize], i % 11 != 4);
+            for i in (from..to).filter(|i| i % 11 != 4) {
+                s.push(i, &rows[i as usize]);
             }
         };
         let mut whole = Summary::new(2, Some(radix.clone()));

@@ -193,7 +193,7 @@ impl Reduction for Top {
         },
     ];
     const FILES: &'static [&'static str] = &["top.csv"];
-    const SEES: Sees = Sees::Valid;
+    const SEES: Sees = Sees::Passed;
     const UNLIKE: &'static str = "a top K where none is asked, or none";
     /// Best first.
     type State = Vec<Ranked>;
