@@ -12,11 +12,16 @@ pub fn label(name: &str, unit: &str) -> String {
     }
 }
 
-/// The header line (with its newline), quoted as CSV requires.
+/// The header line (with its newline) of `name [unit]` labels, quoted as CSV requires.
 pub fn header(names: &[String], units: &[String]) -> std::io::Result<Vec<u8>> {
     let cols: Vec<String> = names.iter().zip(units).map(|(n, u)| label(n, u)).collect();
+    header_line(&cols)
+}
+
+/// A header line (with its newline) of these labels, quoted as CSV requires.
+pub fn header_line(labels: &[String]) -> std::io::Result<Vec<u8>> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
-    w.write_record(&cols).map_err(std::io::Error::other)?;
+    w.write_record(labels).map_err(std::io::Error::other)?;
     w.into_inner()
         .map_err(|e| std::io::Error::other(e.to_string()))
 }
@@ -25,6 +30,11 @@ pub fn header(names: &[String], units: &[String]) -> std::io::Result<Vec<u8>> {
 /// round-trip form (of the f32 value when `single`), so the text is exact and deterministic.
 pub fn row_line(line: &mut String, row: impl Iterator<Item = f64>, single: bool) {
     line.clear();
+    push_row(line, row, single);
+}
+
+/// [`row_line`] appended to what `line` holds.
+pub fn push_row(line: &mut String, row: impl Iterator<Item = f64>, single: bool) {
     for (i, v) in row.enumerate() {
         if i > 0 {
             line.push(',');

@@ -5,7 +5,7 @@
 //! are all derived.
 
 use super::expr::{Expr, Type};
-use super::{csv_line, csv_row, Columns, Error, Request, Value};
+use super::{csv_row, Columns, Error, Request, Value};
 use crate::io;
 use crate::spec::{self, keys, Spec};
 use serde::{de::DeserializeOwned, Serialize};
@@ -235,9 +235,10 @@ impl Folder<'_> {
 
     /// Writes the CSV file `name`: the header `head`, then `lines`, atomically.
     pub fn csv(&self, name: &str, head: &[String], lines: &str) -> Result<PathBuf, Error> {
-        let mut text = csv_line(head);
-        text.push_str(lines);
-        self.file(name, text.as_bytes())
+        let p = self.dir.join(name);
+        let mut bytes = io::csv::header_line(head).map_err(Error::write(&p))?;
+        bytes.extend_from_slice(lines.as_bytes());
+        self.file(name, &bytes)
     }
 
     /// Writes the JSON file `name`, atomically.

@@ -37,7 +37,6 @@ use request::Field;
 pub use request::Value;
 pub use state::write_merged;
 
-use crate::core::model::QUANTITIES;
 use crate::io;
 use crate::spec::{keys::key_line, Spec};
 use std::cmp::Ordering;
@@ -91,7 +90,7 @@ pub fn key_reference() -> String {
     keys().map(|k| key_line(&k.spec_key())).collect()
 }
 
-/// The columns a reduction sees: `index`, then the sweep's row (axes, [`QUANTITIES`], `valid`).
+/// The columns a reduction sees: `index`, then the sweep's row (axes, [`QUANTITIES`](crate::core::model::QUANTITIES), `valid`).
 #[derive(Clone, Debug)]
 pub struct Columns {
     pub names: Vec<String>,
@@ -100,19 +99,13 @@ pub struct Columns {
 }
 
 impl Columns {
+    /// `index`, then the sweep's columns ([`io::sidecar::columns`]).
     pub fn of(spec: &Spec) -> Columns {
-        let mut names = vec!["index".to_string()];
-        let mut units = vec![String::new()];
-        for a in &spec.axes {
-            names.push(a.name().to_string());
-            units.push(a.slot.info().unit.to_string());
-        }
-        for q in QUANTITIES {
-            names.push(q.name.to_string());
-            units.push(q.unit.to_string());
-        }
-        names.push("valid".into());
-        units.push(String::new());
+        let (row_names, row_units) = io::sidecar::columns(spec);
+        let names = std::iter::once("index".to_string())
+            .chain(row_names)
+            .collect();
+        let units = std::iter::once(String::new()).chain(row_units).collect();
         Columns {
             names,
             units,
@@ -217,8 +210,6 @@ impl Reducer {
 /// the shortest text that reads back to the value the backend computed).
 fn csv_row(line: &mut String, ints: &[u64], full: &[f64], row: &[f64], single: bool) {
     use std::fmt::Write as _;
-    let mut tail = String::new();
-    io::csv::row_line(&mut tail, row.iter().copied(), single);
     line.clear();
     for i in ints {
         let _ = write!(line, "{i},");
@@ -226,12 +217,5 @@ fn csv_row(line: &mut String, ints: &[u64], full: &[f64], row: &[f64], single: b
     for v in full {
         let _ = write!(line, "{v},");
     }
-    line.push_str(&tail);
-}
-
-/// A CSV header line.
-fn csv_line(cols: &[String]) -> String {
-    let mut w = ::csv::Writer::from_writer(Vec::new());
-    let _ = w.write_record(cols);
-    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+    io::csv::push_row(line, row.iter().copied(), single);
 }
