@@ -71,9 +71,9 @@ pub(super) fn check_vectors(
     axes: &[Axis],
 ) -> Result<(), SpecError> {
     let check = |p: &Params<f64>, what: String| -> Result<(), SpecError> {
-        kinematics::validate(p).map_err(|Invalid { message: m, .. }| {
+        kinematics::validate(p).map_err(|Invalid { slot, message: m }| {
             cx.err(
-                span_of_message(root, &m),
+                span_of_slot(root, slot),
                 if what.is_empty() {
                     m
                 } else {
@@ -93,14 +93,13 @@ pub(super) fn check_vectors(
     Ok(())
 }
 
-/// The place of the key a `section.key …` message is about (body slots may sit in
-/// `[kinematics]` too), or of `kinematics.preset` that set it.
-fn span_of_message(root: &Table, message: &str) -> Option<Range<usize>> {
-    let head = message.split([' ', ':']).next()?;
-    let (sec, key) = head.split_once('.')?;
-    for s in [sec, "kinematics"] {
+/// The place of `slot`'s key (body slots may sit in `[kinematics]` too), or of
+/// `kinematics.preset` that set it.
+fn span_of_slot(root: &Table, slot: Slot) -> Option<Range<usize>> {
+    let info = slot.info();
+    for s in [info.section, "kinematics"] {
         if let Some(t) = section(root, s) {
-            if let Some((k, item)) = t.get_key_value(key) {
+            if let Some((k, item)) = t.get_key_value(info.name) {
                 return item.span().or(k.span());
             }
         }
