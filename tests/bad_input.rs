@@ -232,6 +232,17 @@ fn cases() -> Vec<Case> {
         },
         // One source of the rotation axis (docs/MODEL.md §3), and a tabulated wing's size is
         // its table's: each conflict is refused, naming both keys.
+        // The axis line's own check (AxisLine::validate), placed at the field.
+        case(
+            "wing.axis_line with a point not finite",
+            "[wing]\npreset = \"mfi\"\naxis_line = { angle_deg = 5.0, point_m = [nan, -0.001] }\n",
+            &["s.toml:3:42", "wing.axis_line.point_m", "must be finite"],
+        ),
+        case(
+            "wing.axis_line at 90 degrees",
+            "[wing]\npreset = \"mfi\"\naxis_line = { angle_deg = 90.0, point_m = [0.0, -0.001] }\n",
+            &["s.toml:3:27", "wing.axis_line.angle_deg = 90", "between −90 and 90"],
+        ),
         case(
             "model.axis with wing.axis_line",
             "[wing]\npreset = \"mfi\"\naxis_line = { angle_deg = 5.0, point_m = [0.0, -0.001] }\n[model]\naxis = 0.3\n",

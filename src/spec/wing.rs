@@ -7,7 +7,7 @@ use super::keys::{self, PLANFORMS};
 use super::values::parse_slot;
 use super::SpecError;
 use crate::core::params::Slot;
-use crate::core::wing::{AxisLine, LeadingEdge, Planform, Wing};
+use crate::core::wing::{AxisLine, LeadingEdge, Planform, Wing, WingError};
 use toml_edit::{Item, TableLike};
 
 /// The wing of a spec without `preset`, `planform` or `csv`.
@@ -177,18 +177,18 @@ fn parse_axis_line(cx: &Ctx, item: &Item) -> Result<AxisLine, SpecError> {
             ))
         }
     };
-    if !(angle.is_finite() && angle.abs() < 90.0) {
-        return Err(cx.err(
-            item.span(),
-            format!(
-                "wing.axis_line.angle_deg = {angle} is out of range: must be between −90 and 90"
-            ),
-        ));
-    }
-    Ok(AxisLine {
+    let line = AxisLine {
         angle_deg: angle,
         point_m: point,
-    })
+    };
+    line.validate().map_err(|e| match e {
+        WingError::Axis { field, message } => cx.err(
+            tl.get(field).and_then(|i| i.span()).or(item.span()),
+            format!("wing.axis_line.{message}"),
+        ),
+        other => cx.err(item.span(), other.to_string()),
+    })?;
+    Ok(line)
 }
 
 /// The first value of a possibly-swept wing size slot (the planform is built at that size).

@@ -52,7 +52,7 @@ impl AxisLine {
             return Err(WingError::Axis {
                 field: "angle_deg",
                 message: format!(
-                    "angle_deg = {} must be a finite number in (-90, 90) degrees",
+                    "angle_deg = {} is out of range: must be between −90 and 90",
                     self.angle_deg
                 ),
             });
