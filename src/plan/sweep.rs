@@ -94,6 +94,18 @@ impl Plan {
 
 type Resolved = (Option<Shard>, std::ops::Range<u64>, Output);
 
+/// Refuses a sweep of more combinations than `--max-combinations`.
+fn check_size(r: &SweepRequest, n: u64) -> Result<(), Error> {
+    if n > r.max_combinations {
+        return Err(Error::Invalid(format!(
+            "{}: the sweep has {n} combinations, more than --max-combinations {} allows; \
+             raise --max-combinations if you mean it, or sweep fewer values",
+            r.spec.source, r.max_combinations
+        )));
+    }
+    Ok(())
+}
+
 fn check_chunk_rows(r: &SweepRequest) -> Result<(), Error> {
     match r.chunk_rows {
         Some(0) => Err(Error::Invalid(
@@ -120,12 +132,7 @@ fn reduced(r: &SweepRequest, request: &Request, n: u64) -> Result<Resolved, Erro
             reduce::kind_files()
         )));
     }
-    if n > r.max_combinations {
-        return Err(Error::Invalid(format!(
-            "{}: the sweep has {n} combinations, more than --max-combinations {} allows",
-            r.spec.source, r.max_combinations
-        )));
-    }
+    check_size(r, n)?;
     check_chunk_rows(r)?;
     if r.resume {
         return Err(Error::Invalid(resume_refused()));
@@ -162,13 +169,7 @@ fn stored(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
             "--zarr-chunk-kib 0 is out of range: must be ≥ 1".into(),
         ));
     }
-    if n > r.max_combinations {
-        return Err(Error::Invalid(format!(
-            "{}: the sweep has {n} combinations, more than --max-combinations {} allows; \
-             raise --max-combinations if you mean it, or sweep fewer values",
-            r.spec.source, r.max_combinations
-        )));
-    }
+    check_size(r, n)?;
     if !r.resume && !zarr {
         io::check_target(&out, r.force).map_err(Error::Io)?;
     }

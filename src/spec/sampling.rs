@@ -97,13 +97,6 @@ pub(super) fn check_axes(
             return Err(cx.err(span, format!("sampling.count = {count} is out of range for \"sobol\": at most 2³² points (the sequence uses 32-bit indices)")));
         }
     }
-    if !matches!(sampling, Sampling::Grid) {
-        for a in axes {
-            if a.log && a.lo() <= 0.0 {
-                return Err(cx.err(None, format!("{}: a log axis must stay above 0", a.name())));
-            }
-        }
-    }
     Ok(())
 }
 
