@@ -15,6 +15,7 @@
 //! * [`plan`]: a run resolved and checked once, between what was asked and the driver;
 //! * [`table`]: force-map lookup and inversion;
 //! * [`fit`]: coefficients fitted to measured forces, and the residual (wake capture);
+//! * [`export`]: force maps as C for controllers (table or surrogate) and as MATLAB files;
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced (cargo feature `cli`,
 //!   on by default; `--no-default-features` builds the engine alone).
 //!
@@ -43,6 +44,7 @@
 pub mod app;
 pub mod backend;
 pub mod core;
+pub mod export;
 pub mod fit;
 pub mod io;
 pub mod plan;

@@ -42,7 +42,8 @@ enum Command {
     Params(cli::params::ParamsArgs),
     /// Fit the model's linear coefficients to measured forces, or write the residual (wake capture).
     Fit(cli::fit::FitArgs),
-    /// Look up a force map by interpolation (`table query`) or invert it (`table invert`).
+    /// Look up a force map by interpolation (`table query`), invert it (`table invert`) or export
+    /// it as C for a controller or as a MATLAB file (`table export`).
     Table(cli::table::TableArgs),
     /// Draw a force map as a heat map with contours, or force traces by component (PNG/SVG).
     Plot(plot::PlotArgs),

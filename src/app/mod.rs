@@ -25,6 +25,7 @@ macro_rules! message {
 message!(
     crate::io::Error,
     crate::table::Error,
+    crate::export::Error,
     crate::fit::Error,
     crate::reduce::Error,
     crate::backend::Error,

@@ -1,4 +1,5 @@
-//! The `flapsweep table` command: `query` (a point, or every point of a CSV) and `invert`.
+//! The `flapsweep table` command: `query` (a point, or every point of a CSV), `invert`, and
+//! `export` (C for a controller, a polynomial surrogate, a MATLAB file: `crate::export`).
 
 use crate::table::{parse_assignments, ForceMap, InvertOptions, Solution};
 use std::path::PathBuf;
@@ -15,6 +16,9 @@ pub enum TableCommand {
     Query(QueryArgs),
     /// Find the parameters at which the map reaches target quantities.
     Invert(InvertArgs),
+    /// Write the map where it is used: C for a flight controller (the table and its lookup with
+    /// the Jacobian, or a smooth polynomial surrogate), or a MATLAB file.
+    Export(ExportArgs),
 }
 
 #[derive(clap::Args)]
@@ -68,6 +72,7 @@ pub fn run(a: TableArgs) -> Result<(), String> {
     match a.command {
         TableCommand::Query(q) => query_cmd(q),
         TableCommand::Invert(i) => invert_cmd(i),
+        TableCommand::Export(e) => export_cmd(e),
     }
 }
 
@@ -286,4 +291,195 @@ fn invert_cmd(a: InvertArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "Formats:\n  \
+c          NAME.h + NAME.c: the table of the quantities (--dtype f32, f16 or i16) and\n             \
+int NAME_eval(const float x[D], float out[Q], float jacobian[Q][D]), the\n             \
+multilinear lookup of `table query --clamp` (in ln x on log axes) with its exact\n             \
+derivative; C99, no allocation, no state, only floorf/logf from libm. For a\n             \
+controller that needs the map's own values.\n  \
+surrogate  NAME.h + NAME.c + NAME.json: per quantity, the least-squares polynomial of total\n             \
+degree --degree in the axes scaled to [-1, 1], with the same NAME_eval and an\n             \
+analytic Jacobian. Smooth and cheap: the form a QP or LQR controller wants. Its\n             \
+rms/max errors at the nodes and at held-out cell centres (the model itself, run\n             \
+from the map's spec) are printed and stored.\n  \
+mat        NAME.mat (MAT v5): one array per quantity shaped over the axes, one vector per\n             \
+axis, `axes`, `log_axes`, `units`, `spec`; for MATLAB's load and interpn, Octave\n             \
+and scipy.io.loadmat (see examples/matlab/).\n\n\
+Outside the map's box NAME_eval clamps each x[k] to the nearest end and returns a bit mask\n\
+of the clamped axes (0: inside). Axes not kept (--axes) are fixed with --at, by the map's\n\
+interpolation; categorical axes must be fixed at one of their options.\n\n\
+Examples:\n  \
+flapsweep table export map.npy --format c --quantities lift_mean,power_mean --out lift_map\n  \
+flapsweep table export map.npy --format c --dtype i16 --quantities lift_mean \\\n      \
+--axes stroke_amplitude_deg,alpha_mid_deg --at rotation_phase=0 --out lift16\n  \
+flapsweep table export map.npy --format surrogate --degree 3 --quantities lift_mean --out lift_fit\n  \
+flapsweep table export map.npy --format mat --out map.mat")]
+pub struct ExportArgs {
+    /// The force map (.npy with its .json sidecar, or a .zarr store) of a grid sweep.
+    pub map: PathBuf,
+    /// c, surrogate or mat (see below).
+    #[arg(long, value_name = "FORMAT")]
+    pub format: String,
+    /// The quantities, in the order of out[q] (mat: default every quantity).
+    #[arg(long, value_delimiter = ',', value_name = "Q1,Q2,...")]
+    pub quantities: Vec<String>,
+    /// The output: DIR/NAME, without extension; NAME prefixes the C identifiers.
+    #[arg(long, value_name = "NAME")]
+    pub out: PathBuf,
+    /// With --format c: the table's element type, f32, f16 or i16 (scaled per quantity).
+    #[arg(long, value_name = "TYPE")]
+    pub dtype: Option<String>,
+    /// With --format surrogate: the polynomial's total degree.
+    #[arg(long, value_name = "N")]
+    pub degree: Option<usize>,
+    /// The axes to keep, in any order (they stay in the map's order); default every
+    /// continuous axis with two or more nodes that --at does not fix.
+    #[arg(long, value_delimiter = ',', value_name = "AXIS,...")]
+    pub axes: Vec<String>,
+    /// The value of each axis that is not kept, `name=value,…` (categorical: an option name).
+    #[arg(long, value_name = "NAME=VALUE,...")]
+    pub at: Vec<String>,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The export formats.
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    C,
+    Surrogate,
+    Mat,
+}
+
+fn export_cmd(a: ExportArgs) -> Result<(), String> {
+    use crate::export::{self, c::Dtype, surrogate::Surrogate, OutputName, Selection, Source};
+    let format = match a.format.as_str() {
+        "c" => Format::C,
+        "surrogate" => Format::Surrogate,
+        "mat" => Format::Mat,
+        f => return Err(format!("--format {f}: allowed are c, surrogate, mat")),
+    };
+    if a.dtype.is_some() && format != Format::C {
+        return Err("--dtype applies to --format c only".into());
+    }
+    if a.degree.is_some() != (format == Format::Surrogate) {
+        return Err(match format {
+            Format::Surrogate => {
+                "--format surrogate needs --degree N (the polynomial's total degree, e.g. 2 or 3)"
+                    .into()
+            }
+            _ => "--degree applies to --format surrogate only".into(),
+        });
+    }
+    let dtype = match a.dtype.as_deref() {
+        None => Dtype::F32,
+        Some(d) => Dtype::parse(d)
+            .ok_or_else(|| format!("--dtype {d}: allowed are {}", Dtype::NAMES.join(", ")))?,
+    };
+    let out = OutputName::parse(&a.out, format != Format::Mat)?;
+    let source = Source::load(&a.map)?;
+    let at = parse_assignments("--at", &a.at, Some(&source.map))?;
+    let mut quantities = a.quantities.clone();
+    if quantities.is_empty() && format == Format::Mat {
+        quantities = source
+            .map
+            .quantity_names()
+            .into_iter()
+            .filter(|n| n != crate::io::zarr::VALID)
+            .collect();
+    }
+    let keep = (!a.axes.is_empty()).then_some(a.axes.as_slice());
+    let sel = Selection::new(&source.map, &quantities, keep, &at)?;
+    let prov = export::Provenance::of(&source, &command_line());
+    let written = |files: &[(PathBuf, Vec<u8>)]| {
+        files
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let axes: Vec<&str> = sel.axes.iter().map(|a| a.name.as_str()).collect();
+    match format {
+        Format::C => {
+            let g = export::c::generate(&sel, dtype, &out.name, &prov);
+            let files = vec![
+                (out.file("h"), g.header.into_bytes()),
+                (out.file("c"), g.source.into_bytes()),
+            ];
+            export::write_files(&files, a.force)?;
+            println!(
+                "wrote {}: {} over {} ({} nodes), {} table of {} bytes",
+                written(&files),
+                quantities.join(", "),
+                axes.join(", "),
+                sel.nodes(),
+                dtype.name(),
+                g.table_bytes
+            );
+            println!("max quantisation error over the nodes:");
+            for (j, (q, unit)) in sel.quantities.iter().enumerate() {
+                println!(
+                    "  {q:<26} {:.3e}{} ({:.2e} of the max |value|)",
+                    g.encoded.error[j],
+                    unit_suffix(unit),
+                    export::c::relative(g.encoded.error[j], g.encoded.magnitude[j])
+                );
+            }
+        }
+        Format::Surrogate => {
+            let s = Surrogate::fit(&source, &sel, a.degree.unwrap())?;
+            let (h, c) = s.c_files(&out.name, &sel, &prov);
+            let json = crate::io::json_pretty(&s.to_json(&out.name, &sel, &prov));
+            let files = vec![
+                (out.file("h"), h.into_bytes()),
+                (out.file("c"), c.into_bytes()),
+                (out.file("json"), format!("{json}\n").into_bytes()),
+            ];
+            export::write_files(&files, a.force)?;
+            println!(
+                "wrote {}: degree {} over {} ({} terms per quantity)",
+                written(&files),
+                s.degree,
+                axes.join(", "),
+                s.exponents.len()
+            );
+            for l in s.error_lines(&sel) {
+                println!("{l}");
+            }
+        }
+        Format::Mat => {
+            let bytes = export::mat::write(&sel, &prov)?;
+            let files = vec![(out.file("mat"), bytes)];
+            export::write_files(&files, a.force)?;
+            println!(
+                "wrote {}: {} over {} ({} nodes)",
+                written(&files),
+                quantities.join(", "),
+                axes.join(", "),
+                sel.nodes()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The command line as typed (arguments with spaces quoted), for the files' provenance.
+fn command_line() -> String {
+    let mut args: Vec<String> = std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || c == '\'') {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect();
+    if let Some(first) = args.first_mut() {
+        *first = "flapsweep".into();
+    }
+    args.join(" ")
 }
