@@ -68,6 +68,65 @@ fn case(name: &'static str, spec: &'static str, expect: &[&'static str]) -> Case
     }
 }
 
+/// A small grid map `m.npy` (3 × 2 nodes and two coefficient sets), for `table export`.
+fn grid_map(d: &Path) {
+    map_of(d, "");
+}
+
+/// A map of 12 random points `m.npy` (not a grid).
+fn random_map(d: &Path) {
+    map_of(d, "[sampling]\nmode = \"random\"\ncount = 12\n");
+}
+
+/// A map of 12 Sobol' points `m.npy` (not a grid).
+fn sobol_map(d: &Path) {
+    map_of(d, "[sampling]\nmode = \"sobol\"\ncount = 12\n");
+}
+
+fn map_of(d: &Path, sampling: &str) {
+    let spec = format!(
+        "[kinematics]\nfamily = \"sinusoid\"\nstroke_amplitude_deg = {{ from = 100, to = 140, steps = 3 }}\nalpha_mid_deg = [30, 45]\n[model]\ntranslational = [\"dickinson1999\", \"wang2004\"]\n[resolution]\ntime_samples = 8\nblade_elements = 4\n{sampling}"
+    );
+    std::fs::write(d.join("g.toml"), spec).unwrap();
+    let o = run_in(
+        d,
+        &[
+            "sweep",
+            "g.toml",
+            "--out",
+            "m.npy",
+            "--backend",
+            "cpu",
+            "-q",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// `flapsweep table export m.npy ARGS`.
+fn export(extra: &[&str]) -> Vec<String> {
+    let mut v = args(&["table", "export", "m.npy"]);
+    v.extend(args(extra));
+    v
+}
+
+/// A `table export` case on the map `setup` makes.
+fn export_case(
+    name: &'static str,
+    setup: fn(&Path),
+    extra: &[&str],
+    expect: &[&'static str],
+) -> Case {
+    Case {
+        name,
+        spec: None,
+        args: export(extra),
+        setup,
+        expect: expect.to_vec(),
+    }
+}
+
 fn cases() -> Vec<Case> {
     let mut v = vec![
         case("malformed TOML", "[wing\npreset = 1\n", &["s.toml:1:6", "malformed TOML", "expected"]),
@@ -290,6 +349,81 @@ fn cases() -> Vec<Case> {
             "stroke plane angle out of range",
             "[body]\nstroke_plane_angle_deg = 95\n",
             &["s.toml:2:26", "body.stroke_plane_angle_deg = 95", "≤ 90 deg"],
+        ),
+        export_case(
+            "export: a quantity not in the map",
+            grid_map,
+            &["--format", "c", "--quantities", "lift_mean,drag", "--out", "x"],
+            &["--quantities drag", "not a quantity of this map", "lift_mean, thrust_mean"],
+        ),
+        export_case(
+            "export: a random sample",
+            random_map,
+            &["--format", "c", "--quantities", "lift_mean", "--out", "x"],
+            &["m.npy: a random sample of 12 points", "not a grid", "sampling.mode = \"grid\""],
+        ),
+        export_case(
+            "export: a Sobol' sample",
+            sobol_map,
+            &["--format", "mat", "--out", "x"],
+            &["m.npy: a sobol sample of 12 points", "not a grid", "sampling.mode = \"grid\""],
+        ),
+        export_case(
+            "export: a degree the nodes cannot support",
+            grid_map,
+            &["--format", "surrogate", "--degree", "2", "--quantities", "lift_mean", "--at", "translational=wang2004", "--out", "x"],
+            &["--degree 2", "alpha_mid_deg", "at most 1", "--degree ≤ 1"],
+        ),
+        export_case(
+            "export: a surrogate without --degree",
+            grid_map,
+            &["--format", "surrogate", "--quantities", "lift_mean", "--out", "x"],
+            &["--format surrogate needs --degree N"],
+        ),
+        export_case(
+            "export: an output name that is not a C identifier",
+            grid_map,
+            &["--format", "c", "--quantities", "lift_mean", "--at", "translational=wang2004", "--out", "lift-map"],
+            &["--out lift-map", "not a C identifier", "letter followed by letters, digits or _"],
+        ),
+        export_case(
+            "export: an unknown format",
+            grid_map,
+            &["--format", "hdf5", "--out", "x"],
+            &["--format hdf5", "allowed are c, surrogate, mat"],
+        ),
+        export_case(
+            "export: an unknown element type",
+            grid_map,
+            &["--format", "c", "--dtype", "f64", "--quantities", "lift_mean", "--out", "x"],
+            &["--dtype f64", "allowed are f32, f16, i16"],
+        ),
+        export_case(
+            "export: a categorical axis kept",
+            grid_map,
+            &["--format", "c", "--quantities", "lift_mean", "--axes", "alpha_mid_deg,translational", "--out", "x"],
+            &["--axes", "translational", "categorical", "--at translational=VALUE"],
+        ),
+        export_case(
+            "export: a categorical axis neither kept nor fixed",
+            grid_map,
+            &["--format", "c", "--quantities", "lift_mean", "--out", "x"],
+            &["--at", "translational", "dickinson1999, wang2004", "give --at translational=VALUE"],
+        ),
+        export_case(
+            "export: a fixed value outside the map",
+            grid_map,
+            &["--format", "c", "--quantities", "lift_mean", "--axes", "alpha_mid_deg", "--at", "translational=wang2004,stroke_amplitude_deg=150", "--out", "x"],
+            &["--at stroke_amplitude_deg=150", "outside the map", "100 … 140"],
+        ),
+        export_case(
+            "export: an existing output",
+            |d| {
+                grid_map(d);
+                std::fs::write(d.join("x.c"), "/* mine */").unwrap();
+            },
+            &["--format", "c", "--quantities", "lift_mean", "--at", "translational=wang2004", "--out", "x"],
+            &["x.c exists", "--force"],
         ),
         Case {
             name: "wing without --preset or --csv",

@@ -18,6 +18,7 @@ pub use error::Error;
 
 use crate::backend::{Backend, Reference};
 use crate::io::Sidecar;
+use crate::sampling::Sampling;
 use crate::spec::Spec;
 use crate::table::{ForceMap, MapAxis};
 use std::path::{Path, PathBuf};
@@ -34,17 +35,36 @@ pub struct Source {
 }
 
 impl Source {
-    /// Loads `MAP.npy` with `MAP.json`, or a Zarr store, as [`ForceMap::load`] does.
+    /// Loads `MAP.npy` with `MAP.json`, or a Zarr store, as [`ForceMap::load`] does; a
+    /// random or Sobol' sample is refused first, naming its sampling.
     pub fn load(path: &Path) -> Result<Source, Error> {
-        let map = ForceMap::load(path)?;
-        let sidecar = if crate::io::zarr::is_store(path) {
-            crate::io::zarr::verify(path)?.side
+        let store = crate::io::zarr::is_store(path);
+        let side = crate::io::sidecar_path(path);
+        let sidecar = if store {
+            Some(crate::io::zarr::verify(path)?.side)
+        } else if side.is_file() {
+            Some(Sidecar::read(&side)?)
         } else {
-            Sidecar::read(&crate::io::sidecar_path(path))?
+            None
         };
+        if let Some(s) = &sidecar {
+            let (mode, count) = match s.sampling {
+                Sampling::Grid => ("grid", 0),
+                Sampling::Random { count, .. } => ("random", count),
+                Sampling::Sobol { count, .. } => ("sobol", count),
+            };
+            if mode != "grid" {
+                return Err(Error::Invalid(format!(
+                    "{}: a {mode} sample of {count} points (sampling.mode = \"{mode}\"), not a grid; an exported table or fit needs the nodes of a grid sweep (sampling.mode = \"grid\", the default)",
+                    path.display()
+                )));
+            }
+        }
+        // Without a sidecar, the map's own error says so.
+        let map = ForceMap::load(path)?;
         Ok(Source {
             map,
-            sidecar,
+            sidecar: sidecar.expect("a map that loads has its sidecar"),
             path: path.to_path_buf(),
         })
     }
