@@ -236,17 +236,21 @@ fn cell(a: &flapsweep::table::MapAxis, x: f64) -> (usize, f64, f64) {
 }
 
 /// The bound on |C − table query| for quantity magnitude `m` at `x` (inside the box), in
-/// units of f32's ε: the table's rounding (½), each of the D reductions a + t·(b − a) (3), the
-/// decoding of a scaled table (2), and on each axis the error of t = (c(x) − c_i)/w in f32,
-/// ≈ 2ε·(|c(x)| + |c_i|)/w (logf's and the stored node's rounding), times |b − a| ≤ 2m; then
-/// a factor 2 of margin.
+/// units of f32's ε·m, from the C's operations: the table's rounding (½); each of the D
+/// reductions a + t·(b − a), |b − a| ≤ 2m (3); the decoding of a scaled table (2); and on each
+/// axis the error δt of t = (u − c_i)·(1/w) in f32, times |b − a| ≤ 2m, where δt/ε ≈
+/// (logf's ulp of |u| on a log axis + the stored node's rounding |f32(c_i) − c_i|/ε +
+/// |u − c_i|)/w + 2 (the stored 1/w and the product). Then a factor 2 of margin.
 fn f32_bound(sel: &Selection, x: &[f64], m: f64) -> f64 {
     let eps = f64::from(f32::EPSILON);
     let mut units = 0.5 + 3.0 * sel.axes.len() as f64 + 2.0;
     for (a, &v) in sel.axes.iter().zip(x) {
         let (_, c0, c1) = cell(a, v);
-        let cx = if a.log { v.ln() } else { v };
-        units += 2.0 * 2.0 * (cx.abs() + c0.abs()) / (c1 - c0);
+        let u = if a.log { v.ln() } else { v };
+        let stored = (f64::from(c0 as f32) - c0).abs() / eps;
+        let logf = if a.log { u.abs() } else { 0.0 };
+        let dt = (logf + stored + (u - c0).abs()) / (c1 - c0) + 2.0;
+        units += 2.0 * dt;
     }
     2.0 * units * eps * m
 }
@@ -307,6 +311,8 @@ fn check_table(src: &Source, sel: &Selection, dtype: Dtype, tag: &str) {
     let answers = run(&exe, &pts, q);
     let m = &g.encoded.magnitude;
     let mut worst = vec![0.0f64; q];
+    // The largest |C − table query| in units of f32's ε times the quantity's magnitude.
+    let mut worst_eps = vec![0.0f64; q];
     for (i, (p, a)) in pts.iter().zip(&answers).enumerate() {
         let x = widen(p);
         if i < inside {
@@ -316,6 +322,7 @@ fn check_table(src: &Source, sel: &Selection, dtype: Dtype, tag: &str) {
                 let tol = g.encoded.error[j] + f32_bound(sel, &x, m[j]);
                 let err = (a.out[j] - want[j]).abs();
                 worst[j] = worst[j].max(err / tol);
+                worst_eps[j] = worst_eps[j].max(err / (f64::from(f32::EPSILON) * m[j]));
                 assert!(
                     err <= tol,
                     "{tag} {}: C {} vs table query {} at {x:?} (|diff| {err:e} > {tol:e})",
@@ -344,7 +351,9 @@ fn check_table(src: &Source, sel: &Selection, dtype: Dtype, tag: &str) {
             }
         }
     }
-    println!("{tag}: worst |C − table query| / bound per quantity: {worst:?}");
+    println!(
+        "{tag}: worst |C − table query| per quantity: {worst:.3?} of the bound, {worst_eps:.2?} ε·max|value|"
+    );
     check_jacobian(src, sel, &g.encoded.error, &exe, tag);
 }
 

@@ -359,8 +359,9 @@ pub(super) fn header_file(name: &str, sel: &Selection, defines: &str) -> String 
     )
 }
 
-/// Per axis: nodes, stride, the box, log flag, the node coordinates c (ln x on log axes) and,
-/// for evenly spaced coordinates, 1/step (the cell then comes from floorf; else a bisection).
+/// Per axis: nodes, stride, the box, log flag, the node coordinates c (ln x on log axes), the
+/// cells' 1/(c_{i+1} − c_i) and, for evenly spaced coordinates, 1/step (the cell then comes
+/// from floorf; else a bisection); the corners' row offsets.
 fn axis_tables(name: &str, sel: &Selection) -> String {
     let p = macro_prefix(name);
     let strides = sel.strides();
@@ -406,14 +407,44 @@ fn axis_tables(name: &str, sel: &Selection) -> String {
             list(coords(a).iter().map(|c| c_float(*c as f32)).collect())
         );
     }
+    for (k, a) in sel.axes.iter().enumerate() {
+        let c = coords(a);
+        let _ = writeln!(
+            s,
+            "static const float {name}_inv_width_{k}[{}] = {{{}}};",
+            a.values.len() - 1,
+            list(
+                c.windows(2)
+                    .map(|w| c_float((1.0 / (w[1] - w[0])) as f32))
+                    .collect()
+            )
+        );
+    }
+    for (what, table) in [("nodes", "nodes"), ("inv_widths", "inv_width")] {
+        let _ = writeln!(
+            s,
+            "static const float *const {name}_{what}[{p}_DIMS] = {{{}}};",
+            list(
+                (0..sel.axes.len())
+                    .map(|k| format!("{name}_{table}_{k}"))
+                    .collect()
+            )
+        );
+    }
+    // Each corner's row offset from the cell's first corner: bit k of the corner is axis k.
+    let corners: Vec<String> = (0..1usize << sel.axes.len())
+        .map(|c| {
+            (0..sel.axes.len())
+                .filter(|k| c >> k & 1 == 1)
+                .map(|k| strides[k])
+                .sum::<usize>()
+                .to_string()
+        })
+        .collect();
     let _ = writeln!(
         s,
-        "static const float *const {name}_nodes[{p}_DIMS] = {{{}}};\n",
-        list(
-            (0..sel.axes.len())
-                .map(|k| format!("{name}_nodes_{k}"))
-                .collect()
-        )
+        "static const long {name}_corner[{p}_CORNERS] = {{{}}};\n",
+        list(corners)
     );
     s
 }
@@ -503,7 +534,7 @@ fn element_fn(name: &str, dtype: Dtype) -> String {
 fn locate_fn(name: &str) -> String {
     format!(
         r#"/* Where x falls on axis k: the cell (its lower node), the fraction t of the way through it
-   in c (ln x on log axes) and dt/dx. Returns 1 when x was outside [lo, hi] or NaN: it is then
+   in c (ln x on log axes), t = (c - c_i) / (c_{{i+1}} - c_i), and dt/dx. Returns 1 when x was outside [lo, hi] or NaN: it is then
    clamped to the nearest end and dt/dx is 0. */
 static int {name}_locate(int k, float x, long *cell, float *t, float *dtdx)
 {{
@@ -546,9 +577,9 @@ static int {name}_locate(int k, float x, long *cell, float *t, float *dtdx)
     while (i < n - 2 && u >= c[i + 1]) {{
         i++;
     }}
-    w = c[i + 1] - c[i];
+    w = {name}_inv_widths[k][i];
     *cell = i;
-    *t = (u - c[i]) / w;
+    *t = (u - c[i]) * w;
     if (*t < 0.0f) {{
         *t = 0.0f;
     }}
@@ -558,7 +589,7 @@ static int {name}_locate(int k, float x, long *cell, float *t, float *dtdx)
     if (outside) {{
         *dtdx = 0.0f;
     }} else {{
-        *dtdx = {name}_is_log[k] ? 1.0f / (w * x) : 1.0f / w;
+        *dtdx = {name}_is_log[k] ? w / x : w;
     }}
     return outside;
 }}
@@ -597,14 +628,8 @@ fn eval_fn(name: &str, dtype: Dtype) -> String {
         base += cell * {name}_stride[k];
     }}
     for (c = 0; c < {p}_CORNERS; c++) {{
-        long row = base;
-        for (k = 0; k < {p}_DIMS; k++) {{
-            if ((c >> k) & 1) {{
-                row += {name}_stride[k];
-            }}
-        }}
         for (q = 0; q < {p}_QUANTITIES; q++) {{
-            v[c][q] = {name}_element(row, q);
+            v[c][q] = {name}_element(base + {name}_corner[c], q);
         }}
     }}
     for (k = 0; k < {p}_DIMS; k++) {{
@@ -612,14 +637,15 @@ fn eval_fn(name: &str, dtype: Dtype) -> String {
         for (m = 0; m < n; m++) {{
             for (q = 0; q < {p}_QUANTITIES; q++) {{
                 float a = v[2 * m][q], b = v[2 * m + 1][q];
-                if (jacobian) {{
-                    for (j = 0; j < k; j++) {{
-                        float ga = g[j][2 * m][q], gb = g[j][2 * m + 1][q];
-                        g[j][m][q] = ga + t[k] * (gb - ga);
-                    }}
-                    g[k][m][q] = b - a;
-                }}
                 v[m][q] = a + t[k] * (b - a);
+                if (!jacobian) {{
+                    continue;
+                }}
+                for (j = 0; j < k; j++) {{
+                    float ga = g[j][2 * m][q], gb = g[j][2 * m + 1][q];
+                    g[j][m][q] = ga + t[k] * (gb - ga);
+                }}
+                g[k][m][q] = b - a;
             }}
         }}
     }}
