@@ -202,7 +202,7 @@ fn main() {
     println!("{:<22} {:>16} {:>16}", "", "with Jacobian", "values only");
     for dtype in [Dtype::F32, Dtype::F16, Dtype::I16] {
         let name = format!("map_{}", dtype.name());
-        let g = c::generate(&sel, dtype, &name, &prov);
+        let g = c::generate(&sel, dtype, &name, &prov).unwrap();
         let (with, without) = time(dir.path(), &name, &g.header, &g.source, &sel);
         println!(
             "{:<22} {with:>13.1} ns {without:>13.1} ns",

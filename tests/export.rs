@@ -303,7 +303,7 @@ fn points(sel: &Selection, seed: u64) -> (Vec<Vec<f32>>, usize) {
 fn check_table(src: &Source, sel: &Selection, dtype: Dtype, tag: &str) {
     let dir = TempDir::new(tag);
     let name = format!("map_{tag}");
-    let g = c::generate(sel, dtype, &name, &provenance(src));
+    let g = c::generate(sel, dtype, &name, &provenance(src)).unwrap();
     let exe = compile(dir.path(), &name, &g.header, &g.source);
     let q = sel.quantities.len();
     let d = sel.axes.len();

@@ -14,7 +14,7 @@
 //!
 //! Each emitted part has its own function below, in the order the files hold them.
 
-use super::{Provenance, Selection};
+use super::{Error, Provenance, Selection};
 use std::fmt::Write;
 
 /// The element type of the C table.
@@ -167,7 +167,13 @@ pub struct Generated {
 }
 
 /// The C of the selection's table in `dtype`, its identifiers prefixed with `name`.
-pub fn generate(sel: &Selection, dtype: Dtype, name: &str, prov: &Provenance) -> Generated {
+pub fn generate(
+    sel: &Selection,
+    dtype: Dtype,
+    name: &str,
+    prov: &Provenance,
+) -> Result<Generated, Error> {
+    sel.check_table_axes()?;
     let enc = encode(sel, dtype);
     let table_bytes = enc.elements.len() * dtype.bytes();
     let comment = comment_block(name, sel, &enc, table_bytes, prov);
@@ -187,12 +193,12 @@ pub fn generate(sel: &Selection, dtype: Dtype, name: &str, prov: &Provenance) ->
     source.push_str(&element_fn(name, dtype));
     source.push_str(&locate_fn(name));
     source.push_str(&eval_fn(name, dtype));
-    Generated {
+    Ok(Generated {
         header,
         source,
         encoded: enc,
         table_bytes,
-    }
+    })
 }
 
 /// The comment block at the top of both files: where the table came from, its axes and

@@ -23,8 +23,8 @@ use crate::spec::Spec;
 use crate::table::{ForceMap, MapAxis};
 use std::path::{Path, PathBuf};
 
-/// At most this many axes are kept: the C lookup visits 2^D corners and holds D·2^(D−1)
-/// partial derivatives per quantity on the stack.
+/// At most this many axes are kept in a C table: its lookup visits 2^D corners and holds
+/// D·2^(D−1) partial derivatives per quantity on the stack.
 pub const MAX_AXES: usize = 6;
 
 /// A map read for export, with its sidecar (the spec, the backend, the units).
@@ -147,12 +147,6 @@ impl Selection {
                 describe_axes(map)
             )));
         }
-        if keep.len() > MAX_AXES {
-            return Err(Error::Invalid(format!(
-                "--axes: {} axes kept, at most {MAX_AXES} are allowed (the lookup visits 2^D corners); keep fewer with --axes and fix the others with --at",
-                keep.len()
-            )));
-        }
         let mut template = vec![f64::NAN; map.axes.len()];
         let mut fixed = vec![];
         for (k, a) in map.axes.iter().enumerate() {
@@ -197,6 +191,17 @@ impl Selection {
         sel.values = values;
         sel.check_finite()?;
         Ok(sel)
+    }
+
+    /// The C table's lookup holds its 2^D corners on the stack: at most [`MAX_AXES`] axes.
+    pub fn check_table_axes(&self) -> Result<(), Error> {
+        if self.axes.len() > MAX_AXES {
+            return Err(Error::Invalid(format!(
+                "--axes: {} axes kept, at most {MAX_AXES} are allowed for --format c (the lookup visits 2^D corners); keep fewer with --axes and fix the others with --at",
+                self.axes.len()
+            )));
+        }
+        Ok(())
     }
 
     /// Nodes per kept axis.

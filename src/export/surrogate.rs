@@ -136,7 +136,7 @@ impl Surrogate {
         let values = DMatrix::from_fn(n, q, |r, j| sel.values[r * q + j]);
         let svd = design.svd(true, true);
         let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
-        if !(smin > 1e-10 * smax) {
+        if smin.is_nan() || smin <= 1e-10 * smax {
             return Err(Error::Invalid(format!(
                 "--degree {degree}: the least-squares problem is singular at these nodes (condition {:.1e}); use a lower degree",
                 smax / smin
@@ -205,7 +205,8 @@ impl Surrogate {
         let mut dsdx = vec![0.0f32; d];
         for k in 0..d {
             let (mut xk, mut outside) = (x[k], false);
-            if !(xk >= self.lo[k]) {
+            // Below lo, or NaN: the lower end (as the C's `!(x >= lo)`).
+            if xk.is_nan() || xk < self.lo[k] {
                 xk = self.lo[k];
                 outside = true;
             } else if xk > self.hi[k] {

@@ -405,7 +405,7 @@ fn export_cmd(a: ExportArgs) -> Result<(), String> {
     let axes: Vec<&str> = sel.axes.iter().map(|a| a.name.as_str()).collect();
     match format {
         Format::C => {
-            let g = export::c::generate(&sel, dtype, &out.name, &prov);
+            let g = export::c::generate(&sel, dtype, &out.name, &prov)?;
             let files = vec![
                 (out.file("h"), g.header.into_bytes()),
                 (out.file("c"), g.source.into_bytes()),
