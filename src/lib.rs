@@ -15,6 +15,7 @@
 //! * [`plan`]: a run resolved and checked once, between what was asked and the driver;
 //! * [`table`]: force-map lookup and inversion;
 //! * [`fit`]: coefficients fitted to measured forces, and the residual (wake capture);
+//! * [`trim`]: the cheapest kinematics meeting constraints, globally searched and locally exact;
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced (cargo feature `cli`,
 //!   on by default; `--no-default-features` builds the engine alone).
 //!
@@ -51,6 +52,7 @@ pub mod run;
 pub mod sampling;
 pub mod spec;
 pub mod table;
+pub mod trim;
 
 mod error;
 

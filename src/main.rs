@@ -46,6 +46,9 @@ enum Command {
     Table(cli::table::TableArgs),
     /// Draw a force map as a heat map with contours, or force traces by component (PNG/SVG).
     Plot(plot::PlotArgs),
+    /// The cheapest kinematics that meet constraints (e.g. carry a weight): a global Sobol'
+    /// search of the spec's box, then exact local optimisation with multipliers.
+    Trim(cli::trim::TrimArgs),
     /// Regenerate a reproduced paper result in results/NAME (spec, sweep, CSV, figures, README).
     Reproduce(reproduce::ReproduceArgs),
     /// Time the standard workload on every path (f64 reference, CPU fast path, each GPU).
@@ -66,6 +69,7 @@ impl Command {
             Command::Params(a) => cli::params::run(a),
             Command::Fit(a) => cli::fit::run(a),
             Command::Table(a) => cli::table::run(a),
+            Command::Trim(a) => cli::trim::run(a),
             Command::Plot(a) => plot::run(a),
             Command::Reproduce(a) => reproduce::cmd(a),
             Command::Bench(a) => bench::run(a),

@@ -3,6 +3,7 @@
 //! numbers, parentheses and the names of a row's columns. Parsed and type-checked once into a
 //! postfix program ([`Expr`]), which [`Expr::eval`] runs on each row with no allocation.
 
+use crate::core::real::Real;
 use std::fmt;
 
 /// A value's type: a number, or a truth value (comparisons and logic).
@@ -546,20 +547,28 @@ impl Expr {
 
     /// The value on a row (truth values as 1 and 0). Comparisons with NaN are false.
     pub fn eval(&self, row: &[f64]) -> f64 {
-        let mut stack = [0.0f64; 64];
+        self.eval_as(row)
+    }
+
+    /// [`Expr::eval`] in any [`Real`]: `trim` runs it on dual numbers, so that an expression's
+    /// gradient follows its columns' (comparisons look at the values; `abs`, `min` and `max`
+    /// take the derivative of the branch taken).
+    pub fn eval_as<T: Real>(&self, row: &[T]) -> T {
+        let mut stack = [T::zero(); 64];
         let mut heap;
-        let s: &mut [f64] = if self.depth <= stack.len() {
+        let s: &mut [T] = if self.depth <= stack.len() {
             &mut stack
         } else {
-            heap = vec![0.0; self.depth];
+            heap = vec![T::zero(); self.depth];
             &mut heap
         };
         let mut n = 0;
-        let b = |x: bool| if x { 1.0 } else { 0.0 };
+        let b = |x: bool| if x { T::one() } else { T::zero() };
+        let zero = T::zero();
         for op in &self.ops {
             match *op {
                 Op::Const(v) => {
-                    s[n] = v;
+                    s[n] = T::k(v);
                     n += 1;
                 }
                 Op::Var(i) => {
@@ -567,7 +576,7 @@ impl Expr {
                     n += 1;
                 }
                 Op::Neg => s[n - 1] = -s[n - 1],
-                Op::Not => s[n - 1] = b(s[n - 1] == 0.0),
+                Op::Not => s[n - 1] = b(s[n - 1] == zero),
                 Op::Abs => s[n - 1] = s[n - 1].abs(),
                 Op::Sqrt => s[n - 1] = s[n - 1].sqrt(),
                 op => {
@@ -584,19 +593,19 @@ impl Expr {
                         Op::Ge => b(x >= y),
                         Op::Eq => b(x == y),
                         Op::Ne => b(x != y),
-                        Op::And => b(x != 0.0 && y != 0.0),
-                        Op::Or => b(x != 0.0 || y != 0.0),
+                        Op::And => b(x != zero && y != zero),
+                        Op::Or => b(x != zero || y != zero),
                         // NaN propagates (f64::min would drop it).
                         Op::Min => {
                             if x.is_nan() || y.is_nan() {
-                                f64::NAN
+                                T::nan()
                             } else {
                                 x.min(y)
                             }
                         }
                         Op::Max => {
                             if x.is_nan() || y.is_nan() {
-                                f64::NAN
+                                T::nan()
                             } else {
                                 x.max(y)
                             }
@@ -607,6 +616,14 @@ impl Expr {
             }
         }
         s[0]
+    }
+
+    /// The columns the expression reads (indices into the names it was compiled over).
+    pub fn variables(&self) -> impl Iterator<Item = usize> + '_ {
+        self.ops.iter().filter_map(|op| match op {
+            Op::Var(i) => Some(*i),
+            _ => None,
+        })
     }
 
     /// True where a condition holds (a NaN result is false).

@@ -131,6 +131,7 @@ pub const KEYS: &[Key] = &[
     key("kinematics.fourier", "psi_a0", DEGREES, DefaultValue::Toml("0"), "rotation ψ: mean"),
     key("kinematics.fourier", "psi_a", DEGREE_LIST, DefaultValue::Toml("[]"), "rotation ψ: cosine coefficients a_k"),
     key("kinematics.fourier", "psi_b", DEGREE_LIST, DefaultValue::Toml("[]"), "rotation ψ: sine coefficients b_k"),
+    key("body", "drag_area_m2", Takes::Words("a number ≥ 0, m^2"), DefaultValue::Toml("0"), "body drag area S_b: `flapsweep trim`'s body_drag = ½ ρ V² S_b at the flight speed V (docs/MODEL.md §10)"),
     key("resolution", "time_samples", Takes::Whole { min: 1, max: MAX_TIME_SAMPLES as u64 }, DefaultValue::Whole(DEFAULT_TIME_SAMPLES as u64), "time samples per wingbeat"),
     key("resolution", "blade_elements", Takes::Whole { min: 1, max: MAX_BLADE_ELEMENTS as u64 }, DefaultValue::Whole(DEFAULT_BLADE_ELEMENTS as u64), "blade elements along the span"),
     key("sampling", "mode", Takes::Choice(SAMPLING_MODES), DefaultValue::Name(DEFAULT_MODE), "every combination of the axes, or `count` random or Sobol' points"),
@@ -273,6 +274,8 @@ axis_line = { angle_deg = 5.0, point_m = [0.0, -0.001] }
 [kinematics]
 preset = "A"
 fourier = { terms = 2, phi_a0 = 1, phi_a = [70, 2], phi_b = [0], theta_a0 = 0, theta_a = [1], theta_b = [1], psi_a0 = 0, psi_a = [1], psi_b = [45] }
+[body]
+drag_area_m2 = 2e-7
 [resolution]
 time_samples = 16
 blade_elements = 4

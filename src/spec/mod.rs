@@ -80,6 +80,9 @@ pub struct Spec {
     pub time_samples: usize,
     pub blade_elements: usize,
     pub sampling: Sampling,
+    /// `body.drag_area_m2`: the body's drag area S_b (m²), whose drag ½ ρ V² S_b `trim` names
+    /// `body_drag`.
+    pub body_drag_area_m2: f64,
     /// The `[output]` table, as written: the reductions of the sweep ([`output`]; checked by
     /// `crate::reduce`).
     pub output: Output,
@@ -130,6 +133,7 @@ impl Spec {
         let (time_samples, blade_elements) = resolution::parse(&cx, section(root, "resolution"))?;
         let sampling = sampling::parse(&cx, section(root, "sampling"))?;
         let output = output::parse(&cx, section(root, "output"));
+        let body_drag_area_m2 = slots::drag_area(&cx, section(root, "body"))?;
         sampling::check_axes(&cx, section(root, "sampling"), sampling, &axes)?;
         kinematics::check_vectors(&cx, root, &base, &axes)?;
         sampling::grid_size(&cx, sampling, &axes)?;
@@ -146,6 +150,7 @@ impl Spec {
             time_samples,
             blade_elements,
             sampling,
+            body_drag_area_m2,
             output,
         })
     }

@@ -3,12 +3,12 @@
 //! checks between keys (a slot given twice, the flight given both ways, coefficients that the
 //! chosen set ignores).
 
-use super::document::{key_span, section, suggest, Ctx};
+use super::document::{key_span, num_value, section, suggest, Ctx};
 use super::keys::{self, section_slots, vector_keys};
 use super::values::{parse_slot, parse_vector};
 use super::{Axis, SpecError};
 use crate::core::params::{Choice, Params, Slot, Translational, VECTOR_KEYS};
-use toml_edit::Table;
+use toml_edit::{Table, TableLike};
 
 /// The sections holding only slots (and, in `[kinematics]`, the keys of [`keys::KEYS`]).
 const SLOT_SECTIONS: [&str; 4] = ["fluid", "kinematics", "body", "model"];
@@ -72,6 +72,27 @@ pub(super) fn parse(
         }
     }
     Ok(axes)
+}
+
+/// `body.drag_area_m2` (a key of [`keys::KEYS`], not a slot): a finite number ≥ 0, 0 if absent.
+pub(super) fn drag_area(cx: &Ctx, t: Option<&dyn TableLike>) -> Result<f64, SpecError> {
+    let Some(item) = t.and_then(|t| t.get("drag_area_m2")) else {
+        return Ok(0.0);
+    };
+    let bad = |v: String| {
+        cx.err(
+            item.span(),
+            format!("body.drag_area_m2 must be a number ≥ 0 (m^2), not {v}"),
+        )
+    };
+    let v = match item.as_value() {
+        Some(v) => num_value(cx, "body.drag_area_m2", v)?,
+        None => return Err(bad(item.type_name().to_string())),
+    };
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(bad(v.to_string()));
+    }
+    Ok(v)
 }
 
 /// A slot's one value into the base, or its values as an axis.

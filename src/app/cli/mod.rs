@@ -12,6 +12,7 @@ pub mod slurm;
 pub mod sweep;
 pub mod table;
 pub mod trace;
+pub mod trim;
 pub mod validate;
 pub mod wing;
 
