@@ -336,6 +336,42 @@ fn cases() -> Vec<Case> {
             expect: vec!["--out ro/o.npy", "cannot write in ro"],
         });
     }
+    // `flapsweep trim`: a name no expression knows, a constraint on nothing free, no free
+    // parameter, a free parameter with from = to, an axis of options, a constraint without a
+    // relation.
+    const TRIM: &str = "[kinematics]\nfamily = \"sinusoid\"\nstroke_amplitude_deg = { from = 100, to = 160, steps = 2 }\n[resolution]\ntime_samples = 8\nblade_elements = 4\n";
+    let trim = |name: &'static str, spec: &'static str, extra: &[&str], expect: &[&'static str]| {
+        let mut a = args(&[
+            "trim",
+            "s.toml",
+            "--minimize",
+            "power_mean",
+            "--backend",
+            "cpu",
+            "--global",
+            "64",
+            "--out",
+            "t.csv",
+        ]);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        Case {
+            name,
+            spec: Some(spec),
+            args: a,
+            setup: nothing,
+            expect: expect.to_vec(),
+        }
+    };
+    v.extend([
+        trim("trim: unknown name", TRIM, &["--require", "vertical_forse_mean = 1e-5"], &["--require", "unknown name `vertical_forse_mean` at column 1", "vertical_force_mean"]),
+        trim("trim: unknown name in the objective", TRIM, &["--minimize", "powr_mean"], &["--minimize", "unknown name `powr_mean`", "power_mean"]),
+        trim("trim: constraint on a fixed parameter", TRIM, &["--require", "frequency_hz <= 200"], &["\"frequency_hz <= 200\"", "no output and no free parameter", "frequency_hz is not free", "stroke_amplitude_deg"]),
+        trim("trim: no free parameters", BASE, &[], &["s.toml sweeps no parameter", "free parameters are the spec's swept axes"]),
+        trim("trim: from = to", "[kinematics]\nstroke_amplitude_deg = { from = 120, to = 120, steps = 2 }\n", &[], &["kinematics.stroke_amplitude_deg", "from = to = 120", "from < to"]),
+        trim("trim: an axis of options", "[kinematics]\nstroke_amplitude_deg = { from = 100, to = 160, steps = 2 }\n[model]\ntranslational = [\"wang2004\", \"dickinson1999\"]\n", &[], &["model.translational is swept over options", "real numbers"]),
+        trim("trim: a constraint without a relation", TRIM, &["--require", "vertical_force_mean"], &["--require \"vertical_force_mean\"", "needs a relation", "EXPR = VALUE"]),
+        trim("trim: --over a free parameter", TRIM, &["--over", "stroke_amplitude_deg=100:150:3"], &["--over stroke_amplitude_deg=100:150:3", "is a free parameter"]),
+    ]);
     v
 }
 

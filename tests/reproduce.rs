@@ -216,3 +216,19 @@ fn design_space() {
     let readme = std::fs::read_to_string(tmp.path().join("README.md")).unwrap();
     assert!(readme.contains("matter most"), "{readme}");
 }
+
+#[test]
+fn trim_hover() {
+    let tmp = regenerate("trim-hover");
+    // The power curve rises with the body mass, and its multiplier is positive.
+    let power = column(&tmp.path().join("power-curve.csv"), "power_mean [W]");
+    let lambda = column(&tmp.path().join("power-curve.csv"), "multiplier [W/N]");
+    assert_eq!(power.len(), 16);
+    assert!(power.windows(2).all(|w| w[0] < w[1]));
+    assert!(lambda.iter().all(|l| *l > 0.0));
+    let readme = std::fs::read_to_string(tmp.path().join("README.md")).unwrap();
+    assert!(
+        readme.contains("Marginal power per unit weight"),
+        "{readme}"
+    );
+}

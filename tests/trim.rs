@@ -57,17 +57,25 @@ fn dual_gradients_match_central_differences_for_every_family_and_option_set() {
             let s = spec(&text);
             let p = Problem::new(s.clone(), "power_mean", &[]).unwrap();
             let n = p.free.len();
-            let z: Vec<f64> = (0..n).map(|i| 0.31 + 0.37 * ((i as f64 * 0.618).fract())).collect();
+            let z: Vec<f64> = (0..n)
+                .map(|i| 0.31 + 0.37 * ((i as f64 * 0.618).fract()))
+                .collect();
             let (_, duals) = p.outputs(&z).unwrap();
             let elements = s.elements();
             let f64_at = |z: &[f64]| {
                 let params = p.params(z);
-                model::evaluate(&params, &s.fourier, &elements, s.time_samples).0.to_array()
+                model::evaluate(&params, &s.fourier, &elements, s.time_samples)
+                    .0
+                    .to_array()
             };
             let base = f64_at(&z);
             for (q, d) in QUANTITIES.iter().zip(&duals) {
                 let i = QUANTITIES.iter().position(|x| x == q).unwrap();
-                assert!((d.v - base[i]).abs() <= 1e-13 * base[i].abs().max(1e-300), "{family} {options}: {} value", q.name);
+                assert!(
+                    (d.v - base[i]).abs() <= 1e-13 * base[i].abs().max(1e-300),
+                    "{family} {options}: {} value",
+                    q.name
+                );
             }
             for j in 0..n {
                 let h = 2e-6;
@@ -113,7 +121,12 @@ fn two_parameter(weight: &str) -> (Problem, f64) {
         "",
     );
     let w: f64 = weight.parse().unwrap();
-    let p = Problem::new(spec(&text), "power_mean", &[format!("vertical_force_mean = {weight}")]).unwrap();
+    let p = Problem::new(
+        spec(&text),
+        "power_mean",
+        &[format!("vertical_force_mean = {weight}")],
+    )
+    .unwrap();
     (p, w)
 }
 
@@ -142,13 +155,24 @@ fn the_optimum_beats_a_dense_grid_and_meets_the_weight() {
     let mut grid = p.spec.clone();
     for a in &mut grid.axes {
         let (lo, hi) = (a.values[0], *a.values.last().unwrap());
-        a.values = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect();
+        a.values = (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect();
     }
     let request = SweepRequest {
         in_memory: true,
-        ..SweepRequest::new(grid.clone(), "unused.npy".into(), BackendChoice::new(BackendKind::Reference, None))
+        ..SweepRequest::new(
+            grid.clone(),
+            "unused.npy".into(),
+            BackendChoice::new(BackendKind::Reference, None),
+        )
     };
-    let rows = Plan::sweep(request).unwrap().open_and_run().unwrap().rows.unwrap();
+    let rows = Plan::sweep(request)
+        .unwrap()
+        .open_and_run()
+        .unwrap()
+        .rows
+        .unwrap();
     let rows = rows.as_f64();
     let layout = grid.layout();
     let col = |name: &str| layout.quantity(QUANTITIES.iter().position(|q| q.name == name).unwrap());
@@ -159,8 +183,16 @@ fn the_optimum_beats_a_dense_grid_and_meets_the_weight() {
         .map(|r| r[power])
         .fold(f64::INFINITY, f64::min);
     println!("trim {} W, grid {best} W at W = {w} N", o.objective);
-    assert!(o.objective <= best * (1.0 + 1e-9), "trim {} > grid {best}", o.objective);
-    assert!(best <= o.objective * 1.01, "grid {best} far above trim {}", o.objective);
+    assert!(
+        o.objective <= best * (1.0 + 1e-9),
+        "trim {} > grid {best}",
+        o.objective
+    );
+    assert!(
+        best <= o.objective * 1.01,
+        "grid {best} far above trim {}",
+        o.objective
+    );
 }
 
 /// The weight constraint's multiplier is the slope of the optimal power against the weight,
@@ -184,13 +216,20 @@ fn the_multiplier_is_the_slope_of_the_optimal_objective() {
     };
     let mut at = |dw: f64| {
         p.constraints[0].shift = dw;
-        trim::solve(&p, &Reference, &warm).unwrap().optimum.unwrap().objective
+        trim::solve(&p, &Reference, &warm)
+            .unwrap()
+            .optimum
+            .unwrap()
+            .objective
     };
     let h = 1e-3 * w;
     let slope = (at(h) - at(-h)) / (2.0 * h);
     println!("multiplier {lambda} W/N, slope {slope} W/N");
     assert!(lambda > 0.0);
-    assert!((lambda - slope).abs() <= 1e-4 * slope.abs(), "{lambda} vs {slope}");
+    assert!(
+        (lambda - slope).abs() <= 1e-4 * slope.abs(),
+        "{lambda} vs {slope}"
+    );
 }
 
 /// A weight no point of the box can carry is reported as infeasible, with the largest vertical

@@ -419,7 +419,10 @@ mod tests {
         let d = f(Dual::variable(x, 0));
         let h = 1e-6 * x.abs().max(1e-3);
         let fd = (g(x + h) - g(x - h)) / (2.0 * h);
-        assert!((d.v - g(x)).abs() <= 1e-14 * g(x).abs().max(1.0), "value at {x}");
+        assert!(
+            (d.v - g(x)).abs() <= 1e-14 * g(x).abs().max(1.0),
+            "value at {x}"
+        );
         assert!(
             (d.d[0] - fd).abs() <= 1e-7 * fd.abs().max(1.0),
             "at {x}: {} vs {fd}",
@@ -434,9 +437,17 @@ mod tests {
             check(Dual::cos_reduced, f64::cos_reduced, x);
             check(Dual::asin_of, f64::asin_of, x * 1.9);
             check(Dual::tanh_of, f64::tanh_of, 3.0 * x);
-            check(|u| Dual::atan_ratio(u.abs(), Dual::k(0.6)), |u| f64::atan_ratio(u.abs(), 0.6), x);
+            check(
+                |u| Dual::atan_ratio(u.abs(), Dual::k(0.6)),
+                |u| f64::atan_ratio(u.abs(), 0.6),
+                x,
+            );
             check(|u| Dual::k(0.2).atan2(u), |u| 0.2f64.atan2(u), x);
-            check(|u| (u * u + Dual::k(1.0)).sqrt() / (u - Dual::k(2.0)), |u| (u * u + 1.0).sqrt() / (u - 2.0), x);
+            check(
+                |u| (u * u + Dual::k(1.0)).sqrt() / (u - Dual::k(2.0)),
+                |u| (u * u + 1.0).sqrt() / (u - 2.0),
+                x,
+            );
             check(|u| u.exp().ln_1p().powi(3), |u| u.exp().ln_1p().powi(3), x);
             check(
                 crate::core::real::sin_cyc,

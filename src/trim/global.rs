@@ -6,8 +6,10 @@
 use super::sqp::{self, Scales};
 use super::{Error, Infeasible, Problem, Relation};
 use crate::backend::Backend;
-use crate::run::{self, Cancel, Chunk, Control, FaultPlan, Finished, OnDeviceError, Resume, Silent, Sink, Work};
 use crate::reduce::expr::{Expr, Type};
+use crate::run::{
+    self, Cancel, Chunk, Control, FaultPlan, Finished, OnDeviceError, Resume, Silent, Sink, Work,
+};
 use crate::sampling::{Axis, Sampling};
 
 /// Rows whose median magnitudes set the merit's scales.
@@ -30,8 +32,9 @@ pub struct Found {
     /// The best seeds, best first, each apart from the better ones.
     pub seeds: Vec<Seed>,
     pub scales: Scales,
-    /// Per constraint: the sample point that came closest to meeting it, and its residual.
-    pub closest: Vec<Option<(Vec<f64>, f64)>>,
+    /// Per constraint: the sample points of its largest and smallest residual LHS − RHS, and
+    /// the residuals.
+    pub extremes: Vec<Option<Extremes>>,
 }
 
 impl Found {
@@ -46,11 +49,21 @@ impl Found {
             },
         };
         Found {
-            seeds: vec![Seed { z: z.clone(), merit: 0.0 }],
+            seeds: vec![Seed {
+                z: z.clone(),
+                merit: 0.0,
+            }],
             scales,
-            closest: vec![Some((z, 0.0)); m],
+            extremes: vec![None; m],
         }
     }
+}
+
+/// Where a constraint's residual was largest and smallest in the sample.
+#[derive(Clone, Debug)]
+pub struct Extremes {
+    pub max: (Vec<f64>, f64),
+    pub min: (Vec<f64>, f64),
 }
 
 /// One sample row's values: where, the objective, each constraint's left and right side.
@@ -70,7 +83,7 @@ pub struct SeedSink<'a> {
     scales: Option<Scales>,
     /// The best samples, best first (a short sorted list: `keep` · 4 at most).
     best: Vec<Seed>,
-    closest: Vec<Option<(Vec<f64>, f64)>>,
+    extremes: Vec<Option<Extremes>>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -90,7 +103,7 @@ impl<'a> SeedSink<'a> {
             pilot: Vec::new(),
             scales: None,
             best: Vec::new(),
-            closest: vec![None; problem.constraints.len()],
+            extremes: vec![None; problem.constraints.len()],
         }
     }
 
@@ -121,20 +134,17 @@ impl<'a> SeedSink<'a> {
             let g = s.lhs[i] - s.rhs[i];
             let v = c.violation(g) / scales.constraints[i];
             merit += PENALTY * v;
-            // The residual towards feasibility: an equality's or a ≥'s largest g, a ≤'s smallest.
-            let toward = match c.rel {
-                Relation::Le => -g,
-                _ => g,
-            };
-            let better = match &self.closest[i] {
-                None => true,
-                Some((_, best)) => match c.rel {
-                    Relation::Eq => g.abs() < best.abs() && toward.signum() == best.signum() || toward > 0.0 && *best < 0.0,
-                    _ => toward > match c.rel { Relation::Le => -best, _ => *best },
-                },
-            };
-            if better && g.is_finite() {
-                self.closest[i] = Some((s.z.clone(), g));
+            if g.is_finite() {
+                let e = self.extremes[i].get_or_insert_with(|| Extremes {
+                    max: (s.z.clone(), g),
+                    min: (s.z.clone(), g),
+                });
+                if g > e.max.1 {
+                    e.max = (s.z.clone(), g);
+                }
+                if g < e.min.1 {
+                    e.min = (s.z.clone(), g);
+                }
             }
         }
         if !merit.is_finite() {
@@ -156,7 +166,9 @@ impl<'a> SeedSink<'a> {
             if out.len() == self.keep {
                 break;
             }
-            let near = out.iter().any(|o| o.z.iter().zip(&s.z).all(|(a, b)| (a - b).abs() < APART));
+            let near = out
+                .iter()
+                .any(|o| o.z.iter().zip(&s.z).all(|(a, b)| (a - b).abs() < APART));
             if !near {
                 out.push(s.clone());
             }
@@ -196,7 +208,11 @@ impl Sink for SeedSink<'_> {
                 z,
                 f: p.objective.eval(&names),
                 lhs: p.constraints.iter().map(|c| c.lhs.eval(&names)).collect(),
-                rhs: p.constraints.iter().map(|c| c.rhs.eval(&names) + c.shift).collect(),
+                rhs: p
+                    .constraints
+                    .iter()
+                    .map(|c| c.rhs.eval(&names) + c.shift)
+                    .collect(),
             };
             if self.scales.is_some() {
                 self.take(sample);
@@ -267,29 +283,30 @@ pub fn search(
     Ok(Found {
         seeds,
         scales: sink.scales.clone().expect("set at the end"),
-        closest: sink.closest.clone(),
+        extremes: sink.extremes.clone(),
     })
 }
 
-/// Where no start reached an optimum: for each constraint the sample did not meet, the local
-/// extreme of its residual towards feasibility from its closest sample point (subject to the
-/// bounds only); the first that falls short is the infeasibility reported. Returns it and the
-/// evaluations spent.
+/// Where no start reached an optimum: for each constraint that the whole sample violates (an
+/// equality whose residual keeps one sign, an inequality never met), the local extreme of its
+/// residual towards feasibility, subject to the bounds only, from the sample point nearest to
+/// it; the first that still falls short is reported infeasible, with the value reached and
+/// where. Returns it and the evaluations spent.
 pub fn closest(problem: &Problem, scales: &Scales, found: &Found) -> (Option<Infeasible>, u64) {
     let mut evaluations = 0u64;
     for (i, c) in problem.constraints.iter().enumerate() {
-        let Some((z, _)) = &found.closest[i] else {
+        let Some(e) = &found.extremes[i] else {
             continue;
         };
-        // Push the residual towards feasibility alone: up for a ≥ and an equality short of
-        // its right side, down otherwise.
-        let Some(g) = problem.evaluate(z) else { continue };
-        evaluations += 1;
+        // Up: the residual must grow to reach the allowed side.
         let up = match c.rel {
-            Relation::Ge => true,
-            Relation::Le => false,
-            Relation::Eq => g.residuals[i] < 0.0,
+            Relation::Eq if e.max.1 < 0.0 => true,
+            Relation::Eq if e.min.1 > 0.0 => false,
+            Relation::Ge if e.max.1 < 0.0 => true,
+            Relation::Le if e.min.1 > 0.0 => false,
+            _ => continue,
         };
+        let z = if up { &e.max.0 } else { &e.min.0 };
         let text = format!(
             "{}(({}) - ({}))",
             if up { "-" } else { "" },
@@ -309,10 +326,12 @@ pub fn closest(problem: &Problem, scales: &Scales, found: &Found) -> (Option<Inf
         let out = sqp::minimize(&single, &s, z);
         evaluations += out.evaluations as u64;
         let Some(last) = out.last else { continue };
-        let Some(p) = problem.evaluate(&last.z) else { continue };
+        let Some(p) = problem.evaluate(&last.z) else {
+            continue;
+        };
         evaluations += 1;
         let r = p.residuals[i];
-        if c.violation(r) > sqp::FEASIBILITY_TOL * scales.constraints[i] {
+        if (up && r < 0.0) || (!up && r > 0.0) {
             return (
                 Some(Infeasible {
                     constraint: c.text.clone(),

@@ -116,7 +116,11 @@ pub fn names() -> Vec<String> {
         .chain(
             SLOTS
                 .iter()
-                .filter(|s| s.name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_'))
+                .filter(|s| {
+                    s.name
+                        .bytes()
+                        .all(|b| b.is_ascii_alphanumeric() || b == b'_')
+                })
                 .map(|s| s.name.to_string()),
         )
         .chain(std::iter::once(BODY_DRAG.to_string()))
@@ -165,7 +169,9 @@ fn split_relation(text: &str) -> Result<(String, Relation, String), Error> {
         };
         if let Some(r) = rel {
             if found.is_some() {
-                return err(format!("--require \"{text}\": one relation (=, <= or >=) per constraint"));
+                return err(format!(
+                    "--require \"{text}\": one relation (=, <= or >=) per constraint"
+                ));
             }
             found = Some((i, r, len));
         }
@@ -202,7 +208,11 @@ impl Problem {
                     info.section, info.name
                 ));
             }
-            free.push(Free { slot: a.slot, lo, hi });
+            free.push(Free {
+                slot: a.slot,
+                lo,
+                hi,
+            });
         }
         if free.is_empty() {
             return err(format!(
@@ -339,7 +349,11 @@ impl Problem {
         let (p, outputs) = self.outputs(z)?;
         let names = self.name_values(&p, &outputs);
         let objective = self.objective.eval_as(&names);
-        let residuals: Vec<Dual> = self.constraints.iter().map(|c| c.residual(&names)).collect();
+        let residuals: Vec<Dual> = self
+            .constraints
+            .iter()
+            .map(|c| c.residual(&names))
+            .collect();
         let sides = |e: &Expr| e.eval_as(&names).v;
         let n = self.free.len();
         let finite = |d: &Dual| num_traits::Float::is_finite(*d);
@@ -354,14 +368,22 @@ impl Problem {
             objective_grad: grad(&objective),
             residuals: residuals.iter().map(|d| d.v).collect(),
             lhs: self.constraints.iter().map(|c| sides(&c.lhs)).collect(),
-            rhs: self.constraints.iter().map(|c| sides(&c.rhs) + c.shift).collect(),
+            rhs: self
+                .constraints
+                .iter()
+                .map(|c| sides(&c.rhs) + c.shift)
+                .collect(),
             residual_grads: residuals.iter().map(grad).collect(),
         })
     }
 
     /// The free parameters' values at `z`, as (name, value).
     pub fn values(&self, z: &[f64]) -> Vec<(String, f64)> {
-        self.free.iter().zip(z).map(|(f, &zi)| (f.name().to_string(), f.at(zi))).collect()
+        self.free
+            .iter()
+            .zip(z)
+            .map(|(f, &zi)| (f.name().to_string(), f.at(zi)))
+            .collect()
     }
 }
 
@@ -487,16 +509,22 @@ const DISTINCT: f64 = 1e-4;
 
 /// Runs a trim: the global stage on `backend` (unless `settings.global` is 0), then the local
 /// stage from each seed.
-pub fn solve(
-    problem: &Problem,
-    backend: &dyn Backend,
-    settings: &Settings,
-) -> Result<Trim, Error> {
+pub fn solve(problem: &Problem, backend: &dyn Backend, settings: &Settings) -> Result<Trim, Error> {
     let t0 = Instant::now();
     let found = if settings.global > 0 {
-        global::search(problem, backend, settings.global, settings.seed, settings.starts)?
+        global::search(
+            problem,
+            backend,
+            settings.global,
+            settings.seed,
+            settings.starts,
+        )?
     } else {
-        let z = settings.warm.first().cloned().unwrap_or_else(|| vec![0.5; problem.free.len()]);
+        let z = settings
+            .warm
+            .first()
+            .cloned()
+            .unwrap_or_else(|| vec![0.5; problem.free.len()]);
         global::Found::at(problem, z)
     };
     let global = Stage {
@@ -516,9 +544,10 @@ pub fn solve(
         let out = sqp::minimize(problem, &scales, start);
         evaluations += out.evaluations as u64;
         if let Some(o) = out.optimum {
-            match optima.iter_mut().find(|q| {
-                q.z.iter().zip(&o.z).all(|(a, b)| (a - b).abs() < DISTINCT)
-            }) {
+            match optima
+                .iter_mut()
+                .find(|q| q.z.iter().zip(&o.z).all(|(a, b)| (a - b).abs() < DISTINCT))
+            {
                 Some(q) => q.starts += 1,
                 None => optima.push(o),
             }
@@ -538,7 +567,11 @@ pub fn solve(
     };
     Ok(Trim {
         objective: problem.objective.text.clone(),
-        free: problem.free.iter().map(|f| (f.name().to_string(), f.lo, f.hi)).collect(),
+        free: problem
+            .free
+            .iter()
+            .map(|f| (f.name().to_string(), f.lo, f.hi))
+            .collect(),
         optimum: optima.first().cloned(),
         local_optima: optima,
         infeasible,
@@ -573,7 +606,10 @@ pub fn sequence(
             None => settings.clone(),
         };
         let t = solve(&p, backend, &s);
-        if let Ok(Trim { optimum: Some(o), .. }) = &t {
+        if let Ok(Trim {
+            optimum: Some(o), ..
+        }) = &t
+        {
             warm = Some(o.z.clone());
         }
         out.push(t);

@@ -29,7 +29,12 @@ pub fn solve(
     equalities: usize,
 ) -> Result<Solution, Inconsistent> {
     let n = a.len();
-    let ginv = g.clone().cholesky().expect("positive definite").inverse();
+    // A Hessian estimate that has lost definiteness (a constraint scaled by a rounding-level
+    // value) is refused as a QP without a solution, not a panic.
+    let Some(chol) = g.clone().cholesky() else {
+        return Err(Inconsistent);
+    };
+    let ginv = chol.inverse();
     let mut x = -(&ginv * a);
     // The active set: (constraint, sign applied to its row, multiplier).
     let mut active: Vec<(usize, f64, f64)> = Vec::new();
@@ -56,7 +61,11 @@ pub fn solve(
             return Ok(Solution { d: x, lambda });
         };
         // An equality is approached from the side it is violated on.
-        let sign = if p < equalities && slack(&x, p) > 0.0 { -1.0 } else { 1.0 };
+        let sign = if p < equalities && slack(&x, p) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let np = &rows[p] * sign;
         let bp = b[p] * sign;
         let mut up = 0.0;
@@ -135,7 +144,11 @@ mod tests {
         let a = v(&[-4.0, -2.0]);
         let rows = [v(&[1.0, 1.0]), v(&[1.0, 0.0]), v(&[0.0, 1.0])];
         let s = solve(&g, &a, &rows, &[1.0, 0.0, 0.4], 1).unwrap();
-        assert!((s.d[0] - 0.6).abs() < 1e-12 && (s.d[1] - 0.4).abs() < 1e-12, "{}", s.d);
+        assert!(
+            (s.d[0] - 0.6).abs() < 1e-12 && (s.d[1] - 0.4).abs() < 1e-12,
+            "{}",
+            s.d
+        );
         // Stationarity: G d + a = Σ λ n.
         let grad = &g * &s.d + &a;
         let sum = &rows[0] * s.lambda[0] + &rows[1] * s.lambda[1] + &rows[2] * s.lambda[2];
@@ -143,6 +156,9 @@ mod tests {
         assert!(s.lambda[1] == 0.0 && s.lambda[2] > 0.0);
         // x ≥ 2 and x ≤ 1 cannot both hold.
         let rows = [v(&[1.0, 0.0]), v(&[-1.0, 0.0])];
-        assert_eq!(solve(&g, &a, &rows, &[2.0, -1.0], 0).unwrap_err(), Inconsistent);
+        assert_eq!(
+            solve(&g, &a, &rows, &[2.0, -1.0], 0).unwrap_err(),
+            Inconsistent
+        );
     }
 }

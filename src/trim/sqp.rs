@@ -89,15 +89,25 @@ impl Scaled {
     fn new(problem: &Problem, scales: &Scales, point: Point) -> Scaled {
         let n = point.z.len();
         let f = point.objective / scales.objective;
-        let g = DVector::from_iterator(n, point.objective_grad.iter().map(|x| x / scales.objective));
+        let g =
+            DVector::from_iterator(n, point.objective_grad.iter().map(|x| x / scales.objective));
         let mut c = Vec::new();
         let mut jac = Vec::new();
         for (i, con) in problem.constraints.iter().enumerate() {
             let k = sign(con.rel) / scales.constraints[i];
             c.push(point.residuals[i] * k);
-            jac.push(DVector::from_iterator(n, point.residual_grads[i].iter().map(|x| x * k)));
+            jac.push(DVector::from_iterator(
+                n,
+                point.residual_grads[i].iter().map(|x| x * k),
+            ));
         }
-        Scaled { point, f, g, c, jac }
+        Scaled {
+            point,
+            f,
+            g,
+            c,
+            jac,
+        }
     }
     /// The ℓ1 violation of the constraints.
     fn violation(&self, problem: &Problem) -> f64 {
@@ -320,7 +330,9 @@ pub fn minimize(problem: &Problem, scales: &Scales, z0: &[f64]) -> Outcome {
         let mut alpha = 1.0;
         let mut next = None;
         while alpha > 1e-10 {
-            let z: Vec<f64> = (0..n).map(|j| (s.point.z[j] + alpha * d[j]).clamp(0.0, 1.0)).collect();
+            let z: Vec<f64> = (0..n)
+                .map(|j| (s.point.z[j] + alpha * d[j]).clamp(0.0, 1.0))
+                .collect();
             if let Some(t) = eval(&z) {
                 if merit(&t) <= phi + 1e-4 * alpha * slope {
                     next = Some(t);
@@ -341,9 +353,8 @@ pub fn minimize(problem: &Problem, scales: &Scales, z0: &[f64]) -> Outcome {
                         let jjt = &jm * jm.transpose();
                         if let Some(w) = jjt.lu().solve(&cv) {
                             let corr = -(jm.transpose() * w);
-                            let z2: Vec<f64> = (0..n)
-                                .map(|j| (z[j] + corr[j]).clamp(0.0, 1.0))
-                                .collect();
+                            let z2: Vec<f64> =
+                                (0..n).map(|j| (z[j] + corr[j]).clamp(0.0, 1.0)).collect();
                             if let Some(t2) = eval(&z2) {
                                 if merit(&t2) <= phi + 1e-4 * slope {
                                     next = Some(t2);

@@ -84,7 +84,8 @@ enum Over {
 }
 
 fn parse_over(text: &str, problem: &Problem) -> Result<Over, String> {
-    let bad = |why: &str| format!("--over {text}: {why}; write KEY=FROM:TO:N, e.g. weight_mg=0.5:2:16");
+    let bad =
+        |why: &str| format!("--over {text}: {why}; write KEY=FROM:TO:N, e.g. weight_mg=0.5:2:16");
     let (key, range) = text.split_once('=').ok_or_else(|| bad("no `=`"))?;
     let parts: Vec<&str> = range.split(':').collect();
     if parts.len() != 3 {
@@ -94,9 +95,20 @@ fn parse_over(text: &str, problem: &Problem) -> Result<Over, String> {
     let (Some(from), Some(to)) = (num(parts[0]), num(parts[1])) else {
         return Err(bad("FROM and TO must be numbers"));
     };
-    let n: usize = parts[2].trim().parse().ok().filter(|n| *n >= 1).ok_or_else(|| bad("N must be a whole number ≥ 1"))?;
+    let n: usize = parts[2]
+        .trim()
+        .parse()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| bad("N must be a whole number ≥ 1"))?;
     let values: Vec<f64> = (0..n)
-        .map(|i| if n == 1 { from } else { from + (to - from) * i as f64 / (n - 1) as f64 })
+        .map(|i| {
+            if n == 1 {
+                from
+            } else {
+                from + (to - from) * i as f64 / (n - 1) as f64
+            }
+        })
         .collect();
     let key = key.trim();
     if key == "weight_mg" {
@@ -120,7 +132,10 @@ fn parse_over(text: &str, problem: &Problem) -> Result<Over, String> {
 pub fn run(a: TrimArgs) -> Result<(), String> {
     let spec = super::load_spec(&a.spec, a.json)?;
     let mut require = a.require.clone();
-    let over_weight = a.over.as_deref().is_some_and(|o| o.trim_start().starts_with("weight_mg"));
+    let over_weight = a
+        .over
+        .as_deref()
+        .is_some_and(|o| o.trim_start().starts_with("weight_mg"));
     if let Some(m) = a.weight_mg {
         if !(m.is_finite() && m > 0.0) {
             return Err(format!("--weight-mg {m}: a body mass is a number > 0 (mg)"));
@@ -132,10 +147,17 @@ pub fn run(a: TrimArgs) -> Result<(), String> {
         require.insert(0, format!("vertical_force_mean = {:e}", m * 1e-6 * trim::G));
     }
     let problem = Problem::new(spec, &a.minimize, &require).map_err(|e| e.to_string())?;
-    let over = a.over.as_deref().map(|o| parse_over(o, &problem)).transpose()?;
+    let over = a
+        .over
+        .as_deref()
+        .map(|o| parse_over(o, &problem))
+        .transpose()?;
     if let Some(out) = &a.out {
         if !io::is_special(out) && io::Format::from_path(out)? != io::Format::Csv {
-            return Err(format!("--out {}: the output is CSV; name it .csv", out.display()));
+            return Err(format!(
+                "--out {}: the output is CSV; name it .csv",
+                out.display()
+            ));
         }
         io::check_target(out, a.force)?;
     }
@@ -188,9 +210,13 @@ pub fn run(a: TrimArgs) -> Result<(), String> {
                 Over::Slot(s, _) => p.spec.base[*s] = v,
             });
             let table = sequence_csv(&problem, &key, &values, &trims);
-            let out = a.out.clone().unwrap_or_else(|| PathBuf::from("trim-over.csv"));
+            let out = a
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("trim-over.csv"));
             io::check_target(&out, a.force)?;
-            io::write_atomic(&out, table.as_bytes()).map_err(|e| format!("writing {}: {e}", out.display()))?;
+            io::write_atomic(&out, table.as_bytes())
+                .map_err(|e| format!("writing {}: {e}", out.display()))?;
             if a.json {
                 let list: Vec<serde_json::Value> = values
                     .iter()
@@ -200,7 +226,10 @@ pub fn run(a: TrimArgs) -> Result<(), String> {
                         Err(e) => serde_json::json!({ key.as_str(): v, "error": e.to_string() }),
                     })
                     .collect();
-                println!("{}", serde_json::to_string_pretty(&list).expect("plain data"));
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&list).expect("plain data")
+                );
             } else {
                 print!("{table}");
                 eprintln!("wrote {} rows to {}", values.len(), out.display());
@@ -212,16 +241,30 @@ pub fn run(a: TrimArgs) -> Result<(), String> {
 
 /// The sequence as CSV: the value, the status, the objective, the free parameters, each
 /// constraint's multiplier, the KKT residual and the evaluations.
-fn sequence_csv(problem: &Problem, key: &str, values: &[f64], trims: &[Result<Trim, trim::Error>]) -> String {
+fn sequence_csv(
+    problem: &Problem,
+    key: &str,
+    values: &[f64],
+    trims: &[Result<Trim, trim::Error>],
+) -> String {
     let mut head = vec![key.to_string(), "status".into(), "objective".into()];
     head.extend(problem.free.iter().map(|f| f.name().to_string()));
     head.extend((0..problem.constraints.len()).map(|i| format!("multiplier_{i}")));
-    head.extend(["kkt_residual".into(), "max_violation".into(), "evaluations".into()]);
+    head.extend([
+        "kkt_residual".into(),
+        "max_violation".into(),
+        "evaluations".into(),
+    ]);
     let mut s = head.join(",") + "\n";
     for (v, t) in values.iter().zip(trims) {
         let mut row = vec![format!("{v}")];
         match t {
-            Ok(Trim { optimum: Some(o), global, local, .. }) => {
+            Ok(Trim {
+                optimum: Some(o),
+                global,
+                local,
+                ..
+            }) => {
                 row.push("optimum".into());
                 row.push(format!("{:e}", o.objective));
                 row.extend(o.parameters.iter().map(|(_, x)| format!("{x}")));
@@ -232,7 +275,10 @@ fn sequence_csv(problem: &Problem, key: &str, values: &[f64], trims: &[Result<Tr
             }
             other => {
                 row.push(match other {
-                    Ok(Trim { infeasible: Some(_), .. }) => "infeasible".into(),
+                    Ok(Trim {
+                        infeasible: Some(_),
+                        ..
+                    }) => "infeasible".into(),
                     Ok(_) => "not converged".into(),
                     Err(e) => format!("\"error: {}\"", e.to_string().replace('"', "'")),
                 });
@@ -248,11 +294,25 @@ fn sequence_csv(problem: &Problem, key: &str, values: &[f64], trims: &[Result<Tr
 fn write_trace(out: &Path, problem: &Problem, o: &Optimum) -> Result<(), String> {
     let spec = &problem.spec;
     let p = problem.params(&o.z);
-    let rows = trace::rows(&p, &spec.fourier, &spec.elements(), spec.wing.morphology().r2_hat, spec.time_samples);
+    let rows = trace::rows(
+        &p,
+        &spec.fourier,
+        &spec.elements(),
+        spec.wing.morphology().r2_hat,
+        spec.time_samples,
+    );
     let names: Vec<String> = TRACE_COLUMNS.iter().map(|c| c.0.to_string()).collect();
     let units: Vec<String> = TRACE_COLUMNS.iter().map(|c| c.1.to_string()).collect();
     let err = |e: std::io::Error| format!("writing {}: {e}", out.display());
-    let mut w = TableWriter::create_as(out, io::Format::Csv, &names, &units, rows.len() as u64, Dtype::F64).map_err(err)?;
+    let mut w = TableWriter::create_as(
+        out,
+        io::Format::Csv,
+        &names,
+        &units,
+        rows.len() as u64,
+        Dtype::F64,
+    )
+    .map_err(err)?;
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     if let Err(e) = w.write_f64(&flat).and_then(|_| w.sync()) {
         w.abandon();
@@ -272,7 +332,12 @@ fn write_trace(out: &Path, problem: &Problem, o: &Optimum) -> Result<(), String>
 /// The plain report; it ends with the lines to paste into a spec.
 pub fn describe(problem: &Problem, t: &Trim) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "minimize {} over {} free parameters:", t.objective, t.free.len());
+    let _ = writeln!(
+        s,
+        "minimize {} over {} free parameters:",
+        t.objective,
+        t.free.len()
+    );
     for (name, lo, hi) in &t.free {
         let _ = writeln!(s, "  {name:<26} {lo} … {hi}");
     }
@@ -292,11 +357,18 @@ pub fn describe(problem: &Problem, t: &Trim) -> String {
         let _ = writeln!(s, "no start converged to a local optimum");
         return s;
     };
-    let _ = writeln!(s, "optimum: {} = {:.9e} (KKT residual {:.1e}, {} iterations)", t.objective, o.objective, o.kkt_residual, o.iterations);
+    let _ = writeln!(
+        s,
+        "optimum: {} = {:.9e} (KKT residual {:.1e}, {} iterations)",
+        t.objective, o.objective, o.kkt_residual, o.iterations
+    );
     for (n, v) in &o.parameters {
         let _ = writeln!(s, "  {n:<26} {v:.6}");
     }
-    let _ = writeln!(s, "constraints (multiplier: ∂ objective / ∂ right-hand side):");
+    let _ = writeln!(
+        s,
+        "constraints (multiplier: ∂ objective / ∂ right-hand side):"
+    );
     for c in &o.constraints {
         let _ = writeln!(
             s,
@@ -310,12 +382,31 @@ pub fn describe(problem: &Problem, t: &Trim) -> String {
         );
     }
     for b in &o.bounds {
-        let _ = writeln!(s, "  bound {} {} = {}  multiplier {:.6e}", b.parameter, b.side, b.value, b.multiplier);
+        let _ = writeln!(
+            s,
+            "  bound {} {} = {}  multiplier {:.6e}",
+            b.parameter, b.side, b.value, b.multiplier
+        );
     }
-    let _ = writeln!(s, "distinct local optima among the starts ({}):", t.local_optima.len());
+    let _ = writeln!(
+        s,
+        "distinct local optima among the starts ({}):",
+        t.local_optima.len()
+    );
     for l in &t.local_optima {
-        let at: Vec<String> = l.parameters.iter().map(|(n, v)| format!("{n} = {v:.4}")).collect();
-        let _ = writeln!(s, "  {:.9e}  ({} start{})  {}", l.objective, l.starts, if l.starts == 1 { "" } else { "s" }, at.join(", "));
+        let at: Vec<String> = l
+            .parameters
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:.4}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "  {:.9e}  ({} start{})  {}",
+            l.objective,
+            l.starts,
+            if l.starts == 1 { "" } else { "s" },
+            at.join(", ")
+        );
     }
     let _ = writeln!(s, "outputs:");
     for ((n, v), q) in o.outputs.iter().zip(crate::core::model::QUANTITIES) {

@@ -12,6 +12,7 @@ mod design_space;
 mod mfi_force_map;
 mod sd2002_revised;
 mod sd2002_rotational;
+mod trim_hover;
 
 use crate::backend::choice::Choice;
 use crate::backend::Kind;
@@ -55,6 +56,11 @@ pub const PAPERS: &[Paper] = &[
         name: "design-space",
         what: "the worked design-space example: a Drosophila-sized wing in hover reduced in-stream to its lift–power Pareto front, top 20 by lift per power, summary, Sobol' indices",
         write: design_space::run,
+    },
+    Paper {
+        name: "trim-hover",
+        what: "the worked trim: the minimum-power hover of a Drosophila-sized wing at 1 mg, its trace, and the power curve over body mass 0.5–2 mg",
+        write: trim_hover::run,
     },
 ];
 
