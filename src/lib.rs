@@ -16,6 +16,7 @@
 //! * [`table`]: force-map lookup and inversion;
 //! * [`fit`]: coefficients fitted to measured forces, and the residual (wake capture);
 //! * [`export`]: force maps as C for controllers (table or surrogate) and as MATLAB files;
+//! * [`trim`]: the cheapest kinematics meeting constraints, globally searched and locally exact;
 //! * [`app`]: the commands, plots, benchmarks and the papers reproduced (cargo feature `cli`,
 //!   on by default; `--no-default-features` builds the engine alone).
 //!
@@ -53,6 +54,7 @@ pub mod run;
 pub mod sampling;
 pub mod spec;
 pub mod table;
+pub mod trim;
 
 mod error;
 
