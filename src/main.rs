@@ -126,8 +126,15 @@ fn private_runtime_dir() -> Option<std::path::PathBuf> {
 }
 
 fn main() -> ExitCode {
+    main_with(std::env::args_os())
+}
+
+/// The command line run on `args` (the program's name first): what `main` runs, and what the
+/// Python package's `python -m flapsweep` and `flapsweep` script run (`python/src/lib.rs`
+/// includes this file as a module).
+pub fn main_with(args: impl IntoIterator<Item = std::ffi::OsString>) -> ExitCode {
     ensure_runtime_dir();
-    match Args::parse().command.run() {
+    match Args::parse_from(args).command.run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

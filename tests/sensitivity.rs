@@ -53,6 +53,7 @@ fn first_order_indices_match_a_dense_grid() {
         force: false,
         backend: Choice::new(Kind::Reference, None),
     })
+    .map_err(flapsweep::Error::from)
     .and_then(|p| p.open_and_run())
     .unwrap()
     .sobol

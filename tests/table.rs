@@ -261,6 +261,7 @@ blade_elements = 6
         out.clone(),
         reference,
     ))
+    .map_err(flapsweep::Error::from)
     .and_then(|p| p.open_and_run())
     .unwrap();
     let m = ForceMap::load(&out).unwrap();

@@ -30,6 +30,7 @@ message!(
     crate::backend::Error,
     crate::run::Error,
     crate::plan::Error,
+    crate::Error,
     crate::spec::SpecError,
     crate::core::wing::WingError,
 );

@@ -103,6 +103,15 @@ impl Rows {
         }
     }
 
+    /// Appends a copy of `other`'s rows (of the same precision).
+    pub fn extend_from(&mut self, other: &Rows) {
+        match (self, other) {
+            (Rows::F32(a), Rows::F32(b)) => a.extend_from_slice(b),
+            (Rows::F64(a), Rows::F64(b)) => a.extend_from_slice(b),
+            _ => unreachable!("a run's chunks come from one backend"),
+        }
+    }
+
     /// The rows as f64: borrowed, or widened from f32.
     pub fn as_f64(&self) -> std::borrow::Cow<'_, [f64]> {
         match self {

@@ -1,6 +1,7 @@
-//! Why a run cannot be planned.
+//! Why a run cannot be planned. Opening the backend and running are not planning: their errors
+//! stay `backend::Error` and `run::Error` (gathered in `crate::Error`), never wrapped here.
 
-use crate::{backend, io, reduce, run};
+use crate::{io, reduce};
 use std::fmt;
 
 /// A request that cannot run as asked.
@@ -15,10 +16,6 @@ pub enum Error {
     Reduce(reduce::Error),
     /// The output or an input could not be used (it exists, it is of the wrong kind).
     Io(io::Error),
-    /// The backend could not be opened.
-    Backend(backend::Error),
-    /// The run failed.
-    Run(run::Error),
 }
 
 impl fmt::Display for Error {
@@ -27,8 +24,6 @@ impl fmt::Display for Error {
             Error::Invalid(m) | Error::Refused(m) => f.write_str(m),
             Error::Reduce(e) => e.fmt(f),
             Error::Io(e) => e.fmt(f),
-            Error::Backend(e) => e.fmt(f),
-            Error::Run(e) => e.fmt(f),
         }
     }
 }
@@ -38,8 +33,6 @@ impl std::error::Error for Error {
         match self {
             Error::Io(e) => Some(e),
             Error::Reduce(e) => Some(e),
-            Error::Backend(e) => Some(e),
-            Error::Run(e) => Some(e),
             Error::Invalid(_) | Error::Refused(_) => None,
         }
     }

@@ -99,12 +99,12 @@ pub struct Outcome {
 
 impl Plan {
     /// Opens the plan's backend, with the GPU settings the faults ask for.
-    pub fn open(&self) -> Result<Opened, Error> {
+    pub fn open(&self) -> Result<Opened, crate::backend::Error> {
         let mut choice = self.backend.clone();
         if let Some(t) = self.faults.poll_timeout {
             choice.gpu.timeout = Some(t);
         }
-        choice.open().map_err(Error::Backend)
+        choice.open()
     }
 
     /// Rows this run writes.
@@ -172,10 +172,9 @@ impl Plan {
 
     /// Opens the backend and runs, silently and to the end: what `reproduce`, `bench` and
     /// embedding programs that need no progress run.
-    pub fn open_and_run(&self) -> Result<Outcome, Error> {
+    pub fn open_and_run(&self) -> Result<Outcome, crate::Error> {
         let opened = self.open()?;
-        self.run(&*opened.backend, &Cancel::new(), &mut run::Silent)
-            .map_err(Error::Run)
+        Ok(self.run(&*opened.backend, &Cancel::new(), &mut run::Silent)?)
     }
 
     /// Runs the plan on `backend` (opened by [`Plan::open`]), stopping when `cancel` is set.
@@ -264,7 +263,7 @@ impl Plan {
                 outcome.sobol = Some(sink.acc);
             }
             Output::Memory => {
-                let mut sink = MemorySink::new(spec.layout());
+                let mut sink = MemorySink::reserved(spec.layout(), backend.dtype(), total);
                 outcome.report = drive(&mut sink, range, control)?;
                 outcome.rows = sink.rows;
             }

@@ -6,7 +6,7 @@ pub mod pcg;
 pub(crate) mod shard;
 pub mod sobol;
 
-pub use shard::{Shard, ShardArg, ShardRecord};
+pub use shard::{spec_hash, Shard, ShardArg, ShardRecord};
 
 use crate::core::params::Slot;
 

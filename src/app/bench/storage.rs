@@ -85,6 +85,7 @@ fn sweep_once(spec: &Spec, out: &Path, shard: Option<Shard>) -> Result<run::Repo
         shard,
         ..SweepRequest::new(spec.clone(), out.to_path_buf(), cpu)
     })
+    .map_err(crate::Error::from)
     .and_then(|p| p.open_and_run())
     .map(|o| o.report)
     .map_err(|e| e.to_string())

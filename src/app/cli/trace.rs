@@ -28,22 +28,24 @@ pub struct TraceArgs {
     pub force: bool,
 }
 
+/// The combination a trace of `spec` (named `shown`) evaluates: `index`, or the only one.
+pub fn pick(spec: &crate::spec::Spec, shown: &str, index: Option<u64>) -> Result<u64, String> {
+    let n = spec.combinations();
+    match index {
+        Some(i) if i >= n => Err(format!("--index {i} is out of range: the spec has {n} combinations (0 … {})", n - 1)),
+        Some(i) => Ok(i),
+        None if n > 1 => Err(format!(
+            "{shown} sweeps {} parameter{} ({n} combinations); a trace is one combination: give single values, or pick one with --index K",
+            spec.axes.len(),
+            if spec.axes.len() == 1 { "" } else { "s" }
+        )),
+        None => Ok(0),
+    }
+}
+
 pub fn run(a: TraceArgs) -> Result<(), String> {
     let spec = super::load_spec(&a.spec, false)?;
-    let n = spec.combinations();
-    let index = match a.index {
-        Some(i) if i >= n => return Err(format!("--index {i} is out of range: the spec has {n} combinations (0 … {})", n - 1)),
-        Some(i) => i,
-        None if n > 1 => {
-            return Err(format!(
-                "{} sweeps {} parameter{} ({n} combinations); a trace is one combination: give single values, or pick one with --index K",
-                a.spec.display(),
-                spec.axes.len(),
-                if spec.axes.len() == 1 { "" } else { "s" }
-            ))
-        }
-        None => 0,
-    };
+    let index = pick(&spec, &a.spec.display().to_string(), a.index)?;
     if !io::is_special(&a.out) && io::Format::from_path(&a.out)? != io::Format::Csv {
         return Err(format!(
             "--out {}: a trace is written as CSV; name it .csv",

@@ -23,6 +23,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         out: Some(out.dir.clone()),
         ..SweepRequest::new(spec.clone(), out.dir.clone(), reference.clone())
     })
+    .map_err(crate::Error::from)
     .and_then(|p| p.open_and_run())?;
     out.files.extend(reduced.files);
     let reducer = reduced.reducer.expect("a reduced run's reducer");
@@ -69,6 +70,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         force: false,
         backend: reference,
     })
+    .map_err(crate::Error::from)
     .and_then(|p| p.open_and_run())?
     .sobol
     .expect("a sensitivity run's sums");

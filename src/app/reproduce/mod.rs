@@ -110,6 +110,7 @@ impl Out {
         self.files.push(io::sidecar_path(&npy));
         let reference = Choice::new(Kind::Reference, None);
         Plan::sweep(SweepRequest::new(spec, npy.clone(), reference))
+            .map_err(crate::Error::from)
             .and_then(|p| p.open_and_run())?;
         Ok(ForceMap::load(&npy)?)
     }

@@ -1,8 +1,12 @@
 //! The rows held in memory, for a caller that works on them in place (an embedding program, a
-//! notebook): one table of `RowLayout` rows in run order, in the backend's precision.
+//! notebook): one table of `RowLayout` rows in run order, in the backend's precision. Given the
+//! run's size ([`MemorySink::reserved`]) the table is allocated once, at its final size, and every
+//! chunk is copied into it: the map is never held twice (a growing vector would reallocate,
+//! holding the old and the new buffer at once), and the caller may take the vector as it is.
 
 use crate::backend::Rows;
 use crate::core::row::RowLayout;
+use crate::io::Dtype;
 use crate::run::sink::{Chunk, Finished, Resume, Sink};
 use crate::run::Error;
 
@@ -25,6 +29,19 @@ impl MemorySink {
             finished: None,
         }
     }
+
+    /// Rows of `layout` in `dtype`, with room for `rows` of them allocated now.
+    pub fn reserved(layout: RowLayout, dtype: Dtype, rows: u64) -> MemorySink {
+        let values = usize::try_from(rows).map_or(0, |r| r.saturating_mul(layout.width()));
+        let table = match dtype {
+            Dtype::F32 => Rows::F32(Vec::with_capacity(values)),
+            Dtype::F64 => Rows::F64(Vec::with_capacity(values)),
+        };
+        MemorySink {
+            rows: Some(table),
+            ..MemorySink::new(layout)
+        }
+    }
 }
 
 impl Sink for MemorySink {
@@ -38,7 +55,7 @@ impl Sink for MemorySink {
 
     fn write(&mut self, chunk: Chunk) -> Result<(), Error> {
         match &mut self.rows {
-            Some(r) => r.extend(chunk.rows.clone()),
+            Some(r) => r.extend_from(chunk.rows),
             None => self.rows = Some(chunk.rows.clone()),
         }
         Ok(())
