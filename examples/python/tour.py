@@ -42,7 +42,7 @@ truth = spec.with_(lift_coefficients=[0.3, 1.45], drag_coefficients=[1.8, -1.45]
                    rotational_coefficient=1.7)
 measured = fs.trace(truth)
 rng = np.random.default_rng(1)
-noise = 0.02 * float(np.abs(measured["force_z"]).max())
+noise = 0.005 * float(np.abs(measured["force_z"]).max())
 forces = pd.DataFrame({
     "t_s": measured["t"].values,
     **{f"f{c}_N": measured[f"force_{c}"].values + rng.normal(0, noise, measured.sizes["t"])
@@ -75,11 +75,12 @@ print("wrote lift-map.png")
 
 # 4. The lift–power front, from the same sweep reduced as it streams (no dense map).
 answers = fs.sweep(design, backend="cpu", pareto="max:lift_mean,min:power_mean")
-front = answers.pareto.sort_values("power_mean")
+# The answers are the command line's CSV files as DataFrames: columns `name [unit]`.
+front = answers.pareto.sort_values("power_mean [W]")
 fig, ax = plt.subplots(figsize=(5, 4))
 ax.scatter(ds.power_mean.values.ravel(), ds.lift_mean.values.ravel(), s=2, c="0.7",
            label="designs")
-ax.plot(front.power_mean, front.lift_mean, "o-", c="tab:red", ms=3, label="Pareto front")
+ax.plot(front["power_mean [W]"], front["lift_mean [N]"], "o-", c="tab:red", ms=3, label="Pareto front")
 ax.set_xlabel("mean power (W)")
 ax.set_ylabel("mean lift (N)")
 ax.legend()
