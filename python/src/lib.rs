@@ -733,7 +733,7 @@ impl PyForceMap {
                 Ok::<_, flapsweep::table::Error>(out)
             })
             .map_err(table_error)?;
-        Ok(out.into_pyarray(py).reshape([points.len(), width])?)
+        out.into_pyarray(py).reshape([points.len(), width])
     }
 
     /// Every point of the map that reaches `targets`, as `table invert` finds them; JSON.
