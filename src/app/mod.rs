@@ -31,6 +31,7 @@ message!(
     crate::backend::Error,
     crate::run::Error,
     crate::plan::Error,
+    crate::Error,
     crate::spec::SpecError,
     crate::core::wing::WingError,
 );
