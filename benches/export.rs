@@ -142,33 +142,35 @@ fn time(dir: &Path, name: &str, header: &str, source: &str, sel: &Selection) -> 
     (v[0], v[1])
 }
 
-/// The operations of one table call with the Jacobian, counted from the generated C's loops
-/// (D axes, L of them log, Q quantities, C = 2^D corners): per axis the clamp (2 compares),
-/// the cell (a subtraction and a multiplication for floorf's guess, floorf, up to 4 compares
-/// of the bounds and the adjusting loops), w = c_{i+1} − c_i, t (a subtraction and a division,
-/// 2 compares to clamp it) and dt/dx (a division, and a multiplication on a log axis), logf on
-/// a log axis; the gather (C·Q loads); the reduction: C − 1 lerps a + t·(b − a) (3 flops) per
-/// quantity for the values, C − 1 subtractions for the new slopes, Σ_k k·C/2^(k+1) lerps for
-/// the slopes carried; the end: Q·D multiplications.
+/// The operations of one f32 table call with the Jacobian, counted from the generated C's
+/// code (D axes, L of them log, Q quantities, C = 2^D corners). Per axis (`NAME_locate`): 7
+/// float compares (the clamp, the even-spacing flag, the two adjusting loops' bounds, t's
+/// clamp) and as many integer ones, the cell's guess (u − c_0)·(1/step) and t = (u − c_i)·(1/w)
+/// (4 flops), floorf, on a log axis logf and dt/dx = (1/w)/x (a division), about 10 loads. The
+/// gather: C offsets and C·Q elements loaded. The reduction: per quantity, C − 1 lerps
+/// a + t·(b − a) (3 flops) for the values, C − 1 subtractions for the new slopes, and
+/// Σ_k k·C/2^(k+1) lerps for the slopes carried, each value read twice and written once; the
+/// end: Q·D multiplications.
 struct Ops {
     flops: usize,
     compares: usize,
     divisions: usize,
     floorf: usize,
     logf: usize,
-    loads: usize,
+    memory: usize,
 }
 
 fn count_ops(d: usize, logs: usize, q: usize) -> Ops {
     let c = 1usize << d;
     let carried: usize = (0..d).map(|k| k * (c >> (k + 1))).sum();
+    let lerps = q * (c - 1 + carried);
     Ops {
-        flops: d * (2 + 1 + 1) + logs + q * (3 * (c - 1) + (c - 1) + 3 * carried) + q * d,
-        compares: d * (2 + 4 + 2),
-        divisions: 2 * d,
+        flops: 4 * d + 3 * lerps + q * (c - 1) + q * d,
+        compares: 14 * d,
+        divisions: logs,
         floorf: d,
         logf: logs,
-        loads: c * q + d * 4,
+        memory: 10 * d + c + c * q + 3 * (lerps + q * (c - 1)) + q * (d + 1),
     }
 }
 
@@ -218,20 +220,32 @@ fn main() {
             "{:<22} {with:>13.1} ns {without:>13.1} ns",
             format!("surrogate degree {degree} ({} terms)", s.exponents.len())
         );
+        let held: Vec<String> = s
+            .held_out_errors
+            .iter()
+            .zip(&s.magnitude)
+            .map(|(e, m)| format!("{:.1e}", e.max / m))
+            .collect();
+        println!(
+            "    its max error at the {} held-out cell centres, of each quantity's max |value|: {}",
+            s.held_out_points,
+            held.join(", ")
+        );
     }
     let logs = sel.axes.iter().filter(|a| a.log).count();
     let ops = count_ops(sel.axes.len(), logs, sel.quantities.len());
-    // Cortex-M4F: single-cycle FPU add, multiply and compare, VDIV.F32 14 cycles, a load 2
-    // cycles; floorf and logf from a typical embedded libm taken as 20 and 100 cycles.
+    // Cortex-M4F: single-cycle FPU add, multiply and compare, VDIV.F32 14 cycles, a load or
+    // store 2 cycles (zero-wait memory); floorf and logf from a typical embedded libm taken as
+    // 20 and 100 cycles.
     let cycles = ops.flops
         + ops.compares
         + 14 * ops.divisions
         + 20 * ops.floorf
         + 100 * ops.logf
-        + 2 * ops.loads;
+        + 2 * ops.memory;
     println!(
-        "table f32 call with the Jacobian, counted: {} flops, {} compares, {} divisions, {} floorf, {} logf, {} loads",
-        ops.flops, ops.compares, ops.divisions, ops.floorf, ops.logf, ops.loads
+        "table f32 call with the Jacobian, counted: {} flops, {} compares, {} divisions, {} floorf, {} logf, {} loads and stores",
+        ops.flops, ops.compares, ops.divisions, ops.floorf, ops.logf, ops.memory
     );
     println!(
         "Cortex-M4F estimate: about {cycles} cycles = {:.1} µs at 168 MHz ({:.1}% of a 5 kHz cycle)",

@@ -539,9 +539,9 @@ fn element_fn(name: &str, dtype: Dtype) -> String {
 /// Where x falls on axis k: as `ForceMap::place` with clamping, in the coordinate c.
 fn locate_fn(name: &str) -> String {
     format!(
-        r#"/* Where x falls on axis k: the cell (its lower node), the fraction t of the way through it
-   in c (ln x on log axes), t = (c - c_i) / (c_{{i+1}} - c_i), and dt/dx. Returns 1 when x was outside [lo, hi] or NaN: it is then
-   clamped to the nearest end and dt/dx is 0. */
+        r#"/* Where x falls on axis k: the cell i (its lower node), the fraction of the way through it,
+   t = (c - c_i) / (c_{{i+1}} - c_i) with c = ln x on log axes, and dt/dx. Returns 1 when x was
+   outside [lo, hi] or NaN: it is then clamped to the nearest end and dt/dx is 0. */
 static int {name}_locate(int k, float x, long *cell, float *t, float *dtdx)
 {{
     const float *c = {name}_nodes[k];
