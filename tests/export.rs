@@ -4,7 +4,8 @@
 //! every node, within a bound of f32 roundings (plus, for f16 and i16 tables, their reported
 //! quantisation error); its Jacobian agrees with central differences of the interpolant inside
 //! each cell; outside the box it clamps and says which axes. The surrogate's reported errors
-//! are those of its compiled C, and a polynomial map is fitted exactly. The MAT file's arrays
+//! are those of its compiled C, and a polynomial map is fitted exactly. A Zarr store exports as
+//! its NPY file. The MAT file's arrays
 //! are the map's, in MATLAB's column-major order.
 
 mod common;
@@ -727,4 +728,24 @@ fn the_command_writes_c_that_compiles() {
         .unwrap();
     assert!(out.contains(&format!("held out {rms:.3e}")), "{out}");
     assert_eq!(j["exponents"].as_array().unwrap().len(), 15);
+}
+
+/// A Zarr store of the same sweep exports the same selection as its NPY file.
+#[test]
+fn a_zarr_store_exports_as_its_npy_file() {
+    let dir = TempDir::new("export-zarr");
+    std::fs::write(dir.join("map.toml"), SPEC).unwrap();
+    let spec = flapsweep::Spec::load(&dir.join("map.toml")).unwrap();
+    let out = dir.join("map.zarr");
+    let reference = flapsweep::BackendChoice::new(flapsweep::BackendKind::Reference, None);
+    flapsweep::Plan::sweep(flapsweep::SweepRequest::new(spec, out.clone(), reference))
+        .and_then(|p| p.open_and_run())
+        .unwrap();
+    let (npy, zarr) = (source(), Source::load(&out).unwrap());
+    assert_eq!(npy.sidecar.spec, zarr.sidecar.spec);
+    let at = vec![coefficients(&npy, "wang2004")];
+    let a = Selection::new(&npy.map, &names(&QUANTITIES), None, &at).unwrap();
+    let b = Selection::new(&zarr.map, &names(&QUANTITIES), None, &at).unwrap();
+    assert_eq!(a.values, b.values);
+    assert_eq!(a.axes, b.axes);
 }
