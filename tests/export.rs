@@ -5,8 +5,7 @@
 //! quantisation error); its Jacobian agrees with central differences of the interpolant inside
 //! each cell; outside the box it clamps and says which axes. The surrogate's reported errors
 //! are those of its compiled C, and a polynomial map is fitted exactly. A Zarr store exports as
-//! its NPY file. The MAT file's arrays
-//! are the map's, in MATLAB's column-major order.
+//! its NPY file. The MAT file's arrays are the map's, in MATLAB's column-major order.
 
 mod common;
 use common::*;
