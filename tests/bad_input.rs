@@ -104,6 +104,26 @@ fn map_of(d: &Path, sampling: &str) {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// A map `m.npy` over 7 continuous axes of 2 nodes (more than a C table takes).
+fn seven_axis_map(d: &Path) {
+    let spec = "[kinematics]\nfamily = \"sinusoid\"\nfrequency_hz = [0.1, 0.2]\nstroke_amplitude_deg = [100, 140]\nrotation_phase = [0, 0.1]\nstroke_offset_deg = [0, 5]\nrotation_amplitude_deg = [40, 50]\n[fluid]\ndensity_kg_m3 = [800, 900]\n[model]\naxis = [0.1, 0.2]\n[resolution]\ntime_samples = 8\nblade_elements = 4\n";
+    std::fs::write(d.join("g.toml"), spec).unwrap();
+    let o = run_in(
+        d,
+        &[
+            "sweep",
+            "g.toml",
+            "--out",
+            "m.npy",
+            "--backend",
+            "cpu",
+            "-q",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 /// `flapsweep table export m.npy ARGS`.
 fn export(extra: &[&str]) -> Vec<String> {
     let mut v = args(&["table", "export", "m.npy"]);
@@ -415,6 +435,12 @@ fn cases() -> Vec<Case> {
             grid_map,
             &["--format", "c", "--quantities", "lift_mean", "--axes", "alpha_mid_deg", "--at", "translational=wang2004,stroke_amplitude_deg=150", "--out", "x"],
             &["--at stroke_amplitude_deg=150", "outside the map", "100 … 140"],
+        ),
+        export_case(
+            "export: more axes than a C table takes",
+            seven_axis_map,
+            &["--format", "c", "--quantities", "lift_mean", "--out", "x"],
+            &["7 axes kept", "at most 6", "--axes", "--at"],
         ),
         export_case(
             "export: an existing output",
