@@ -344,8 +344,6 @@ fn cases() -> Vec<Case> {
         let mut a = args(&[
             "trim",
             "s.toml",
-            "--minimize",
-            "power_mean",
             "--backend",
             "cpu",
             "--global",
@@ -353,6 +351,9 @@ fn cases() -> Vec<Case> {
             "--out",
             "t.csv",
         ]);
+        if !extra.contains(&"--minimize") {
+            a.extend(args(&["--minimize", "power_mean"]));
+        }
         a.extend(extra.iter().map(|s| s.to_string()));
         Case {
             name,

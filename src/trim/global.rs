@@ -123,7 +123,7 @@ impl<'a> SeedSink<'a> {
             .collect();
         Scales {
             objective: if objective > 0.0 { objective } else { 1.0 },
-            constraints,
+            constraints: sqp::floored(constraints),
         }
     }
 

@@ -39,7 +39,7 @@ pub fn solve(
     // The active set: (constraint, sign applied to its row, multiplier).
     let mut active: Vec<(usize, f64, f64)> = Vec::new();
     let slack = |x: &DVector<f64>, i: usize| rows[i].dot(x) - b[i];
-    let scale = |i: usize| rows[i].amax().max(1e-300) * (1.0 + b[i].abs());
+    // The rows are of scaled constraints (order 1): a slack within `tol` is met.
     let tol = 1e-13;
     for _ in 0..(10 * (n + rows.len()) + 20) {
         // The next constraint: an equality not yet active, else the most violated inequality.
@@ -48,7 +48,7 @@ pub fn solve(
             .or_else(|| {
                 (equalities..rows.len())
                     .filter(|i| !active.iter().any(|a| a.0 == *i))
-                    .map(|i| (i, slack(&x, i) / scale(i)))
+                    .map(|i| (i, slack(&x, i)))
                     .filter(|(_, s)| *s < -tol)
                     .min_by(|p, q| p.1.total_cmp(&q.1))
                     .map(|(i, _)| i)
@@ -71,7 +71,7 @@ pub fn solve(
         let mut up = 0.0;
         loop {
             let s = np.dot(&x) - bp;
-            if p < equalities && s.abs() <= tol * scale(p) || p >= equalities && s >= 0.0 {
+            if p < equalities && s.abs() <= tol * (1.0 + bp.abs()) || p >= equalities && s >= 0.0 {
                 // Reached: active with its multiplier.
                 active.push((p, sign, up));
                 break;

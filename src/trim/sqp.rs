@@ -46,10 +46,24 @@ impl Scales {
             .collect();
         Scales {
             objective,
-            constraints,
+            constraints: floored(constraints),
         }
     }
 }
+
+/// Each constraint's scale at least [`SCALE_FLOOR`] × the largest: a constraint that holds by
+/// symmetry (a mean thrust of rounding size against a zero drag at V = 0) is measured against
+/// the others (the weight), not against its own rounding.
+pub fn floored(scales: Vec<f64>) -> Vec<f64> {
+    let top = scales.iter().fold(0.0f64, |m, s| m.max(*s));
+    scales
+        .into_iter()
+        .map(|s| s.max(SCALE_FLOOR * top))
+        .collect()
+}
+
+/// See [`floored`].
+pub const SCALE_FLOOR: f64 = 1e-6;
 
 /// The outcome of one local solve.
 #[derive(Clone, Debug)]
@@ -281,6 +295,7 @@ pub fn minimize(problem: &Problem, scales: &Scales, z0: &[f64]) -> Outcome {
     let mut lambda = vec![0.0; s.c.len()];
     let radius = 0.5;
     let mut iterations = 0;
+    let mut first = true;
     for it in 0..MAX_ITERATIONS {
         iterations = it;
         let k = kkt(problem, &s);
@@ -334,7 +349,10 @@ pub fn minimize(problem: &Problem, scales: &Scales, z0: &[f64]) -> Outcome {
                 .map(|j| (s.point.z[j] + alpha * d[j]).clamp(0.0, 1.0))
                 .collect();
             if let Some(t) = eval(&z) {
-                if merit(&t) <= phi + 1e-4 * alpha * slope {
+                // Near the solution the predicted decrease falls below the merit's rounding:
+                // the full step is taken (the KKT test decides when to stop).
+                let tiny = -slope <= 1e-13 * (1.0 + phi.abs());
+                if merit(&t) <= phi + 1e-4 * alpha * slope || (tiny && alpha == 1.0) {
                     next = Some(t);
                     break;
                 }
@@ -373,17 +391,27 @@ pub fn minimize(problem: &Problem, scales: &Scales, z0: &[f64]) -> Outcome {
         // Damped BFGS update of the Lagrangian's Hessian (Powell 1978).
         let sv = DVector::from_iterator(n, (0..n).map(|j| t.point.z[j] - s.point.z[j]));
         let mut y = t.lagrangian_grad(&lambda) - s.lagrangian_grad(&lambda);
-        let bs = &b * &sv;
-        let sbs = sv.dot(&bs);
         let sy = sv.dot(&y);
-        if sbs > 1e-300 {
-            if sy < 0.2 * sbs {
-                let theta = 0.8 * sbs / (sbs - sy);
-                y = &y * theta + &bs * (1.0 - theta);
+        if alpha < 1e-3 {
+            // A short step says the model of the curvature is poor: start it again.
+            b = DMatrix::identity(n, n);
+        } else {
+            if first && sy > 0.0 {
+                // Shanno–Phua: the first estimate scaled to the curvature along the step.
+                b = DMatrix::identity(n, n) * (y.dot(&y) / sy);
+                first = false;
             }
-            let sy = sv.dot(&y);
-            b = &b - &bs * bs.transpose() / sbs + &y * y.transpose() / sy;
-            b = (&b + b.transpose()) * 0.5;
+            let bs = &b * &sv;
+            let sbs = sv.dot(&bs);
+            if sbs > 1e-300 {
+                if sy < 0.2 * sbs {
+                    let theta = 0.8 * sbs / (sbs - sy);
+                    y = &y * theta + &bs * (1.0 - theta);
+                }
+                let sy = sv.dot(&y);
+                b = &b - &bs * bs.transpose() / sbs + &y * y.transpose() / sy;
+                b = (&b + b.transpose()) * 0.5;
+            }
         }
         s = t;
     }

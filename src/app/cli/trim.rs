@@ -19,7 +19,7 @@ flapsweep trim examples/trim-hover.toml --minimize power_mean --weight-mg 1\n  \
 flapsweep trim examples/trim-hover.toml --minimize power_mean --weight-mg 1 --require \"pitch_torque_mean = 0\" --json\n  \
 flapsweep trim examples/trim-hover.toml --minimize power_mean --over weight_mg=0.5:2:16 --out curve.csv\n  \
 flapsweep trim examples/trim-forward.toml --minimize power_mean --weight-mg 1 \\\n      \
---require \"horizontal_force_mean = body_drag\" --over flight_speed_m_s=0:2:16 --out power-curve.csv\n\n\
+--require \"horizontal_force_mean = body_drag\" --over flight_speed_m_s=0:1:11 --out power-curve.csv\n\n\
 The spec's swept axes are the free parameters, bounded by a range's from/to or a list's min and \
 max; every other key is fixed. EXPR is the expression language of `sweep --by`: the output \
 columns (power_mean, vertical_force_mean, pitch_torque_mean, force_peak, …), the parameters \
