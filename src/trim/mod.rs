@@ -202,7 +202,7 @@ impl Problem {
             }
             let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if !(hi > lo) {
+            if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
                 return err(format!(
                     "{}.{} spans no interval (from = to = {lo}): a free parameter needs from < to",
                     info.section, info.name
