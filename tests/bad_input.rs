@@ -504,8 +504,6 @@ fn cases() -> Vec<Case> {
         let mut a = args(&[
             "trim",
             "s.toml",
-            "--minimize",
-            "power_mean",
             "--backend",
             "cpu",
             "--global",
@@ -513,6 +511,9 @@ fn cases() -> Vec<Case> {
             "--out",
             "t.csv",
         ]);
+        if !extra.contains(&"--minimize") {
+            a.extend(args(&["--minimize", "power_mean"]));
+        }
         a.extend(extra.iter().map(|s| s.to_string()));
         Case {
             name,
