@@ -78,10 +78,11 @@ def status(key):
 before = status("VmRSS")
 ds = flapsweep.sweep({str(HOVER)!r}, backend="cpu")
 peak = status("VmHWM")
-base = ds["lift_mean"].values.base
-while getattr(base, "base", None) is not None:
-    base = base.base
-print(before, peak, base.nbytes, ds["valid"].values.nbytes)
+import numpy
+root = ds["lift_mean"].values
+while isinstance(root.base, numpy.ndarray):
+    root = root.base
+print(before, peak, root.nbytes, ds["valid"].values.nbytes)
 """
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True).stdout

@@ -197,8 +197,9 @@ def sweep(
                            json.loads(result.sidecar))
         if result.files or reduced:
             return _read_reduced(os.fspath(result.out), result.files)
-        if shard is not None:
-            return result
+        if shard is not None or not os.path.isfile(os.path.splitext(result.out)[0] + ".json") \
+                and not os.fspath(result.out).endswith(".zarr"):
+            return result  # a shard's part, or a device written straight to (no sidecar)
         return open_output(result.out)
     finally:
         if scratch is not None:

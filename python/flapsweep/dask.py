@@ -15,6 +15,7 @@ merges them: the bytes one unsharded run writes.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 from typing import Any, Optional, Union
@@ -22,8 +23,6 @@ from typing import Any, Optional, Union
 import xarray as xr
 
 from . import _flapsweep
-import json
-
 from ._api import REDUCTIONS, Reduced, _read_reduced, open_output
 from ._spec import PathLike, Spec, as_spec
 

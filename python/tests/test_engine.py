@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 import flapsweep as fs
-from conftest import EXAMPLES, SMALL, cli_error, run_cli
+from conftest import EXAMPLES, cli_error, run_cli
 
 
 def test_wing_is_the_cli_json():

@@ -2,7 +2,6 @@
 keeps its durable rows, and `resume=True` finishes the file the uninterrupted run writes."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
