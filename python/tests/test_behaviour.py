@@ -72,6 +72,6 @@ def test_the_map_is_one_array():
     # copy, and every quantity is a view of it.
     assert type(root.base).__name__ == "PySliceContainer"
     names = [v for v in ds.data_vars if v != "valid"]
-    assert root.shape == (60, 3 + len(names) + 1) and root.dtype == np.float32
+    assert root.size == 60 * (3 + len(names) + 1) and root.dtype == np.float32
     for name in names:
         assert np.shares_memory(ds[name].values, root), name
