@@ -220,3 +220,12 @@ def test_cli_entry_point_runs_the_command_line():
     p = subprocess.run([sys.executable, "-m", "flapsweep", "trace", "/nonexistent.toml"],
                        capture_output=True, text=True)
     assert p.returncode == 1 and p.stderr.startswith("error: /nonexistent.toml")
+
+
+def test_a_backend_that_is_not_there_is_a_device_error(small, tmp_path):
+    with pytest.raises(fs.DeviceError) as e:
+        fs.sweep(small, backend="metal")
+    assert str(e.value) == cli_error("sweep", small, "--backend", "metal", "--out",
+                                     tmp_path / "m.npy")
+    with pytest.raises(fs.RequestError, match="allowed are auto"):
+        fs.sweep(small, backend="cuda")
