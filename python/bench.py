@@ -93,7 +93,8 @@ def main() -> None:
     spec = fs.Spec.load(HOVER)
     fs.sweep(spec, backend="cpu")  # warm: the adapter list, the page cache
     py, cli = [], []
-    argv = ["flapsweep", "sweep", str(HOVER), "--backend", "cpu", "--out", "/dev/null", "-q"]
+    argv = ["flapsweep", "sweep", str(HOVER), "--backend", "cpu", "--out", "/dev/null", "--force",
+            "-q"]
     for _ in range(reps):
         t0 = time.perf_counter()
         ds = fs.sweep(spec, backend="cpu")
@@ -139,7 +140,7 @@ def main() -> None:
     print("|---|---|")
     print(f"| `flapsweep.sweep(spec, backend=\"cpu\")` → Dataset | {med_py:.3f} s "
           f"({min(py):.3f}–{max(py):.3f}) |")
-    print(f"| CLI `sweep --backend cpu --out /dev/null -q` (its `main`, in-process) | "
+    print(f"| CLI `sweep --backend cpu --out /dev/null --force -q` (its `main`, in-process) | "
           f"{med_cli:.3f} s ({min(cli):.3f}–{max(cli):.3f}) |")
     print(f"| ratio Python / CLI | {med_py / med_cli:.3f} (target ≤ 1.10) |\n")
     print("| memory | bytes |")

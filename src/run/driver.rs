@@ -171,7 +171,9 @@ pub fn drive(
     let mut job = runs_on(on_cpu).prepare(spec)?;
     sink.create()?;
     let layout = spec.layout();
-    let cap = runs_on(on_cpu).chunk_rows(layout, MAX_CHUNK_ROWS);
+    let cap = runs_on(on_cpu)
+        .chunk_rows(layout, MAX_CHUNK_ROWS)
+        .min(sink.chunk_cap());
     let mut sizer = Sizer::new(cap, chunk_rows);
     let granule = work.granule();
     observer.start(total, report.resumed_at);

@@ -61,6 +61,13 @@ pub trait Sink {
     /// leaves nothing behind).
     fn create(&mut self) -> Result<(), Error>;
 
+    /// The most rows a chunk may hold for this sink (`u64::MAX`: no bound of its own). A sink
+    /// that keeps every row (memory) bounds the chunk it copies from, so that a run holds
+    /// little more than its table.
+    fn chunk_cap(&self) -> u64 {
+        u64::MAX
+    }
+
     /// Takes a chunk of rows. An error is final: the sink has already kept or removed what it
     /// should, and its message says which.
     fn write(&mut self, chunk: Chunk) -> Result<(), Error>;

@@ -3,12 +3,18 @@
 //! run's size ([`MemorySink::reserved`]) the table is allocated once, at its final size, and every
 //! chunk is copied into it: the map is never held twice (a growing vector would reallocate,
 //! holding the old and the new buffer at once), and the caller may take the vector as it is.
+//! Its chunks are at most [`CHUNK_SHARE`] of the table, so a run holds little more than it.
 
 use crate::backend::Rows;
 use crate::core::row::RowLayout;
 use crate::io::Dtype;
 use crate::run::sink::{Chunk, Finished, Resume, Sink};
 use crate::run::Error;
+
+/// The largest chunk of a reserved table, as a fraction 1/N of its rows (at least
+/// [`MIN_CHUNK_ROWS`]): a chunk is copied into the table, so it is what the run holds beside it.
+pub const CHUNK_SHARE: u64 = 32;
+pub const MIN_CHUNK_ROWS: u64 = 16_384;
 
 /// Every row of a run, in order.
 #[derive(Debug)]
@@ -18,6 +24,8 @@ pub struct MemorySink {
     pub rows: Option<Rows>,
     /// What made them, once the run is complete.
     pub finished: Option<Finished>,
+    /// The most rows a chunk may hold ([`Sink::chunk_cap`]).
+    pub chunk_cap: u64,
 }
 
 impl MemorySink {
@@ -27,6 +35,7 @@ impl MemorySink {
             layout,
             rows: None,
             finished: None,
+            chunk_cap: u64::MAX,
         }
     }
 
@@ -39,6 +48,7 @@ impl MemorySink {
         };
         MemorySink {
             rows: Some(table),
+            chunk_cap: (rows / CHUNK_SHARE).max(MIN_CHUNK_ROWS),
             ..MemorySink::new(layout)
         }
     }
@@ -51,6 +61,10 @@ impl Sink for MemorySink {
 
     fn create(&mut self) -> Result<(), Error> {
         Ok(())
+    }
+
+    fn chunk_cap(&self) -> u64 {
+        self.chunk_cap
     }
 
     fn write(&mut self, chunk: Chunk) -> Result<(), Error> {
