@@ -433,6 +433,42 @@ mod tests {
         }
     }
 
+    /// A reserved memory sink's chunk cap bounds every chunk, and its table, allocated once at
+    /// its final size, is never reallocated (the run never holds the map twice).
+    #[test]
+    fn a_sinks_chunk_cap_bounds_the_chunks_and_the_table_is_filled_in_place() {
+        let spec = spec();
+        let whole = FastPath.prepare(&spec).unwrap().range(0, 24).unwrap();
+        let mut sink = MemorySink {
+            chunk_cap: 5,
+            ..MemorySink::reserved(spec.layout(), Dtype::F32, 24)
+        };
+        let capacity = |s: &MemorySink| match &s.rows {
+            Some(Rows::F32(v)) => (v.capacity(), v.as_ptr()),
+            other => panic!("{other:?}"),
+        };
+        let before = capacity(&sink);
+        assert_eq!(before.0, 24 * spec.layout().width());
+        let range = 0..24;
+        let r = drive(
+            &spec,
+            &FastPath,
+            Work::Range(&range),
+            &mut sink,
+            Control {
+                cancel: &Cancel::new(),
+                observer: &mut crate::run::Silent,
+                chunk_rows: None,
+                on_device_error: OnDeviceError::Fail,
+                faults: &FaultPlan::default(),
+            },
+        )
+        .unwrap();
+        assert_eq!(r.chunks, 5, "24 rows in chunks of at most 5");
+        assert_eq!(capacity(&sink), before);
+        assert_eq!(sink.rows, Some(whole));
+    }
+
     #[test]
     fn every_row_arrives_once_in_order_whatever_the_chunks() {
         let whole = FastPath.prepare(&spec()).unwrap().range(0, 24).unwrap();
