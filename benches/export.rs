@@ -181,6 +181,7 @@ fn main() {
     let out = dir.path().join("map.npy");
     let cpu = flapsweep::BackendChoice::new(flapsweep::BackendKind::Cpu, None);
     flapsweep::Plan::sweep(flapsweep::SweepRequest::new(spec, out.clone(), cpu))
+        .map_err(flapsweep::Error::from)
         .and_then(|p| p.open_and_run())
         .unwrap();
     let src = Source::load(&out).unwrap();

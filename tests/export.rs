@@ -54,6 +54,7 @@ fn map_path() -> &'static Path {
         let out = dir.join("map.npy");
         let reference = flapsweep::BackendChoice::new(flapsweep::BackendKind::Reference, None);
         flapsweep::Plan::sweep(flapsweep::SweepRequest::new(spec, out.clone(), reference))
+            .map_err(flapsweep::Error::from)
             .and_then(|p| p.open_and_run())
             .unwrap();
         out
@@ -738,6 +739,7 @@ fn a_zarr_store_exports_as_its_npy_file() {
     let out = dir.join("map.zarr");
     let reference = flapsweep::BackendChoice::new(flapsweep::BackendKind::Reference, None);
     flapsweep::Plan::sweep(flapsweep::SweepRequest::new(spec, out.clone(), reference))
+        .map_err(flapsweep::Error::from)
         .and_then(|p| p.open_and_run())
         .unwrap();
     let (npy, zarr) = (source(), Source::load(&out).unwrap());
