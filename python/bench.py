@@ -151,11 +151,14 @@ def main() -> None:
     print(f"| ratio added / array | {added / array:.3f} (target ≤ 1.3) |\n")
     print("## Small calls (medians of "
           f"{n_fit} fits, {n_trace} traces; min–max)\n")
-    print("| call | full (to pandas/xarray) | the engine's call alone (NumPy arrays) | target |")
+    print("| call | the package's function | the extension's call alone (NumPy arrays, JSON) "
+          "| target |")
     print("|---|---|---|---|")
-    print(f"| `flapsweep.fit`: 200 samples, 6 free coefficients | {ms(fit_full)} | "
+    print(f"| `flapsweep.fit`: 200 samples, 6 free coefficients (its `.spec` and `.traces` are "
+          f"made when first read) | {ms(fit_full)} | "
           f"{ms(fit_core)} | ≤ 2 ms |")
-    print(f"| `flapsweep.trace`: 128 samples × 16 elements | {ms(trace_full)} | "
+    print(f"| `flapsweep.trace`: 128 samples × 16 elements, to an xarray Dataset | "
+          f"{ms(trace_full)} | "
           f"{ms(trace_core)} | ≤ 1 ms |")
 
 

@@ -3,6 +3,7 @@ as NumPy, xarray and pandas objects."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -249,25 +250,56 @@ def sensitivity(
     return df
 
 
-@dataclass
 class FitResult:
-    """A fit of the model's linear coefficients (`flapsweep fit --json`'s report, as fields)."""
+    """A fit of the model's linear coefficients: `flapsweep fit --json`'s report as attributes
+    (`coefficients`, `standard_errors`, `covariance`, `condition_number`, `k_forces`, `r2`,
+    `n_samples`, `cycles`, `warnings`; all of it in `report`), the spec with the fitted values
+    (`spec`) and the per-sample traces (`traces`, the `--out` CSV's columns over `t_s`). `spec`
+    and `traces` are made when first read."""
 
-    coefficients: dict
-    standard_errors: dict
-    covariance: pd.DataFrame
-    condition_number: Optional[float]
-    k_forces: Optional[float]
-    r2: dict
-    n_samples: int
-    cycles: float
-    warnings: list
-    spec: Spec
-    traces: xr.Dataset
-    report: dict
+    def __init__(self, spec: Spec, report: dict, traces: np.ndarray, header: list):
+        self.report = report
+        self.coefficients: dict = report["coefficients"]
+        self.standard_errors: dict = report["standard_errors"]
+        self.condition_number: Optional[float] = report["condition_number"]
+        self.k_forces: Optional[float] = report["k_forces"]
+        self.r2: dict = report["r2"]
+        self.n_samples: int = report["n_samples"]
+        self.cycles: float = report["cycles"]
+        self.warnings: list = report["warnings"]
+        self._given, self._traces, self._header = spec, traces, header
+
+    @property
+    def covariance(self) -> pd.DataFrame:
+        """The coefficients' covariance, labelled by spec key (a vector key's components as
+        `key[0]`, `key[1]`)."""
+        order = self.report["covariance"]["order"]
+        matrix = self.report["covariance"]["matrix"] or np.zeros((0, 0))
+        return pd.DataFrame(matrix, index=order, columns=order)
+
+    @functools.cached_property
+    def spec(self) -> Spec:
+        """The spec with the fitted values written into its `[model]` table."""
+        changes = []
+        for line in self.report["spec_snippet"].splitlines()[1:]:
+            if " = " in line:
+                key, value = line.split(" = ", 1)
+                changes.append(("model", key, value))
+        return Spec(self._given._inner.with_changes(changes)) if changes else self._given
+
+    @functools.cached_property
+    def traces(self) -> xr.Dataset:
+        """Per sample: the measured force, the model's, its translational, rotational and
+        added-mass terms, and the residual (N), over `t_s`."""
+        t, header = self._traces, self._header
+        data = {c: ("t_s", t[:, i], {"units": "N"}) for i, c in enumerate(header) if i}
+        return xr.Dataset(data, coords={"t_s": ("t_s", t[:, 0], {"units": "s"})})
 
     def __str__(self) -> str:
         return self.report["spec_snippet"]
+
+    def __repr__(self) -> str:
+        return f"<FitResult {self.coefficients} r2={self.r2.get('total')}>"
 
 
 def _forces(forces: Any) -> tuple:
@@ -308,39 +340,7 @@ def fit(
     t = np.ascontiguousarray(t, dtype=np.float64)
     f = np.ascontiguousarray(f, dtype=np.float64)
     report, traces, header = _flapsweep.fit_forces(spec._inner, t, f, free, window, ridge, file)
-    report = json.loads(report)
-    order = report["covariance"]["order"]
-    fitted = spec
-    changes = {}
-    for line in report["spec_snippet"].splitlines()[1:]:
-        if " = " in line:
-            key, value = line.split(" = ", 1)
-            changes[f"model.{key}"] = _TomlText(value)
-    if changes:
-        fitted = Spec(spec._inner.with_changes(
-            [("model", k.split(".", 1)[1], v.text) for k, v in changes.items()]))
-    units = {c: "N" for c in header[1:]}
-    data = {c: ("t_s", traces[:, i], {"units": units[c]}) for i, c in enumerate(header) if i}
-    return FitResult(
-        coefficients=report["coefficients"],
-        standard_errors=report["standard_errors"],
-        covariance=pd.DataFrame(report["covariance"]["matrix"] or np.zeros((0, 0)),
-                                index=order, columns=order),
-        condition_number=report["condition_number"],
-        k_forces=report["k_forces"],
-        r2=report["r2"],
-        n_samples=report["n_samples"],
-        cycles=report["cycles"],
-        warnings=report["warnings"],
-        spec=fitted,
-        traces=xr.Dataset(data, coords={"t_s": ("t_s", traces[:, 0], {"units": "s"})}),
-        report=report,
-    )
-
-
-@dataclass(frozen=True)
-class _TomlText:
-    text: str
+    return FitResult(spec, json.loads(report), traces, header)
 
 
 class ForceMap:
