@@ -5,6 +5,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 import flapsweep as fs
 from conftest import SMALL
@@ -75,3 +76,11 @@ def test_the_map_is_one_array():
     assert root.size == 60 * (3 + len(names) + 1) and root.dtype == np.float32
     for name in names:
         assert np.shares_memory(ds[name].values, root), name
+
+
+def test_progress_true_draws_a_tqdm_bar(capsys):
+    pytest.importorskip("tqdm")  # the `progress` extra; .ci/test installs it
+    spec = fs.Spec.from_toml(MANY)
+    fs.sweep(spec, backend="cpu", chunk_rows=4096, progress=True)
+    err = capsys.readouterr().err
+    assert "sweep" in err and f"{spec.combinations}/{spec.combinations}" in err, err[-300:]
