@@ -41,8 +41,9 @@ def test_ctrl_c_stops_a_sweep_and_resume_completes_it(tmp_path):
     out = tmp_path / "big.npy"
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(spec), str(out)],
                              stdout=subprocess.PIPE, text=True)
+    # The signal goes as soon as the child reports its first rows: the run has seconds left
+    # (a run that finished first would say "finished" below and fail the test).
     assert child.stdout.readline().strip() == "started"
-    time.sleep(0.3)
     sent = time.monotonic()
     child.send_signal(signal.SIGINT)
     lines = child.stdout.read().split()
