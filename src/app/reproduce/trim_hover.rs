@@ -12,6 +12,9 @@ const SPEC: &str = include_str!("../../../examples/trim-hover.toml");
 /// Body mass (mg) of the worked optimum, and the power curve's masses.
 const MASS_MG: f64 = 1.0;
 const CURVE: (f64, f64, usize) = (0.5, 2.0, 16);
+/// The rotation-phase scan (cycles): the fifth parameter, enumerated because the stroke
+/// averages are not smooth in it (see the README's text).
+const PHASES: (f64, f64, usize) = (-0.1, 0.1, 11);
 /// CH10's Drosophila kinematics (set E: Φ = 140°, ψ_m = 45° so α_mid = 45°, n = 212 Hz).
 const SEEDS_KINEMATICS: [(&str, f64); 3] = [
     ("stroke_amplitude_deg", 140.0),
@@ -149,10 +152,85 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
         },
         &fig,
     )?;
-    out.text("README.md", &readme(&t, &o, &curve))
+    let scan = phase_scan(out, &problem, &settings, &o)?;
+    out.text("README.md", &readme(&t, &o, &curve, &scan))
 }
 
-fn readme(t: &trim::Trim, o: &trim::Optimum, curve: &[Vec<String>]) -> String {
+/// The best rotation phase of the scan and its trim, with the symmetric trim for comparison.
+struct Scan {
+    best: (f64, trim::Optimum),
+}
+
+/// A warm-started trim over the other four parameters at each rotation phase of [`PHASES`],
+/// from the symmetric optimum: `rotation-phase-scan.csv` and `.png`.
+fn phase_scan(
+    out: &mut Out,
+    problem: &Problem,
+    settings: &Settings,
+    o: &trim::Optimum,
+) -> Result<Scan, String> {
+    let slot = crate::core::params::Slot::by_name("rotation_phase")
+        .ok_or("the parameter rotation_phase is not in the slot table")?;
+    let (lo, hi, n) = PHASES;
+    let phases: Vec<f64> = (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect();
+    let from_symmetric = Settings {
+        global: 0,
+        starts: 1,
+        warm: vec![o.z.clone()],
+        ..settings.clone()
+    };
+    let trims = trim::sequence(problem, &Reference, &from_symmetric, &phases, |p, v| {
+        p.spec.base[slot] = v
+    });
+    let (mut rows, mut points, mut best) = (Vec::new(), Vec::new(), None::<(f64, trim::Optimum)>);
+    for (phase, r) in phases.iter().zip(trims) {
+        let Ok(trim::Trim {
+            optimum: Some(q), ..
+        }) = r
+        else {
+            return Err(format!(
+                "the rotation-phase scan: no optimum at {phase:.2} cycle"
+            ));
+        };
+        let mut row = vec![
+            format!("{phase:.2}"),
+            format!("{:e}", q.objective),
+            format!("{:e}", q.constraints[0].multiplier),
+        ];
+        row.extend(q.parameters.iter().map(|(_, v)| format!("{v:e}")));
+        rows.push(row);
+        points.push((*phase, q.objective * 1e6));
+        if best.as_ref().is_none_or(|(_, b)| q.objective < b.objective) {
+            best = Some((*phase, q));
+        }
+    }
+    let mut head = vec!["rotation_phase", "power_mean [W]", "multiplier [W/N]"];
+    head.extend(o.parameters.iter().map(|(n, _)| n.as_str()));
+    out.csv("rotation-phase-scan.csv", &head, &rows)?;
+    let fig = out.path("rotation-phase-scan.png");
+    plot::lines(
+        &plot::Lines {
+            title: "Minimum hovering power at 1 mg against rotation timing",
+            x_label: "rotation phase [cycle] (+ = advanced)",
+            y_label: "minimum mean aerodynamic power [µW]",
+            series: vec![(
+                "trim optimum over the other four".into(),
+                points,
+                plot::viridis(0.6),
+                false,
+                false,
+            )],
+        },
+        &fig,
+    )?;
+    Ok(Scan {
+        best: best.ok_or("the rotation-phase scan is empty")?,
+    })
+}
+
+fn readme(t: &trim::Trim, o: &trim::Optimum, curve: &[Vec<String>], scan: &Scan) -> String {
     let lambda = o.constraints[0].multiplier;
     let per_mg = lambda * 1e-6 * trim::G;
     let params: String = o
@@ -203,17 +281,21 @@ here the kinematics adapt).\n\n\
 ψ_m = 45° (α_mid = 45°). The optimum here is a wider, slower stroke at a lower mid-stroke \
 angle of attack: in this quasi-steady model, power per lift falls as the stroke widens and α \
 drops towards the best lift-to-drag ratio, until the stroke amplitude's bound holds it.\n\n\
-**Rotation timing is fixed (at 0, symmetrical).** With rotation_phase free, the stroke \
+**Rotation timing, the fifth parameter, is scanned.** With rotation_phase free, the stroke \
 averages are not smooth: the rotational force acts along sign(B)·n̂ and the lift keeps the \
 sign of the travel, both of which flip where α crosses 90° during the flip, and when that \
 instant moves past a time sample the sampled mean jumps. A local method cannot converge to \
-1e-8 across such jumps; the global stage alone can explore it.\n\n\
+1e-8 across such jumps, so the spec fixes rotation_phase (0, symmetrical, for the optimum \
+above) and `rotation-phase-scan.csv` / `.png` enumerate it instead: at each phase from {plo} \
+to {phi} cycle ({pn} values), a trim over the other four, warm-started from the last. The \
+best phase of the scan is {bp:+.2} cycle, at {bpow:.2} µW ({bdiff:+.1} % against symmetrical \
+rotation), with {bparams}. {trend}\n\n\
 ## The power curve\n\n`power-curve.csv`, `power-curve.png`: minimum power from 0.5 mg \
 ({first} W) to 2 mg ({last} W), 16 trims each warm-started from the last, with the weight's \
 multiplier and the optimal parameters at each mass.\n\n\
 Files: `optimum.csv` (free parameters, every output, multipliers), `local-optima.csv`, \
 `optimum-trace.csv` and `.png` (the optimum's force trace, as `flapsweep trace`), \
-`power-curve.csv` and `.png`.\n",
+`power-curve.csv` and `.png`, `rotation-phase-scan.csv` and `.png`.\n",
         free = t
             .free
             .iter()
@@ -234,5 +316,26 @@ Files: `optimum.csv` (free parameters, every output, multipliers), `local-optima
         ratio = lambda / (o.objective / o.constraints[0].rhs),
         n_opt = t.local_optima.len(),
         a = if t.local_optima.len() == 1 { "um" } else { "a" },
+        plo = PHASES.0,
+        phi = PHASES.1,
+        pn = PHASES.2,
+        bp = scan.best.0,
+        trend = if scan.best.0 > 0.0 {
+            "In this model, rotating the wing before the stroke reversal (advanced) lowers the power needed to carry the weight."
+        } else if scan.best.0 < 0.0 {
+            "In this model, rotating the wing after the stroke reversal (delayed) lowers the power needed to carry the weight."
+        } else {
+            "Symmetrical rotation is the best of the scan."
+        },
+        bpow = scan.best.1.objective * 1e6,
+        bdiff = (scan.best.1.objective / o.objective - 1.0) * 100.0,
+        bparams = scan
+            .best
+            .1
+            .parameters
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", "),
     )
 }
