@@ -16,7 +16,7 @@ distributed = pytest.importorskip("distributed")
 pytest.importorskip("zarr")
 import flapsweep.dask  # noqa: E402
 
-# 400,000 combinations: each of 4 shards runs for seconds, long enough to be killed mid-task.
+# 400,000 combinations: each shard runs for a second or more, long enough to be killed mid-task.
 MID = SMALL.replace("stroke_amplitude_deg = [90, 120, 160]",
                     "stroke_amplitude_deg = { from = 60, to = 180, steps = 2000 }") \
            .replace("steps = 4 }", "steps = 40 }") \
@@ -53,23 +53,29 @@ def test_a_worker_killed_mid_task_still_gives_the_store(client, tmp_path):
     pids = client.run(os.getpid)  # worker address → pid
     killed = []
 
+    def busy():
+        return [w for w, tasks in client.processing().items()
+                if any("flapsweep-shard" in str(k) for k in tasks)]
+
     def kill_one():
-        # Once the store exists and a worker is running a shard, kill that worker's process.
+        # Once the store exists and the shards have run a moment (so that the killed one has
+        # durable rows to resume from), kill the process of a worker that is running a shard.
+        # Eight shards on two workers keep both busy for several rounds, so one is always
+        # found busy, however loaded the machine.
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            busy = [w for w, tasks in client.processing().items()
-                    if any("flapsweep-shard" in str(k) for k in tasks)]
-            if busy and (tmp_path / "k.zarr" / "zarr.json").exists():
-                time.sleep(0.5)
-                if client.processing().get(busy[0]):
-                    os.kill(pids[busy[0]], signal.SIGKILL)
-                    killed.append(busy[0])
+            if busy() and (tmp_path / "k.zarr" / "zarr.json").exists():
+                time.sleep(0.2)
+                now = busy()
+                if now:
+                    os.kill(pids[now[0]], signal.SIGKILL)
+                    killed.append(now[0])
                     return
             time.sleep(0.02)
 
     t = threading.Thread(target=kill_one)
     t.start()
-    got = fs.dask.sweep(spec, out=tmp_path / "k.zarr", client=client, tasks=4, backend="cpu",
+    got = fs.dask.sweep(spec, out=tmp_path / "k.zarr", client=client, tasks=8, backend="cpu",
                         chunk_rows=1024)
     t.join()
     assert killed, "no worker was killed: the test did not test a failure"
