@@ -251,3 +251,44 @@ fn an_infeasible_weight_is_reported_with_the_largest_force() {
     }
     assert_eq!(inf.parameters.len(), 2);
 }
+
+/// Forward flight (`examples/trim-forward.toml` at 0.5 m/s, the stroke plane's tilt free): the
+/// trim carries the weight and balances the body drag, whose value is ½ ρ V² S_b of the spec's
+/// `body.drag_area_m2` (docs/MODEL.md §10), both to 1e-8 relative with a KKT residual below 1e-8.
+#[test]
+fn forward_flight_balances_the_body_drag() {
+    let text = include_str!("../examples/trim-forward.toml")
+        .replace("flight_speed_m_s = 0.0", "flight_speed_m_s = 0.5");
+    assert!(
+        text.contains("flight_speed_m_s = 0.5"),
+        "the example's flight speed moved"
+    );
+    let weight = 1e-6 * trim::G;
+    let p = Problem::new(
+        spec(&text),
+        "power_mean",
+        &[
+            format!("vertical_force_mean = {weight:e}"),
+            "horizontal_force_mean = body_drag".into(),
+        ],
+    )
+    .unwrap();
+    let o = trim::solve(&p, &Reference, &settings(1 << 10))
+        .unwrap()
+        .optimum
+        .expect("forward flight at 0.5 m/s has an optimum");
+    let drag = 0.5 * 1.225 * 0.5 * 0.5 * 1.0e-6;
+    let (w, d) = (&o.constraints[0], &o.constraints[1]);
+    println!(
+        "P = {} W, thrust {} N against drag {drag} N",
+        o.objective, d.lhs
+    );
+    assert!((d.rhs - drag).abs() <= 1e-12 * drag, "{} vs {drag}", d.rhs);
+    assert!((d.lhs - drag).abs() <= 1e-8 * drag, "{} vs {drag}", d.lhs);
+    assert!(
+        (w.lhs - weight).abs() <= 1e-8 * weight,
+        "{} vs {weight}",
+        w.lhs
+    );
+    assert!(o.kkt_residual < 1e-8, "{}", o.kkt_residual);
+}
