@@ -23,6 +23,18 @@ pub enum Sampling {
     Sobol { count: u64, seed: u64 },
 }
 
+/// `n` evenly spaced values from `from` to `to`, the last exactly `to` (a range's `steps`, a
+/// trim's `--over`); `n = 1` gives `[from]`.
+pub fn linspace(from: f64, to: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| match i {
+            0 => from,
+            _ if i == n - 1 => to,
+            _ => from + (to - from) * (i as f64 / (n - 1) as f64),
+        })
+        .collect()
+}
+
 /// One swept parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {

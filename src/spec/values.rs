@@ -5,6 +5,7 @@
 use super::document::{num_value, one_of, show, suggest, Ctx};
 use super::{Axis, SpecError, MAX_AXIS_VALUES};
 use crate::core::params::{self, Kind, Slot};
+use crate::sampling::linspace;
 use std::ops::Range;
 use toml_edit::{InlineTable, Item, Value};
 
@@ -274,22 +275,17 @@ fn parse_range(
                 ));
             }
             let n = n as usize;
-            (0..n)
-                .map(|i| {
-                    let f = if n == 1 {
-                        0.0
-                    } else {
-                        i as f64 / (n - 1) as f64
-                    };
-                    if i == n - 1 {
-                        to
-                    } else if log {
-                        (from.ln() + (to.ln() - from.ln()) * f).exp()
-                    } else {
-                        from + (to - from) * f
-                    }
-                })
-                .collect::<Vec<_>>()
+            if log {
+                // In the log, with the top end exact.
+                let mut v: Vec<f64> = linspace(from.ln(), to.ln(), n)
+                    .into_iter()
+                    .map(f64::exp)
+                    .collect();
+                v[n - 1] = to;
+                v
+            } else {
+                linspace(from, to, n)
+            }
         }
         (None, Some(v)) => {
             if log {

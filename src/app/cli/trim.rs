@@ -101,15 +101,7 @@ fn parse_over(text: &str, problem: &Problem) -> Result<Over, String> {
         .ok()
         .filter(|n| *n >= 1)
         .ok_or_else(|| bad("N must be a whole number ≥ 1"))?;
-    let values: Vec<f64> = (0..n)
-        .map(|i| {
-            if n == 1 {
-                from
-            } else {
-                from + (to - from) * i as f64 / (n - 1) as f64
-            }
-        })
-        .collect();
+    let values = crate::sampling::linspace(from, to, n);
     let key = key.trim();
     if key == "weight_mg" {
         if values.iter().any(|v| *v <= 0.0) {

@@ -5,6 +5,7 @@
 use super::Out;
 use crate::app::plot;
 use crate::backend::reference::Reference;
+use crate::sampling::linspace;
 use crate::spec::Spec;
 use crate::trim::{self, Problem, Settings};
 
@@ -108,9 +109,7 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
 
     // The power curve over body mass, each trim warm-started from the last.
     let (lo, hi, n) = CURVE;
-    let masses: Vec<f64> = (0..n)
-        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-        .collect();
+    let masses = linspace(lo, hi, n);
     let base = weight(MASS_MG);
     let trims = trim::sequence(&problem, &Reference, &settings, &masses, |p, m| {
         p.constraints[0].shift = weight(m) - base;
@@ -172,9 +171,7 @@ fn phase_scan(
     let slot = crate::core::params::Slot::by_name("rotation_phase")
         .ok_or("the parameter rotation_phase is not in the slot table")?;
     let (lo, hi, n) = PHASES;
-    let phases: Vec<f64> = (0..n)
-        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-        .collect();
+    let phases = linspace(lo, hi, n);
     let from_symmetric = Settings {
         global: 0,
         starts: 1,
