@@ -2,6 +2,11 @@
 //! non-uniform samples of a model-generated forces CSV, every linear coefficient free (the
 //! Dickinson form's c0, c1, d0, d1, C_rot, the added-mass scale: 6). Run:
 //! `cargo bench --bench fit` (QSM-insects' L-BFGS-B, 14 coefficients: 0.7–0.9 s).
+//!
+//! And a CFD-sized case: 2,210 samples of forward flight (u0 ≠ 0: the element loop) with 1,024
+//! blade elements and 6 free coefficients, fitted (the design matrix from one pass of the model,
+//! `model::linear_sums`) beside the same design built as before, one model evaluation per
+//! column plus F(0) and the model at β̂ (8 evaluations).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use flapsweep::core::params::Slot;
@@ -51,6 +56,79 @@ fn forces_csv() -> String {
     out
 }
 
+/// The CFD-sized spec: forward flight, 1,024 elements.
+const CFD: &str = r#"
+[wing]
+preset = "robofly"
+[kinematics]
+family = "sinusoid"
+frequency_hz = 0.25
+stroke_amplitude_deg = 150
+alpha_mid_deg = 40
+rotation_phase = 0.08
+deviation_amplitude_deg = 10
+[body]
+body_velocity_x_m_s = 0.05
+[model]
+translational = "dickinson-form"
+rotational = "constant"
+added_mass = true
+wings = 1
+[resolution]
+blade_elements = 1024
+"#;
+
+fn cfd_case() -> (Spec, fit::Samples) {
+    let s = Spec::parse(CFD, "cfd.toml", Path::new(".")).unwrap();
+    let mut p = s.base;
+    p[Slot::DragCoefficient0] = 2.05;
+    p[Slot::RotationalCoefficient] = 1.21;
+    let n = 2210;
+    let t: Vec<f64> = (0..n).map(|i| 4.0 * (i as f64 + 0.5) / n as f64).collect();
+    let f = fit::model_terms(&s, &p, &t)
+        .iter()
+        .map(|v| [v[0].x, v[0].y, v[0].z])
+        .collect();
+    let data = fit::Samples {
+        file: "cfd.csv".into(),
+        lines: (2..n + 2).collect(),
+        t,
+        f,
+    };
+    (s, data)
+}
+
+fn bench_cfd(c: &mut Criterion) {
+    let (s, data) = cfd_case();
+    let free = fit::parse_free(FREE).unwrap();
+    let mut g = c.benchmark_group("cfd-sized");
+    g.sample_size(10);
+    g.bench_function("fit 2210 samples x 1024 elements, 6 free (one pass)", |b| {
+        b.iter(|| fit::fit(&s, &data, &free, None).unwrap())
+    });
+    g.bench_function(
+        "design 2210 samples x 1024 elements, 6 free (one evaluation per column, before)",
+        |b| {
+            b.iter(|| {
+                let mut p0 = s.base;
+                for &f in &free {
+                    p0[f] = 0.0;
+                }
+                let mut total = 0.0;
+                for j in 0..free.len() + 2 {
+                    let mut p = p0;
+                    if j < free.len() {
+                        p[free[j]] = 1.0;
+                    }
+                    total += fit::model_terms(&s, &p, &data.t)[0][0].x;
+                }
+                total
+            })
+        },
+    );
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
     let csv = forces_csv();
     c.bench_function(
@@ -66,5 +144,5 @@ fn bench(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, bench_cfd);
 criterion_main!(benches);

@@ -63,15 +63,27 @@ fn sd02_line(rate_cbar: f32, u_tip: f32) -> vec2<f32> {
 }
 
 // Twin: model::rotational_coefficient.
-fn rotational_coefficient(model: u32, c_const: f32, x0: f32, rate_cbar: f32, u_tip: f32) -> f32 {
+fn rotational_coefficient(model: u32, c_const: f32, theory_scale: f32, x0: f32, rate_cbar: f32, u_tip: f32) -> f32 {
     switch model {
         case ROT_CONSTANT: { return c_const; }
         case ROT_MEASURED: {
             let line = sd02_line(rate_cbar, u_tip);
             return line.x * x0 + line.y;
         }
-        case ROT_THEORY, default: { return PI * (ROT_THEORY_NEUTRAL_AXIS - x0); }
+        case ROT_THEORY, default: { return theory_scale * (PI * (ROT_THEORY_NEUTRAL_AXIS - x0)); }
     }
+}
+
+// Twin: model::rotational_drag_chord — ∫ ξ|ξ| dξ over the chord, (|1 − x̂0|³ − |x̂0|³)/3.
+fn rotational_drag_chord(x0: f32) -> f32 {
+    let te = abs(1.0 - x0);
+    let le = abs(x0);
+    return (te * te * te - le * le * le) * (1.0 / 3.0);
+}
+
+// Twin: model::rotational_drag — ½ C_rd ρ |ω_s| ω_s.
+fn rotational_drag(k: Consts, omega_span: f32) -> f32 {
+    return 0.5 * k.rot_drag * k.rho * abs(omega_span) * omega_span;
 }
 
 // Twin: model::Consts.
@@ -82,6 +94,8 @@ struct Consts {
     translational: u32,
     rotational: u32,
     c_rot_const: f32,
+    theory_scale: f32,
+    rot_drag: f32,
     axis: f32,
     added_mass: f32,
     lift: vec2<f32>,
@@ -95,6 +109,9 @@ struct Consts {
     // Twin of `collapse: Option<SpanMoments>`: the flag and the moments.
     collapse: bool,
     moments: SpanMoments,
+    // The rotational drag's span integrals [Σ c³ I(x̂0) dr, Σ r c³ I(x̂0) dr] where it is on
+    // (`drag_span`; the fast path's Ctx::drag_span).
+    drag_span: vec2<f32>,
 }
 
 // Twin: model::SpanMoments (computed in f64 on the host, stored after the elements).
@@ -147,6 +164,8 @@ fn consts() -> Consts {
     k.translational = option(TRANSLATIONAL, S_TRANSLATIONAL);
     k.rotational = option(ROTATIONAL, S_ROTATIONAL);
     k.c_rot_const = p[S_ROTATIONAL_COEFFICIENT];
+    k.theory_scale = p[S_ROTATIONAL_THEORY_SCALE];
+    k.rot_drag = p[S_ROTATIONAL_DRAG_COEFFICIENT];
     k.axis = p[S_AXIS];
     k.added_mass = select(0.0, p[S_ADDED_MASS_SCALE], p[S_ADDED_MASS] != 0.0);
     let form = k.translational == TRANS_DICKINSON_FORM;
@@ -160,7 +179,22 @@ fn consts() -> Consts {
     k.wings = select(1u, 2u, p[S_WINGS] >= 1.5);
     k.collapse = false;
     k.moments = SpanMoments(0.0, 0.0, 0.0, 0.0, 0.0);
+    k.drag_span = vec2(0.0);
     return k;
+}
+
+// Twin: fastpath::Ctx::fill's drag_span — the rotational drag's span integrals
+// [Σ c³ I(x̂0) dr, Σ r c³ I(x̂0) dr] (docs/MODEL.md eq. 7.4), once per combination.
+fn drag_span(k: Consts) -> vec2<f32> {
+    var out = vec2(0.0);
+    for (var i = 0u; i < sweep.n_elements; i = i + 1u) {
+        let e = elements[i];
+        let c = e.c_hat * k.mean_chord;
+        let x0 = select(k.axis, e.x0_hat, sweep.axis_line != 0u);
+        let f = c * c * c * rotational_drag_chord(x0) * (e.w_hat * k.length);
+        out = out + vec2(f, e.r_hat * k.length * f);
+    }
+    return out;
 }
 
 // Twin: model::Pose.
@@ -297,7 +331,7 @@ fn local_forces(k: Consts, s: Section, ab: vec2<f32>, t2: f32, dab: vec2<f32>, x
     if is_moving {
         rate = rate_u / u;
     }
-    let c_rot = rotational_coefficient(k.rotational, k.c_rot_const, x0, abs(rate) * k.mean_chord, u_tip);
+    let c_rot = rotational_coefficient(k.rotational, k.c_rot_const, k.theory_scale, x0, abs(rate) * k.mean_chord, u_tip);
     let sa = resolved_sgn(a, t2);
     let sb = resolved_sgn(b, t2);
     return Local(u, cl * abs(a) * sb - cd * b, cl * abs(b) * sa + cd * a, c_rot * rate_u * sb);
@@ -412,6 +446,16 @@ fn wing_instant(k: Consts, w: Pose, is_left: bool) -> WingInstant {
     } else {
         sums = blade_elements(k, s, u_tip);
     }
+    // Twin: fastpath::drag_sums — the rotational drag (eq. 7.4) in closed form over the span,
+    // folded into the normal force, its span moment and the power, where it is on.
+    if k.rot_drag != 0.0 {
+        let g = rotational_drag(k, s.omega_span);
+        let f = g * k.drag_span.x;
+        let m = g * k.drag_span.y;
+        sums.rot_n = sums.rot_n + f;
+        sums.moment_n = sums.moment_n + m;
+        sums.power = sums.power + (s.a0 * f + s.a1 * m);
+    }
 
     let trans = w.chord * sums.trans_c + w.normal * sums.trans_n;
     let rot = w.normal * sums.rot_n;
@@ -489,6 +533,9 @@ fn evaluate(run: u32) -> array<f32, N_QUANTITIES> {
     if collapse_for(k) {
         k.collapse = true;
         k.moments = span_moments();
+    }
+    if k.rot_drag != 0.0 {
+        k.drag_span = drag_span(k);
     }
     let period_s = period();
     var force = vec3(0.0);

@@ -167,3 +167,38 @@ fn fast_path_passes_validation_with_a_sample_on_the_reversal() {
     assert_eq!(s.time_samples, 61);
     check(&s, 1500);
 }
+
+/// The rotational drag (docs/MODEL.md eq. 7.4, folded into the sums in closed form over the
+/// span) and the scale on the theoretical C_rot, on the element loop (forward flight), with an
+/// axis line (S_RD from the per-element x̂0) and on the collapsed hover map.
+#[test]
+fn fast_path_passes_validation_with_rotational_drag_and_theory_scale() {
+    let text = OPTIONS.replace(
+        "added_mass_scale = [0.0, 1.0, 1.7]",
+        "added_mass_scale = [0.0, 1.0, 1.7]\nrotational_drag_coefficient = [-2.0, 0.0, 3.5]\n\
+         rotational_theory_scale = [0.6, 1.5]",
+    );
+    assert_ne!(text, OPTIONS);
+    check(&spec(&text), 1200);
+    let line = text
+        .replace(
+            "preset = \"robofly\"",
+            "preset = \"robofly\"\naxis_line = { angle_deg = 8.0, point_m = [0.05, -0.01] }",
+        )
+        .replace("axis = [0.0, 0.25, 0.6]\n", "");
+    check(&spec(&line), 800);
+    let hover = Spec::parse(
+        &format!(
+            "{}\n",
+            std::fs::read_to_string(
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/hover-map.toml")
+            )
+            .unwrap()
+        )
+        .replace("[model]", "[model]\nrotational_drag_coefficient = [1.5, -0.5]"),
+        "hover.toml",
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").as_path(),
+    )
+    .expect("spec parses");
+    check(&hover, 800);
+}

@@ -381,10 +381,14 @@ fn the_command_writes_traces_plot_and_report() {
         .split(',')
         .map(|x| x.parse().unwrap())
         .collect();
-    // residual = measured − model, column by column.
+    // residual = measured − model, column by column (after the terms: translational,
+    // rotational, added mass, rotational drag).
+    let header: Vec<&str> = wake.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[16], "rotdrag_fx_N");
+    assert_eq!(header[19], "residual_fx_N");
     for c in 0..3 {
         assert!(
-            (row[16 + c] - (row[1 + c] - row[4 + c])).abs() <= 1e-12 * row[1 + c].abs().max(1e-9)
+            (row[19 + c] - (row[1 + c] - row[4 + c])).abs() <= 1e-12 * row[1 + c].abs().max(1e-9)
         );
     }
     // A bad --free fails before anything is written.
@@ -420,4 +424,313 @@ fn a_non_linear_coefficient_is_refused_by_the_linearity_check() {
         e.contains("not linear in the free coefficients (stroke_amplitude_deg)"),
         "{e}"
     );
+}
+
+/// The new terms (docs/MODEL.md §7): the rotational drag's C_rd and the scale on the
+/// theoretical C_rot, freed with every other coefficient, on a wing with a measured axis (an
+/// axis line: x̂0 per element, so the axis enters both terms), in forward flight.
+#[test]
+fn recovers_rotational_drag_and_theory_scale_exactly_without_noise() {
+    let text = SPEC
+        .replace(
+            "preset = \"robofly\"",
+            "preset = \"robofly\"\naxis_line = { angle_deg = 6.0, point_m = [0.05, -0.008] }",
+        )
+        .replace("rotational = \"constant\"", "rotational = \"theory\"")
+        .replace("[model]", "[body]\nbody_velocity_x_m_s = 0.03\n[model]");
+    let s = common::spec(&text);
+    let truth: &[(Slot, f64)] = &[
+        (Slot::LiftCoefficient0, 0.31),
+        (Slot::LiftCoefficient1, 1.37),
+        (Slot::DragCoefficient0, 2.05),
+        (Slot::DragCoefficient1, -1.28),
+        (Slot::RotationalTheoryScale, 0.74),
+        (Slot::AddedMassScale, 0.83),
+        (Slot::RotationalDragCoefficient, 3.2),
+    ];
+    let mut p = s.base;
+    for &(slot, v) in truth {
+        p[slot] = v;
+    }
+    let t = times(300, 5);
+    let data = Samples {
+        file: "forces.csv".into(),
+        f: fit::model_terms(&s, &p, &t)
+            .iter()
+            .map(|v| [v[0].x, v[0].y, v[0].z])
+            .collect(),
+        lines: (2..t.len() + 2).collect(),
+        t,
+    };
+    let free = fit::parse_free(
+        "lift_coefficients,drag_coefficients,rotational_theory_scale,added_mass_scale,rotational_drag_coefficient",
+    )
+    .unwrap();
+    assert_eq!(free.len(), truth.len());
+    let f = fit::fit(&s, &data, &free, None).unwrap();
+    for &(slot, v) in truth {
+        let (got, _) = value(&f, slot);
+        assert!(
+            (got - v).abs() <= 1e-9 * v.abs(),
+            "{}: {got} vs {v}",
+            slot.info().name
+        );
+    }
+    assert!(f.linearity_error < 1e-12);
+    // The drag's own column is in the traces: rotational drag only where it is on.
+    let csv = fit::traces_csv(&s, &data, &f);
+    assert!(csv.lines().next().unwrap().contains(",rotdrag_fz_N,"));
+    // The theory scale is refused where the spec's rotational model is not `theory`.
+    let constant = common::spec(SPEC);
+    let e = fit::fit(&constant, &data, &fit::parse_free("rotational_theory_scale").unwrap(), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("rotational = \"theory\""), "{e}");
+}
+
+/// `model::linear_sums` (the one-pass design of a fit) is `model::blade_elements` split by
+/// coefficient: Σ value_j · part_j + rest is the element loop's force to round-off, for every
+/// translational set, rotational model and rate, with and without added mass and rotational
+/// drag, a constant axis and an axis line, and body motion (u0 ≠ 0).
+#[test]
+fn linear_sums_are_the_model() {
+    use flapsweep::core::model::{self, Consts};
+    use flapsweep::core::wing::{AxisLine, Wing};
+    let s = spec();
+    let line = AxisLine::new(7.0, [0.04, -0.01]);
+    let wing = Wing::preset("robofly").unwrap();
+    let mut worst = 0.0f64;
+    for el in [wing.elements(11, None), wing.elements(11, Some(&line))] {
+        for i in 0..72usize {
+            let mut p = truth(&s);
+            p[Slot::Translational] = (i % 4) as f64;
+            p[Slot::Rotational] = ((i / 4) % 3) as f64;
+            p[Slot::RotationRate] = ((i / 12) % 2) as f64;
+            p[Slot::AddedMass] = ((i / 24) % 2) as f64;
+            p[Slot::RotationalDragCoefficient] = [0.0, 2.5, -1.1][(i / 24) % 3];
+            p[Slot::RotationalTheoryScale] = 0.8;
+            p[Slot::BodyVelocityX] = 0.02 * (i % 3) as f64;
+            p[Slot::BodyYawRate] = 10.0 * (i % 2) as f64;
+            p[Slot::HingeY] = -0.01;
+            let k = Consts::new(&p);
+            let values = k.linear_values();
+            for j in 0..8 {
+                let t = 0.3 + 0.47 * j as f64;
+                let w = model::pose(&flapsweep::core::kinematics::angles(&p, &s.fourier, t));
+                for mirror in [false, true] {
+                    let sec = model::wing_section(&k, &w, mirror);
+                    let u_tip = model::tip(&k, &sec).u;
+                    let want = model::blade_elements(&k, &sec, u_tip, &el);
+                    let l = model::linear_sums(&k, &sec, u_tip, &el, p.flag(Slot::AddedMass));
+                    let mut got = l.rest;
+                    for (v, part) in values.iter().zip(l.parts) {
+                        got[0] += v * part[0];
+                        got[1] += v * part[1];
+                    }
+                    let fc = want.trans_c;
+                    let f_n = want.trans_n + want.rot_n + want.added_n + want.drag_n;
+                    let e = ((got[0] - fc).abs() + (got[1] - f_n).abs()) / want.abs_force;
+                    assert!(e < 1e-13, "case {i} t {t}: {got:?} vs [{fc}, {f_n}] ({e:e})");
+                    worst = worst.max(e);
+                }
+            }
+        }
+    }
+    eprintln!("linear_sums vs blade_elements: worst {worst:e} of Σ|contributions|");
+}
+
+/// `--forces-frame lab` and `--components`: data in the lab frame (the stroke-plane frame
+/// turned by the stroke-plane angle, docs/MODEL.md §2) are fitted as such; over all three
+/// components the fit is the stroke-plane fit (a rotation leaves the least-squares objective
+/// unchanged); over x, z the coefficients are still recovered exactly, and K is computed over the
+/// chosen components in the chosen frame, with its definition.
+#[test]
+fn lab_frame_and_components() {
+    use fit::{Frame, Objective};
+    let text = SPEC.replace("[model]", "[body]\nstroke_plane_angle_deg = 28\n[model]");
+    let s = common::spec(&text);
+    let tilt = 28.0;
+    let sp = samples(&s, &times(150, 9), 0.0, 0);
+    let lab = Samples {
+        f: sp
+            .f
+            .iter()
+            .map(|v| Frame::Lab.from_stroke_plane(tilt, *v))
+            .collect(),
+        ..sp.clone()
+    };
+    // The rotation and its inverse.
+    for v in &sp.f {
+        let back = Frame::Lab.to_stroke_plane(tilt, Frame::Lab.from_stroke_plane(tilt, *v));
+        for c in 0..3 {
+            assert!((back[c] - v[c]).abs() <= 1e-15 * v.iter().map(|x| x.abs()).sum::<f64>());
+        }
+    }
+    let free = fit::parse_free(ALL).unwrap();
+    let a = fit::fit(&s, &sp, &free, None).unwrap();
+    let all = Objective {
+        frame: Frame::Lab,
+        components: [true; 3],
+    };
+    let b = fit::fit_with(&s, &lab, &free, None, all).unwrap();
+    let xz = Objective {
+        frame: Frame::Lab,
+        components: fit::parse_components("x,z").unwrap(),
+    };
+    let c = fit::fit_with(&s, &lab, &free, None, xz).unwrap();
+    for (slot, v) in TRUTH {
+        for f in [&a, &b, &c] {
+            let (got, _) = value(f, *slot);
+            assert!((got - v).abs() <= 1e-9 * v.abs(), "{}: {got}", slot.info().name);
+        }
+    }
+    // The model and residual come back in the data's frame.
+    for (m, d) in c.model.iter().zip(&lab.f) {
+        assert!((m[0] - d[0]).abs() + (m[2] - d[2]).abs() <= 1e-9 * (d[0].abs() + d[2].abs()));
+    }
+    let def = xz.k_definition();
+    assert!(def.contains("(‖ΔFx‖₂ + ‖ΔFz‖₂)/(‖Fx‖₂ + ‖Fz‖₂)") && def.contains("lab frame"), "{def}");
+    assert_eq!(c.report()["k_forces_definition"].as_str().unwrap(), def);
+    assert_eq!(c.report()["components"], serde_json::json!(["x", "z"]));
+    // K over the chosen components: a residual in y alone leaves the x, z K at zero.
+    let mut noisy = lab.clone();
+    for (v, m) in noisy.f.iter_mut().zip(fit::model_terms(&s, &s.base, &lab.t)) {
+        *v = Frame::Lab.from_stroke_plane(tilt, [m[0].x, m[0].y + 1e-3, m[0].z]);
+    }
+    let k_xz = fit::fit_with(&s, &noisy, &[], None, xz).unwrap().k_forces;
+    let k_all = fit::fit_with(&s, &noisy, &[], None, all).unwrap().k_forces;
+    assert!(k_xz < 1e-12 && k_all > 1e-6, "{k_xz} {k_all}");
+    // The traces hold both frames, and the lab columns are the data as given.
+    let csv = fit::traces_csv(&s, &lab, &c);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<f64> = csv.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let col = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    assert!((col("lab_fx_N") - lab.f[0][0]).abs() <= 1e-12 * lab.f[0][0].abs().max(1e-300));
+    assert!((col("fz_N") - sp.f[0][2]).abs() <= 1e-12 * sp.f[0][2].abs().max(1e-300));
+    // Bad names are refused with what is allowed.
+    for (bad, want) in [("x,w", "allowed are x, y, z"), ("z,z", "named twice"), ("", "names no component")] {
+        let e = fit::parse_components(bad).unwrap_err().to_string();
+        assert!(e.contains(want), "{bad}: {e}");
+    }
+    let e = Frame::parse("body").unwrap_err().to_string();
+    assert!(e.contains("stroke-plane, lab"), "{e}");
+}
+
+/// Fitted values that are physically implausible are warned about, naming the coefficient;
+/// the window is half open and warned about when it is not whole wingbeats.
+#[test]
+fn implausible_values_and_windows_are_warned_about() {
+    let s = spec();
+    let mut p = truth(&s);
+    let free = fit::parse_free(&format!("{ALL},rotational_drag_coefficient")).unwrap();
+    assert!(fit::implausible(&p, &free).is_empty(), "{:?}", fit::implausible(&p, &free));
+    p[Slot::AddedMassScale] = -0.26;
+    p[Slot::RotationalDragCoefficient] = -1.0;
+    // d1 > 0 makes C_D largest edge-on: C_D(90°) < C_D(0°).
+    p[Slot::DragCoefficient1] = 1.2;
+    let w = fit::implausible(&p, &free).join("\n");
+    for want in [
+        "added_mass_scale = -0.2600 < 0",
+        "rotational_drag_coefficient = -1.0000 < 0: the rotational drag feeds energy",
+        "C_D(90°)",
+    ] {
+        assert!(w.contains(want), "{w}\nlacks {want}");
+    }
+    // Only for coefficients that were fitted.
+    assert!(fit::implausible(&p, &[]).is_empty());
+    // A negative added-mass scale fitted from data reaches the fit's warnings.
+    let data = samples(&s, &times(200, 7), 0.0, 0);
+    let mut q = truth(&s);
+    q[Slot::AddedMassScale] = -0.5;
+    let neg = Samples {
+        f: fit::model_terms(&s, &q, &data.t)
+            .iter()
+            .map(|v| [v[0].x, v[0].y, v[0].z])
+            .collect(),
+        ..data.clone()
+    };
+    let f = fit::fit(&s, &neg, &fit::parse_free(ALL).unwrap(), None).unwrap();
+    assert!(f.warnings.iter().any(|w| w.contains("added_mass_scale = -0.5000")), "{:?}", f.warnings);
+    // Half open: T0 ≤ t < T1.
+    let d = fit::parse_forces("t_s,fx_N,fy_N,fz_N\n0,1,0,0\n0.5,1,0,0\n1.0,1,0,0\n", "f.csv").unwrap();
+    assert_eq!(d.window(0.0, 1.0).unwrap().t, vec![0.0, 0.5]);
+    // frequency 0.25 Hz: a wingbeat is 4 s.
+    assert!(fit::window_warning(&s, 2.0, 10.0).is_none());
+    let w = fit::window_warning(&s, 2.0, 9.0).unwrap();
+    assert!(w.contains("1.7500 wingbeats"), "{w}");
+}
+
+/// A joint fit (`--case A.toml:a.csv …`): three runs with different kinematics (stroke
+/// amplitude, rotation timing, deviation, a forward speed), one wing each, the same true
+/// coefficients (the new terms among them): the shared coefficients are recovered to 1e-9, every
+/// run's K and the total K are round-off; weights change nothing for exact data and must be > 0.
+#[test]
+fn joint_fit_recovers_coefficients_shared_by_three_runs() {
+    let texts = [
+        SPEC.to_string(),
+        SPEC.replace("stroke_amplitude_deg = 150", "stroke_amplitude_deg = 110")
+            .replace("rotation_phase = 0.08", "rotation_phase = -0.1"),
+        SPEC.replace("deviation_amplitude_deg = 10", "deviation_amplitude_deg = 0")
+            .replace("alpha_mid_deg = 40", "alpha_mid_deg = 55")
+            .replace("[model]", "[body]\nbody_velocity_x_m_s = 0.04\n[model]"),
+    ];
+    let specs: Vec<Spec> = texts.iter().map(|t| common::spec(t)).collect();
+    let mut truth_all: Vec<(Slot, f64)> = TRUTH.to_vec();
+    truth_all.push((Slot::RotationalDragCoefficient, 2.4));
+    let datas: Vec<Samples> = specs
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let mut p = s.base;
+            for &(slot, v) in &truth_all {
+                p[slot] = v;
+            }
+            let t = times(90 + 20 * k, 13 + k as u64);
+            Samples {
+                file: format!("run{k}.csv"),
+                f: fit::model_terms(s, &p, &t)
+                    .iter()
+                    .map(|v| [v[0].x, v[0].y, v[0].z])
+                    .collect(),
+                lines: (2..t.len() + 2).collect(),
+                t,
+            }
+        })
+        .collect();
+    let free = fit::parse_free(&format!("{ALL},rotational_drag_coefficient")).unwrap();
+    for weights in [[1.0, 1.0, 1.0], [0.5, 2.0, 1.0]] {
+        let cases: Vec<fit::Case> = specs
+            .iter()
+            .zip(&datas)
+            .zip(weights)
+            .map(|((spec, data), weight)| fit::Case { spec, data, weight })
+            .collect();
+        let j = fit::fit_joint(&cases, &free, None, fit::Objective::default()).unwrap();
+        assert_eq!(j.cases.len(), 3);
+        for &(slot, v) in &truth_all {
+            let (got, _) = value(&j.cases[0], slot);
+            assert!((got - v).abs() <= 1e-9 * v.abs(), "{}: {got} vs {v}", slot.info().name);
+        }
+        for c in &j.cases {
+            assert!(c.k_forces < 1e-9 && c.r2_total > 1.0 - 1e-12, "{}", c.k_forces);
+        }
+        assert!(j.k_forces < 1e-9 && j.r2_total > 1.0 - 1e-12);
+        let r = j.report();
+        assert_eq!(r["cases"].as_array().unwrap().len(), 3);
+        assert_eq!(r["cases"][2]["forces"], "run2.csv");
+        assert_eq!(
+            r["n_samples"].as_u64().unwrap() as usize,
+            datas.iter().map(|d| d.t.len()).sum::<usize>()
+        );
+    }
+    let cases: Vec<fit::Case> = specs
+        .iter()
+        .zip(&datas)
+        .map(|(spec, data)| fit::Case { spec, data, weight: 1.0 })
+        .collect();
+    let bad = [fit::Case { weight: 0.0, ..cases[0] }];
+    let e = fit::fit_joint(&bad, &free, None, fit::Objective::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("weights must be finite numbers > 0"), "{e}");
 }

@@ -56,6 +56,8 @@ rotational_coefficient = { from = 0.5, to = 2.5, steps = 5 }
 axis = { from = -0.25, to = 1.25, steps = 7 }
 added_mass = [true, false]
 added_mass_scale = { from = 0.0, to = 2.0, steps = 5 }
+rotational_drag_coefficient = [0.0, -2.0, 3.5]
+rotational_theory_scale = [0.6, 1.0, 1.5]
 "lift_coefficients[0]" = { from = -0.5, to = 1.0, steps = 4 }
 "lift_coefficients[1]" = { from = 0.5, to = 2.5, steps = 5 }
 "drag_coefficients[0]" = { from = 0.5, to = 3.0, steps = 6 }

@@ -289,6 +289,9 @@ struct Ctx {
     sums: [SumsTrack; 2],
     quarter_pi_rho: f32,
     sixteenth_pi_rho_cbar: f32,
+    /// Σ c³ I(x̂0) dr and Σ r c³ I(x̂0) dr over the elements: the rotational drag's span
+    /// integrals (docs/MODEL.md eq. 7.4), set by [`Ctx::fill`] where the drag is on.
+    drag_span: [f32; 2],
 }
 
 impl Ctx {
@@ -308,6 +311,7 @@ impl Ctx {
             sums: Default::default(),
             quarter_pi_rho: 0.0,
             sixteenth_pi_rho_cbar: 0.0,
+            drag_span: [0.0; 2],
         }
     }
 
@@ -417,6 +421,40 @@ impl Ctx {
         self.quarter_pi_rho = (std::f64::consts::FRAC_PI_4 as f32) * rho * k.added_mass;
         self.sixteenth_pi_rho_cbar =
             ((std::f64::consts::PI / 16.0) as f32) * rho * cbar * k.added_mass;
+        if k.rot_drag != 0.0 {
+            self.drag_span = [0.0; 2];
+            for i in 0..lay.n {
+                let c = lay.c_hat[i] * cbar;
+                let f = c * c * c * model::rotational_drag_chord(self.x0[i]) * (lay.w_hat[i] * len);
+                self.drag_span[0] += f;
+                self.drag_span[1] += self.r[i] * f;
+            }
+        }
+    }
+}
+
+/// The rotational drag (docs/MODEL.md eq. 7.4) of one wing at every time sample, added to its
+/// sums where it is on: it depends on the element only through c³ I(x̂0) dr, so its element
+/// sums are ½ C_rd ρ |ω_s| ω_s times the span integrals `span` = [Σ c³ I dr, Σ r c³ I dr] (exact:
+/// the closed form of the reference's element loop), folded into the normal force, its span
+/// moment and the power Σ f A = a0 Σ f + a1 Σ r f.
+// Twin: the drag_n terms of model::blade_elements and model::span_moment_sums. Held by
+// tests/fastpath.rs.
+#[inline(always)]
+fn drag_sums(k: &Consts<f32>, span: [f32; 2], s: &SectionTrack, out: &mut SumsTrack) {
+    let nt = s.a0.len();
+    let (a0, a1, os) = (&s.a0[..nt], &s.a1[..nt], &s.omega_span[..nt]);
+    let (rn, mn, pw) = (
+        &mut out.rot_n[..nt],
+        &mut out.moment_n[..nt],
+        &mut out.power[..nt],
+    );
+    for t in 0..nt {
+        let g = model::rotational_drag(k, os[t]);
+        let (f, m) = (g * span[0], g * span[1]);
+        rn[t] += f;
+        mn[t] += m;
+        pw[t] += a0[t] * f + a1[t] * m;
     }
 }
 
@@ -748,6 +786,17 @@ fn evaluate_body<const TR: usize, const RO: usize, const SP: bool>(
             collapsed_sums::<TR, RO, SP>(&k, m, s, out);
         } else {
             element_sums::<TR, RO, SP>(ctx, &k, s, out);
+        }
+        if k.rot_drag != 0.0 {
+            let span = match &k.collapse {
+                // c̄³ R I(x̂0) Σŵĉ³ and c̄³ R² I(x̂0) Σŵĉ³r̂ (a constant axis).
+                Some(m) => {
+                    let f = k.mean_chord.powi(3) * k.length * model::rotational_drag_chord(k.axis);
+                    [f * m.c3, f * k.length * m.c3_r]
+                }
+                None => ctx.drag_span,
+            };
+            drag_sums(&k, span, s, out);
         }
     }
     ctx.sums = sums;

@@ -139,24 +139,29 @@ pub fn force_coefficients<T: Real>(
             (cl, cd)
         }
         _ => {
-            // α in degrees inside: the arguments are written in cycles so that `sin_cyc`
-            // reduces them to [−π, π].
-            let alpha_cyc = alpha * T::k(1.0 / std::f64::consts::TAU);
-            let cl = lift[0]
-                + lift[1]
-                    * sin_cyc(
-                        T::k(DICKINSON1999_LIFT_RATE) * alpha_cyc
-                            - T::k(DICKINSON1999_LIFT_PHASE_DEG / 360.0),
-                    );
-            let cd = drag[0]
-                + drag[1]
-                    * cos_cyc(
-                        T::k(DICKINSON1999_DRAG_RATE) * alpha_cyc
-                            - T::k(DICKINSON1999_DRAG_PHASE_DEG / 360.0),
-                    );
+            let (sl, cd_shape) = dickinson_shape(alpha);
+            let cl = lift[0] + lift[1] * sl;
+            let cd = drag[0] + drag[1] * cd_shape;
             (cl, cd)
         }
     }
+}
+
+/// The angle-dependent factors of the Dickinson form (SD02 eq. 5–6), sin(2.13α − 7.2°) and
+/// cos(2.04α − 9.82°), α in degrees: C_L = c0 + c1 × the first, C_D = d0 + d1 × the second.
+#[inline(always)]
+pub fn dickinson_shape<T: Real>(alpha: T) -> (T, T) {
+    // α in degrees inside: the arguments are written in cycles so that `sin_cyc` reduces them
+    // to [−π, π].
+    let alpha_cyc = alpha * T::k(1.0 / std::f64::consts::TAU);
+    (
+        sin_cyc(
+            T::k(DICKINSON1999_LIFT_RATE) * alpha_cyc - T::k(DICKINSON1999_LIFT_PHASE_DEG / 360.0),
+        ),
+        cos_cyc(
+            T::k(DICKINSON1999_DRAG_RATE) * alpha_cyc - T::k(DICKINSON1999_DRAG_PHASE_DEG / 360.0),
+        ),
+    )
 }
 
 /// The rotational coefficient at axis x̂0 and non-dimensional angular velocity ω̂ = ω c̄ / U_t
@@ -169,6 +174,7 @@ pub fn force_coefficients<T: Real>(
 pub fn rotational_coefficient<T: Real>(
     model: usize,
     c_const: T,
+    theory_scale: T,
     x0: T,
     rate_cbar: T,
     u_tip: T,
@@ -179,8 +185,27 @@ pub fn rotational_coefficient<T: Real>(
             let (slope, intercept) = sd02_line(rate_cbar, u_tip);
             slope * x0 + intercept
         }
-        _ => T::PI() * (T::k(ROT_THEORY_NEUTRAL_AXIS) - x0),
+        _ => theory_scale * (T::PI() * (T::k(ROT_THEORY_NEUTRAL_AXIS) - x0)),
     }
+}
+
+/// The chordwise integral of the rotational drag (docs/MODEL.md eq. 7.4) in units of c³:
+/// ∫ ξ|ξ| dξ over the chord, ξ = x/c the distance from the rotation axis toward the trailing
+/// edge, from −x̂0 (leading edge) to 1 − x̂0 (trailing edge); ∫ ξ|ξ| dξ = |ξ|³/3, so
+/// I(x̂0) = (|1 − x̂0|³ − |x̂0|³)/3: ⅓ for an axis at the leading edge, 0 at mid-chord (the two
+/// halves cancel), odd about x̂0 = ½.
+#[inline(always)]
+pub fn rotational_drag_chord<T: Real>(x0: T) -> T {
+    let (te, le) = ((T::one() - x0).abs(), x0.abs());
+    (te * te * te - le * le * le) * T::k(1.0 / 3.0)
+}
+
+/// The factor of the rotational drag common to the whole wing at one instant,
+/// ½ C_rd ρ |ω_s| ω_s (docs/MODEL.md eq. 7.4): per blade element the normal force along n̂ is
+/// this × c³ I(x̂0) dr ([`rotational_drag_chord`]), ω_s the spanwise angular velocity.
+#[inline(always)]
+pub fn rotational_drag<T: Real>(k: &Consts<T>, omega_span: T) -> T {
+    T::k(0.5) * k.rot_drag * k.rho * omega_span.abs() * omega_span
 }
 
 /// Slope and intercept of SD02 Table 1 at ω̂ = rate_cbar / u_tip (piecewise linear, clamped),
@@ -231,6 +256,10 @@ pub struct Consts<T> {
     pub translational: usize,
     pub rotational: usize,
     pub c_rot_const: T,
+    /// `rotational_theory_scale`: the factor on π(¾ − x̂0) of `rotational = "theory"`.
+    pub theory_scale: T,
+    /// `rotational_drag_coefficient` C_rd (0: the rotational drag is off and adds nothing).
+    pub rot_drag: T,
     pub axis: T,
     /// `added_mass_scale` where `added_mass` is on, else 0.
     pub added_mass: T,
@@ -278,6 +307,8 @@ impl<T: Real> Consts<T> {
             translational: p.choice(Slot::Translational),
             rotational: p.choice(Slot::Rotational),
             c_rot_const: p[Slot::RotationalCoefficient],
+            theory_scale: p[Slot::RotationalTheoryScale],
+            rot_drag: p[Slot::RotationalDragCoefficient],
             axis: p[Slot::Axis],
             added_mass: if p.flag(Slot::AddedMass) {
                 p[Slot::AddedMassScale]
@@ -348,6 +379,9 @@ pub struct SpanMoments<T> {
     pub c2: T,
     pub c2_r: T,
     pub c2_r2: T,
+    /// Σ ŵ ĉ³ (rotational drag, eq. 7.4) and Σ ŵ ĉ³ r̂ (its span moment).
+    pub c3: T,
+    pub c3_r: T,
 }
 
 impl SpanMoments<f64> {
@@ -358,6 +392,8 @@ impl SpanMoments<f64> {
             c2: U::k(self.c2),
             c2_r: U::k(self.c2_r),
             c2_r2: U::k(self.c2_r2),
+            c3: U::k(self.c3),
+            c3_r: U::k(self.c3_r),
         }
     }
 }
@@ -377,6 +413,8 @@ pub fn span_moments(elements: &[Element]) -> Option<SpanMoments<f64>> {
         m.c2 += w * c * c;
         m.c2_r += w * c * c * r;
         m.c2_r2 += w * c * c * r * r;
+        m.c3 += w * c * c * c;
+        m.c3_r += w * c * c * c * r;
     }
     Some(m)
 }
@@ -500,6 +538,8 @@ pub struct Sums<T> {
     pub trans_n: T,
     pub rot_n: T,
     pub added_n: T,
+    /// The rotational drag (eq. 7.4), along n̂; exactly 0 where it is off.
+    pub drag_n: T,
     pub moment_c: T,
     pub moment_n: T,
     pub power: T,
@@ -608,6 +648,7 @@ pub fn local_forces<T: Real, const RECIPROCAL_U: bool>(
     let c_rot = rotational_coefficient(
         o.rotational,
         k.c_rot_const,
+        k.theory_scale,
         x0,
         rate.abs() * k.mean_chord,
         u_tip,
@@ -620,6 +661,137 @@ pub fn local_forces<T: Real, const RECIPROCAL_U: bool>(
         rot: c_rot * rate_u * sb,
     }
 }
+/// The coefficients the model's force is linear in, in the order of [`LinearSums::parts`]
+/// (what `flapsweep fit` frees).
+pub const LINEAR: [Slot; 8] = [
+    Slot::LiftCoefficient0,
+    Slot::LiftCoefficient1,
+    Slot::DragCoefficient0,
+    Slot::DragCoefficient1,
+    Slot::RotationalCoefficient,
+    Slot::RotationalTheoryScale,
+    Slot::AddedMassScale,
+    Slot::RotationalDragCoefficient,
+];
+
+/// One wing's element sums at one instant split by coefficient, in the wing's (ĉ, n̂)
+/// components: `parts[j]` is the force per unit of coefficient [`LINEAR`]`[j]` (zero where the
+/// options do not use it), `rest` the force in no part (a fixed translational set's force,
+/// `sd2002-measured`'s rotational force). Σ_j value_j · parts[j] + rest is
+/// [`blade_elements`]' force to round-off, with value_j = [`Consts::linear_values`]`[j]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinearSums<T> {
+    pub parts: [[T; 2]; 8],
+    pub rest: [T; 2],
+}
+
+impl<T: Real> Consts<T> {
+    /// The values of [`LINEAR`] as the force uses them (the added-mass scale 0 where
+    /// `added_mass` is off).
+    pub fn linear_values(&self) -> [T; 8] {
+        [
+            self.lift[0],
+            self.lift[1],
+            self.drag[0],
+            self.drag[1],
+            self.c_rot_const,
+            self.theory_scale,
+            self.added_mass,
+            self.rot_drag,
+        ]
+    }
+}
+
+/// [`blade_elements`]' force split by coefficient ([`LinearSums`]), in one pass over the
+/// elements: the per-term forces of every linear coefficient at once, for the design matrix of
+/// a fit. `added_mass_on`: the spec's `model.added_mass` (without it the added-mass part is 0).
+// Twin: model::blade_elements and model::local_forces, the same formulas with the coefficient
+// factored out of each term; held to them by tests/fit.rs (`linear_sums_are_the_model`).
+pub fn linear_sums<T: Real>(
+    k: &Consts<T>,
+    s: &Section<T>,
+    u_tip: T,
+    elements: &[Element],
+    added_mass_on: bool,
+) -> LinearSums<T> {
+    let o = k.options();
+    let form = o.translational == TRANS_DICKINSON_FORM;
+    let half_rho = T::k(0.5) * k.rho;
+    let am_on = if added_mass_on { T::one() } else { T::zero() };
+    let quarter_pi_rho = T::k(std::f64::consts::FRAC_PI_4) * k.rho * am_on;
+    let sixteenth_pi_rho_cbar = T::k(std::f64::consts::PI / 16.0) * k.rho * k.mean_chord * am_on;
+    let drag1 = T::k(0.5) * k.rho * s.omega_span.abs() * s.omega_span;
+    let u0t2 = u0_terms2(k);
+    let mut out = LinearSums::<T>::default();
+    let add = |v: &mut [T; 2], c: T, n: T| {
+        v[0] = v[0] + c;
+        v[1] = v[1] + n;
+    };
+    for e in elements {
+        let r = T::k(e.r_hat) * k.length;
+        let c = T::k(e.c_hat) * k.mean_chord;
+        let dr = T::k(e.w_hat) * k.length;
+        let x0 = if e.x0_hat.is_nan() {
+            k.axis
+        } else {
+            T::k(e.x0_hat)
+        };
+        let (a, b) = (s.a0 + r * s.a1, s.b0 + r * s.b1);
+        let (da, db) = (s.da0 + r * s.da1, s.db0 + r * s.db1);
+        let t2 = terms2(u0t2, r, s.a1, s.b1, s.omega_span);
+        // As local_forces.
+        let u2 = a * a + b * b;
+        let moving = resolved(u2, t2);
+        let u = if moving { u2.sqrt() } else { T::zero() };
+        let (aa, ab) = (a.abs(), b.abs());
+        let sin_a = if moving { aa / u } else { T::zero() };
+        let cos_a = if moving { ab / u } else { T::one() };
+        let alpha = atan2_pos(aa, ab);
+        let (sa, sb) = (resolved_sgn(a, t2), resolved_sgn(b, t2));
+        let q = half_rho * c * u * dr;
+        // Translational: q (C_L X + C_D Y), X = (|A| sgn B, |B| sgn A), Y = (−B, A).
+        let (xc, xn, yc, yn) = (q * aa * sb, q * ab * sa, -(q * b), q * a);
+        if form {
+            let (sl, cd) = dickinson_shape(alpha);
+            add(&mut out.parts[0], xc, xn);
+            add(&mut out.parts[1], sl * xc, sl * xn);
+            add(&mut out.parts[2], yc, yn);
+            add(&mut out.parts[3], cd * yc, cd * yn);
+        } else {
+            let (cl, cd) = force_coefficients(o.translational, k.lift, k.drag, alpha, sin_a, cos_a);
+            add(&mut out.rest, cl * xc + cd * yc, cl * xn + cd * yn);
+        }
+        // Rotational: ρ c² dr C_rot α̇U sgn B.
+        let rate_u = if o.spanwise_rate {
+            s.omega_span * u
+        } else if moving {
+            (da * b - a * db) / u
+        } else {
+            T::zero()
+        };
+        let rot1 = k.rho * c * c * dr * rate_u * sb;
+        match o.rotational {
+            ROT_CONSTANT => add(&mut out.parts[4], T::zero(), rot1),
+            ROT_MEASURED => {
+                let rate = if moving { rate_u / u } else { s.omega_span };
+                let (slope, intercept) = sd02_line(rate.abs() * k.mean_chord, u_tip);
+                add(&mut out.rest, T::zero(), (slope * x0 + intercept) * rot1);
+            }
+            _ => add(
+                &mut out.parts[5],
+                T::zero(),
+                T::PI() * (T::k(ROT_THEORY_NEUTRAL_AXIS) - x0) * rot1,
+            ),
+        }
+        // Added mass and rotational drag.
+        let am = (quarter_pi_rho * da - sixteenth_pi_rho_cbar * s.omega_span_dot) * c * c * dr;
+        add(&mut out.parts[6], T::zero(), am);
+        let rd = drag1 * c * c * c * rotational_drag_chord(x0) * dr;
+        add(&mut out.parts[7], T::zero(), rd);
+    }
+    out
+}
+
 /// Integrates one wing over its blade elements at one instant (SD02 eq. 2–12 per element).
 #[inline(always)]
 pub fn blade_elements<T: Real>(
@@ -634,6 +806,8 @@ pub fn blade_elements<T: Real>(
         T::k(std::f64::consts::PI / 16.0) * k.rho * k.mean_chord * k.added_mass;
     let u0_terms2 = u0_terms2(k);
     let o = k.options();
+    let drag_on = k.rot_drag != T::zero();
+    let drag = rotational_drag(k, s.omega_span);
     let mut out = Sums::default();
     for e in elements {
         let r = T::k(e.r_hat) * k.length;
@@ -659,18 +833,27 @@ pub fn blade_elements<T: Real>(
 
         // Added mass (SD02 eq. 3 as printed): ρπ/4 c² d(−u·n̂)/dt − ρπ/16 c̄ c² α̈.
         let added_n = (quarter_pi_rho * da - sixteenth_pi_rho_cbar * s.omega_span_dot) * c * c * dr;
+        // Rotational drag (eq. 7.4): ½ C_rd ρ |ω_s| ω_s c³ I(x̂0) dr; added only where it is on,
+        // so that results without it are bit for bit those of the model without the term.
+        let drag_n = if drag_on {
+            drag * c * c * c * rotational_drag_chord(x0) * dr
+        } else {
+            T::zero()
+        };
 
         let f_n = trans_n + rot_n + added_n;
+        let f_n = if drag_on { f_n + drag_n } else { f_n };
         out.trans_c = out.trans_c + trans_c;
         out.trans_n = out.trans_n + trans_n;
         out.rot_n = out.rot_n + rot_n;
         out.added_n = out.added_n + added_n;
+        out.drag_n = out.drag_n + drag_n;
         out.moment_c = out.moment_c + r * trans_c;
         out.moment_n = out.moment_n + r * f_n;
         // Power −F·u with F·u = f_c B − f_n A.
         out.power = out.power + (f_n * a - trans_c * b);
 
-        let abs_f = trans_c.abs() + trans_n.abs() + rot_n.abs() + added_n.abs();
+        let abs_f = trans_c.abs() + trans_n.abs() + rot_n.abs() + added_n.abs() + drag_n.abs();
         out.abs_force = out.abs_force + abs_f;
         out.abs_moment = out.abs_moment + r * abs_f;
         out.abs_power = out.abs_power + abs_f * u;
@@ -733,17 +916,39 @@ pub fn span_moment_sums<T: Real>(
     let abs_f = (tc.abs() + tn.abs()) * m.c_r2 + (rn.abs() + am1.abs()) * m.c2_r + am0.abs() * m.c2;
     let abs_r =
         (tc.abs() + tn.abs()) * m.c_r3 + (rn.abs() + am1.abs()) * m.c2_r2 + am0.abs() * m.c2_r;
-    Sums {
+    let out = Sums {
         trans_c,
         trans_n,
         rot_n,
         added_n,
+        drag_n: T::zero(),
         moment_c,
         moment_n,
         power,
         abs_force: abs_f,
         abs_moment: len * abs_r,
         abs_power: len * u1 * abs_r,
+    };
+    if k.rot_drag == T::zero() {
+        return out;
+    }
+    // Rotational drag (eq. 7.4) with a constant axis: ½ C_rd ρ |ω_s| ω_s c̄³ R I(x̂0) Σŵĉ³,
+    // its span moment one power of r̂ higher; power Σ f A = R Σ r̂ f a1 (u0 = 0).
+    let dn = rotational_drag(k, s.omega_span)
+        * cbar
+        * cbar
+        * cbar
+        * len
+        * rotational_drag_chord(k.axis);
+    let d_moment = len * dn * m.c3_r;
+    Sums {
+        drag_n: dn * m.c3,
+        moment_n: moment_n + d_moment,
+        power: power + a1 * d_moment,
+        abs_force: abs_f + dn.abs() * m.c3,
+        abs_moment: len * abs_r + len * dn.abs() * m.c3_r,
+        abs_power: len * u1 * abs_r + len * u1 * dn.abs() * m.c3_r,
+        ..out
     }
 }
 
@@ -753,6 +958,8 @@ pub struct WingInstant<T> {
     pub trans: Vec3<T>,
     pub rot: Vec3<T>,
     pub added: Vec3<T>,
+    /// The rotational drag (eq. 7.4); zero where it is off.
+    pub rot_drag: Vec3<T>,
     pub force: Vec3<T>,
     pub torque: Vec3<T>,
     pub power: T,
@@ -871,7 +1078,13 @@ pub fn wing_instant<T: Real>(
     let trans = w.chord * sums.trans_c + w.normal * sums.trans_n;
     let rot = w.normal * sums.rot_n;
     let added = w.normal * sums.added_n;
+    let rot_drag = w.normal * sums.drag_n;
     let force = trans + rot + added;
+    let force = if k.rot_drag != T::zero() {
+        force + rot_drag
+    } else {
+        force
+    };
     // τ = Σ (h + r ê_s) × dF = h × F + M_c (ê_s × ĉ) + M_n (ê_s × n̂) = h × F + M_c n̂ − M_n ĉ.
     let torque = if k.centre_of_pressure {
         (h + w.span * (T::k(CH10_CENTRE_OF_PRESSURE) * k.length)).cross(force)
@@ -882,6 +1095,7 @@ pub fn wing_instant<T: Real>(
         trans,
         rot,
         added,
+        rot_drag,
         force,
         torque,
         power: sums.power,
@@ -895,6 +1109,7 @@ pub fn wing_instant<T: Real>(
         out.trans = m(out.trans);
         out.rot = m(out.rot);
         out.added = m(out.added);
+        out.rot_drag = m(out.rot_drag);
         out.force = m(out.force);
         out.torque = -m(out.torque);
     }

@@ -225,6 +225,8 @@ slots! {
     DragCoefficient0 = 47: "model", "drag_coefficients[0]", "", crate::core::model::DICKINSON1999_DRAG_MEAN, ANY, "dickinson-form C_D = d0 + d1 cos(2.04α − 9.82°): d0";
     DragCoefficient1 = 48: "model", "drag_coefficients[1]", "", -crate::core::model::DICKINSON1999_DRAG_AMPLITUDE, ANY, "dickinson-form C_D: d1";
     AddedMassScale = 49: "model", "added_mass_scale", "", 1.0, ANY, "factor on the added-mass force (SD02 eq. 3) where added_mass = true";
+    RotationalDragCoefficient = 50: "model", "rotational_drag_coefficient", "", 0.0, ANY, "C_rd of the rotational drag −½C_rd ρ|ω_s|ω_s∬x|x|dA (docs/MODEL.md eq. 7.4); 0: off";
+    RotationalTheoryScale = 51: "model", "rotational_theory_scale", "", 1.0, ANY, "factor on C_rot = π(¾ − x̂0) where rotational = \"theory\" (docs/MODEL.md §7)";
     // --- End of the fitted coefficients.
 }
 

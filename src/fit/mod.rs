@@ -3,13 +3,17 @@
 //! Fig. 4).
 //!
 //! The force is linear in each coefficient this module frees ([`FREE`]: the Dickinson form's
-//! c0, c1, d0, d1 (docs/MODEL.md §6), C_rot of `rotational = "constant"` (§7) and
+//! c0, c1, d0, d1 (docs/MODEL.md §6), C_rot of `rotational = "constant"` and the scale of
+//! `rotational = "theory"` (§7, eq. 7.2), the rotational drag's C_rd (§7, eq. 7.4) and
 //! `added_mass_scale` (§8)), so F(β) = F(0) + X β, where column j of the design matrix X is the
-//! f64 reference model's force with coefficient j at 1 and the other free ones at 0, minus the
-//! fixed part F(0), each evaluated at the data's own sample times. The columns are normalised,
+//! f64 reference model's force per unit of coefficient j, and F(0) the force with the free ones
+//! at 0, each evaluated at the data's own sample times: all columns from one pass of the
+//! element loop (`model::linear_sums`, the per-term forces), or where the span-moment collapse
+//! holds one cheap evaluation per column. The columns are normalised,
 //! X is factorised by SVD, and the solve reports the standard errors, the covariance and the
 //! condition number. Linearity is checked on every fit: F(β̂) must equal F(0) + X β̂ to
-//! round-off, so a coefficient that stops being linear is refused, not silently mis-fitted.
+//! round-off (at up to [`LINEARITY_SAMPLES`] samples), so a coefficient that stops being linear
+//! is refused, not silently mis-fitted.
 
 mod error;
 
@@ -36,6 +40,11 @@ pub const FREE: &[(&str, &[Slot])] = &[
     ),
     ("rotational_coefficient", &[Slot::RotationalCoefficient]),
     ("added_mass_scale", &[Slot::AddedMassScale]),
+    (
+        "rotational_drag_coefficient",
+        &[Slot::RotationalDragCoefficient],
+    ),
+    ("rotational_theory_scale", &[Slot::RotationalTheoryScale]),
 ];
 
 /// The header a forces CSV must have.
@@ -44,7 +53,142 @@ pub const HEADER: [&str; 4] = ["t_s", "fx_N", "fy_N", "fz_N"];
 /// Singular-value ratio below which the design is taken as rank deficient (refused unless
 /// `--ridge`), and above whose inverse a fit is reported as badly conditioned.
 pub const RANK_TOLERANCE: f64 = 1e-10;
-pub const ILL_CONDITIONED: f64 = 1e6;
+pub const ILL_CONDITIONED: f64 = 1e4;
+
+/// The frame of the forces a fit reads, compares and reports (docs/MODEL.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Frame {
+    /// x_s forward, y_s left, z_s up: the model's own frame.
+    StrokePlane,
+    /// x horizontal in the direction of flight, y left, z vertical (up): the stroke-plane frame
+    /// turned by the spec's stroke-plane angle β about y (`model::turn_xz`, docs/MODEL.md §2 and
+    /// docs/frames.svg; the flight path's climb angle γ is measured from this horizontal).
+    Lab,
+}
+
+impl Frame {
+    /// `--forces-frame`'s names.
+    pub const NAMES: [&'static str; 2] = ["stroke-plane", "lab"];
+
+    pub fn parse(s: &str) -> Result<Frame, Error> {
+        match s.trim() {
+            "stroke-plane" => Ok(Frame::StrokePlane),
+            "lab" => Ok(Frame::Lab),
+            other => Err(Error::Invalid(format!(
+                "--forces-frame {other}: allowed are {}",
+                Frame::NAMES.join(", ")
+            ))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Frame::StrokePlane => Frame::NAMES[0],
+            Frame::Lab => Frame::NAMES[1],
+        }
+    }
+
+    /// A stroke-plane vector in this frame (β: `body.stroke_plane_angle_deg`).
+    pub fn from_stroke_plane(self, beta_deg: f64, v: [f64; 3]) -> [f64; 3] {
+        match self {
+            Frame::StrokePlane => v,
+            Frame::Lab => {
+                let (x, z) = model::turn_xz(v[0], v[2], beta_deg);
+                [x, v[1], z]
+            }
+        }
+    }
+
+    /// A vector of this frame in stroke-plane components.
+    pub fn to_stroke_plane(self, beta_deg: f64, v: [f64; 3]) -> [f64; 3] {
+        match self {
+            Frame::StrokePlane => v,
+            Frame::Lab => {
+                let (x, z) = model::turn_xz(v[0], v[2], -beta_deg);
+                [x, v[1], z]
+            }
+        }
+    }
+}
+
+/// What a fit compares: the frame the data are given in (and the fit reports), and the force
+/// components that least squares, K and the total r² use. Default: the stroke-plane frame, all
+/// three components.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Objective {
+    pub frame: Frame,
+    /// x, y, z.
+    pub components: [bool; 3],
+}
+
+impl Default for Objective {
+    fn default() -> Self {
+        Objective {
+            frame: Frame::StrokePlane,
+            components: [true; 3],
+        }
+    }
+}
+
+/// Parses `--components x,z` (any of x, y, z, each once, at least one).
+pub fn parse_components(list: &str) -> Result<[bool; 3], Error> {
+    let mut out = [false; 3];
+    for c in list.split(',').map(str::trim).filter(|c| !c.is_empty()) {
+        let i = match c {
+            "x" => 0,
+            "y" => 1,
+            "z" => 2,
+            _ => {
+                return Err(Error::Invalid(format!(
+                    "--components {list}: `{c}` is not a component; allowed are x, y, z (comma separated)"
+                )))
+            }
+        };
+        if out[i] {
+            return Err(Error::Invalid(format!(
+                "--components {list}: `{c}` is named twice"
+            )));
+        }
+        out[i] = true;
+    }
+    if !out.iter().any(|&b| b) {
+        return Err(Error::Invalid(format!(
+            "--components {list}: names no component; allowed are x, y, z"
+        )));
+    }
+    Ok(out)
+}
+
+impl Objective {
+    /// The chosen components' names, `x,z`.
+    pub fn component_names(&self) -> Vec<&'static str> {
+        ["x", "y", "z"]
+            .iter()
+            .zip(self.components)
+            .filter(|(_, b)| *b)
+            .map(|(n, _)| *n)
+            .collect()
+    }
+
+    /// K's definition over the chosen components, in words.
+    pub fn k_definition(&self) -> String {
+        let names = self.component_names();
+        let sum = |f: &dyn Fn(&str) -> String| {
+            names.iter().map(|c| f(c)).collect::<Vec<_>>().join(" + ")
+        };
+        let frame = match self.frame {
+            Frame::StrokePlane => "stroke-plane frame (x_s forward, z_s up)".to_string(),
+            Frame::Lab => {
+                "lab frame (x horizontal in the direction of flight, z vertical; the stroke-plane frame turned by body.stroke_plane_angle_deg)".to_string()
+            }
+        };
+        format!(
+            "k_forces = ({})/({}), Δ = measured − model, {frame}",
+            sum(&|c| format!("‖ΔF{c}‖₂")),
+            sum(&|c| format!("‖F{c}‖₂"))
+        )
+    }
+}
 
 /// Measured forces: times and force vectors (stroke-plane frame), with the 1-based line of
 /// each sample in `file`.
@@ -158,7 +302,8 @@ pub fn read_forces(path: &std::path::Path) -> Result<Samples, Error> {
 }
 
 impl Samples {
-    /// The samples with t0 ≤ t ≤ t1; the window must lie inside the data.
+    /// The samples with t0 ≤ t < t1 (half open, so that T1 = T0 + k/n takes exactly k
+    /// wingbeats); the window must start inside the data.
     pub fn window(&self, t0: f64, t1: f64) -> Result<Samples, Error> {
         let (first, last) = (self.t[0], *self.t.last().unwrap());
         let (l0, l1) = (self.lines[0], *self.lines.last().unwrap());
@@ -174,7 +319,7 @@ impl Samples {
             )));
         }
         let keep: Vec<usize> = (0..self.t.len())
-            .filter(|&i| self.t[i] >= t0 && self.t[i] <= t1)
+            .filter(|&i| self.t[i] >= t0 && self.t[i] < t1)
             .collect();
         Ok(Samples {
             file: self.file.clone(),
@@ -248,6 +393,11 @@ fn check_used(p: &Params<f64>, s: Slot) -> Result<(), Error> {
             "rotational = \"constant\""
         }
         Slot::AddedMassScale if !p.flag(Slot::AddedMass) => "added_mass = true",
+        Slot::RotationalTheoryScale
+            if p.option::<Rotational>(Slot::Rotational) != Some(Rotational::Theory) =>
+        {
+            "rotational = \"theory\""
+        }
         _ => return Ok(()),
     };
     Err(Error::Invalid(format!(
@@ -256,8 +406,8 @@ fn check_used(p: &Params<f64>, s: Slot) -> Result<(), Error> {
 }
 
 /// The model (f64 reference) at the sample times: per sample, the total force on the spec's
-/// wings and its translational, rotational and added-mass parts.
-pub fn model_terms(spec: &Spec, p: &Params<f64>, t: &[f64]) -> Vec<[Vec3<f64>; 4]> {
+/// wings and its translational, rotational, added-mass and rotational-drag parts.
+pub fn model_terms(spec: &Spec, p: &Params<f64>, t: &[f64]) -> Vec<[Vec3<f64>; 5]> {
     let elements = spec.elements();
     let mut k = Consts::new(p);
     k.collapse = model::collapse_for(&k, &elements);
@@ -269,16 +419,160 @@ pub fn model_terms(spec: &Spec, p: &Params<f64>, t: &[f64]) -> Vec<[Vec3<f64>; 4
                 w[0].trans + w[1].trans,
                 w[0].rot + w[1].rot,
                 w[0].added + w[1].added,
+                w[0].rot_drag + w[1].rot_drag,
             ]
         })
         .collect()
 }
+
+/// The model (f64 reference) at the sample times split by linear coefficient, in one pass of
+/// the element loop (`model::linear_sums`): per sample, the force in no coefficient and the
+/// force per unit of each of `model::LINEAR`, stroke-plane vectors summed over the wings.
+pub fn linear_terms(spec: &Spec, p: &Params<f64>, t: &[f64]) -> Vec<(Vec3<f64>, [Vec3<f64>; 8])> {
+    use rayon::prelude::*;
+    let elements = spec.elements();
+    let k = Consts::new(p);
+    let am_on = p.flag(Slot::AddedMass);
+    t.par_iter()
+        .map(|&t| {
+            let w = model::pose(&kinematics::angles(p, &spec.fourier, t));
+            let mut rest = Vec3::zero();
+            let mut parts = [Vec3::zero(); 8];
+            for mirror in [false, true].into_iter().take(k.wings) {
+                let s = model::wing_section(&k, &w, mirror);
+                let u_tip = model::tip(&k, &s).u;
+                let l = model::linear_sums(&k, &s, u_tip, &elements, am_on);
+                let v = |x: [f64; 2]| {
+                    let f = w.chord * x[0] + w.normal * x[1];
+                    if mirror {
+                        model::mirrored(f)
+                    } else {
+                        f
+                    }
+                };
+                rest = rest + v(l.rest);
+                for (a, x) in parts.iter_mut().zip(l.parts) {
+                    *a = *a + v(x);
+                }
+            }
+            (rest, parts)
+        })
+        .collect()
+}
+
+/// The fixed force F(0) (the free coefficients at 0) and the design columns (the force per
+/// unit of each free coefficient) at the sample times. Where the span-moment collapse holds,
+/// each column is a model evaluation (O(samples) each); otherwise all come from one pass of
+/// the element loop ([`linear_terms`]).
+#[allow(clippy::type_complexity)]
+fn design(spec: &Spec, p0: &Params<f64>, free: &[Slot], t: &[f64]) -> (Vec<[f64; 3]>, Vec<Vec<[f64; 3]>>) {
+    let elements = spec.elements();
+    let k0 = Consts::new(p0);
+    if model::collapse_for(&k0, &elements).is_some() {
+        let f0 = forces(spec, p0, t);
+        let cols = free
+            .iter()
+            .map(|&s| {
+                let mut p = *p0;
+                p[s] = 1.0;
+                forces(spec, &p, t)
+                    .iter()
+                    .zip(&f0)
+                    .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]])
+                    .collect()
+            })
+            .collect();
+        return (f0, cols);
+    }
+    let values = k0.linear_values();
+    let index: Vec<usize> = free
+        .iter()
+        .map(|s| {
+            model::LINEAR
+                .iter()
+                .position(|l| l == s)
+                .expect("every free coefficient is linear")
+        })
+        .collect();
+    let terms = linear_terms(spec, p0, t);
+    let arr = |v: Vec3<f64>| [v.x, v.y, v.z];
+    let f0 = terms
+        .iter()
+        .map(|(rest, parts)| {
+            let mut f = *rest;
+            for (j, part) in parts.iter().enumerate() {
+                if !index.contains(&j) {
+                    f = f + *part * values[j];
+                }
+            }
+            arr(f)
+        })
+        .collect();
+    let cols = index
+        .iter()
+        .map(|&j| terms.iter().map(|(_, parts)| arr(parts[j])).collect())
+        .collect();
+    (f0, cols)
+}
+
+/// Samples at which a fit checks the model at the fitted coefficients against F(0) + X β̂:
+/// at most this many, spread evenly over the data.
+pub const LINEARITY_SAMPLES: usize = 64;
 
 fn forces(spec: &Spec, p: &Params<f64>, t: &[f64]) -> Vec<[f64; 3]> {
     model_terms(spec, p, t)
         .iter()
         .map(|v| [v[0].x, v[0].y, v[0].z])
         .collect()
+}
+
+/// Warnings for fitted values that are physically implausible, each naming the coefficient and
+/// what it suggests: a negative added-mass scale, a rotational drag that feeds energy in
+/// (C_rd < 0, docs/MODEL.md §7), a Dickinson-form C_D(90°) below C_D(0°) (§6).
+pub fn implausible(p: &Params<f64>, free: &[Slot]) -> Vec<String> {
+    let mut out = Vec::new();
+    let freed = |s: Slot| free.contains(&s);
+    if freed(Slot::AddedMassScale) && p[Slot::AddedMassScale] < 0.0 {
+        out.push(format!(
+            "added_mass_scale = {:.4} < 0: a negative added-mass force is unphysical; it is likely absorbing a force the model lacks (rotational drag: free rotational_drag_coefficient; wake capture) or a time offset between the data and the kinematics",
+            p[Slot::AddedMassScale]
+        ));
+    }
+    if freed(Slot::RotationalDragCoefficient) && p[Slot::RotationalDragCoefficient] < 0.0 {
+        out.push(format!(
+            "rotational_drag_coefficient = {:.4} < 0: the rotational drag feeds energy into the wing's rotation instead of damping it; it is likely fitting another unmodelled force",
+            p[Slot::RotationalDragCoefficient]
+        ));
+    }
+    let drag = [Slot::DragCoefficient0, Slot::DragCoefficient1];
+    if drag.iter().any(|&s| freed(s))
+        && p.option::<Translational>(Slot::Translational) == Some(Translational::DickinsonForm)
+    {
+        let cd = |deg: f64| {
+            let (_, shape) = model::dickinson_shape(deg.to_radians());
+            p[Slot::DragCoefficient0] + p[Slot::DragCoefficient1] * shape
+        };
+        let (c0, c90) = (cd(0.0), cd(90.0));
+        if c90 < c0 {
+            out.push(format!(
+                "drag_coefficients give C_D(90°) = {c90:.4} below C_D(0°) = {c0:.4}: a plate broadside has more drag than edge-on; the data may not span enough angles of attack to separate d0 and d1"
+            ));
+        }
+    }
+    out
+}
+
+/// The warning for a `--window T0,T1` (half open: T0 ≤ t < T1) that is not a whole number of
+/// wingbeats of `spec`, or `None`.
+pub fn window_warning(spec: &Spec, t0: f64, t1: f64) -> Option<String> {
+    let beats = (t1 - t0) / kinematics::period(&spec.base);
+    let whole = beats.round();
+    if whole >= 1.0 && (beats - whole).abs() <= 1e-6 * beats.max(1.0) {
+        return None;
+    }
+    Some(format!(
+        "--window {t0},{t1} spans {beats:.4} wingbeats, not a whole number: the fit weights the phases of the stroke unevenly"
+    ))
 }
 
 /// A fit's result.
@@ -293,19 +587,24 @@ pub struct Fit {
     pub ridge: Option<f64>,
     /// The parameter vector with the fitted coefficients.
     pub params: Params<f64>,
-    /// Per sample: the fitted (or, with nothing free, the spec's) model force.
+    /// Per sample: the fitted (or, with nothing free, the spec's) model force, F(0) + X β̂
+    /// (equal to the model at β̂ to round-off: `linearity_error`).
     pub model: Vec<[f64; 3]>,
     /// Measured − model.
     pub residual: Vec<[f64; 3]>,
     /// 1 − SS_res/SS_tot per component (x, y, z) and over all three.
     pub r2: [f64; 3],
     pub r2_total: f64,
-    /// (‖ΔFx‖₂ + ‖ΔFz‖₂)/(‖Fx‖₂ + ‖Fz‖₂), Δ = measured − model (QSM-insects' measure).
+    /// Σ‖ΔF_c‖₂/Σ‖F_c‖₂ over the objective's components, in its frame (QSM-insects' measure
+    /// with `--forces-frame lab --components x,z`): [`Objective::k_definition`].
     pub k_forces: f64,
+    /// The frame of `model` and `residual` (the data's) and the components fitted.
+    pub objective: Objective,
     pub n_samples: usize,
     /// Wingbeats the samples span (t_last − t_first) × frequency.
     pub cycles: f64,
-    /// max |F(β̂) − (F(0) + X β̂)| over the force scale: the linearity check's round-off.
+    /// max |F(β̂) − (F(0) + X β̂)| over the force scale, at up to [`LINEARITY_SAMPLES`] samples
+    /// spread over the data: the linearity check's round-off.
     pub linearity_error: f64,
     pub warnings: Vec<String>,
 }
@@ -343,9 +642,197 @@ fn inseparable(free: &[Slot], v: &[f64]) -> String {
     )
 }
 
-/// Fits the free coefficients of `spec` (one combination) to `data`. `free` empty: the
-/// residual of the spec's own model. `ridge`: λ added to the normalised normal equations.
+/// Fits the free coefficients of `spec` (one combination) to `data` (stroke-plane forces, all
+/// three components). `free` empty: the residual of the spec's own model. `ridge`: λ added to
+/// the normalised normal equations.
 pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Result<Fit, Error> {
+    fit_with(spec, data, free, ridge, Objective::default())
+}
+
+/// [`fit`] with `data` given in `objective.frame`, least squares (and K, the total r²) over
+/// `objective.components`.
+pub fn fit_with(
+    spec: &Spec,
+    data: &Samples,
+    free: &[Slot],
+    ridge: Option<f64>,
+    objective: Objective,
+) -> Result<Fit, Error> {
+    check_ridge(ridge)?;
+    let prep = prepare(spec, data, free, objective)?;
+    let sol = solve(&prep.x, &prep.y, free, ridge)?;
+    finish(spec, data, free, ridge, objective, &prep, sol)
+}
+
+fn check_ridge(ridge: Option<f64>) -> Result<(), Error> {
+    if let Some(l) = ridge {
+        if !(l >= 0.0 && l.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "--ridge {l}: must be a finite number ≥ 0"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// One run of a joint fit ([`fit_joint`]): its spec (one combination), its data (in the
+/// objective's frame) and the weight of its rows in the least squares.
+#[derive(Clone, Copy, Debug)]
+pub struct Case<'a> {
+    pub spec: &'a Spec,
+    pub data: &'a Samples,
+    pub weight: f64,
+}
+
+/// A joint fit: one set of coefficients for several runs, each run's fit at them (its own
+/// model, residual, r² and K), and the total K and r² over all runs.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub cases: Vec<Fit>,
+    pub weights: Vec<f64>,
+    /// Each run's spec and forces file, as named.
+    pub sources: Vec<(String, String)>,
+    /// K over all the runs' samples: Σ_c ‖ΔF_c‖₂ / Σ_c ‖F_c‖₂ over the chosen components, each
+    /// norm taken over every run's samples.
+    pub k_forces: f64,
+    /// 1 − Σ SS_res / Σ SS_tot over the runs and the chosen components (each run about its own
+    /// mean).
+    pub r2_total: f64,
+    /// The fit's warnings, each once.
+    pub warnings: Vec<String>,
+}
+
+/// Fits one set of the free coefficients to several runs at once (different kinematics, wings
+/// or flight speeds): the runs' least-squares rows stacked, run i's scaled by √w_i, and solved
+/// as one design. Every run's spec must use every free coefficient.
+pub fn fit_joint(
+    cases: &[Case],
+    free: &[Slot],
+    ridge: Option<f64>,
+    objective: Objective,
+) -> Result<Joint, Error> {
+    check_ridge(ridge)?;
+    if cases.is_empty() {
+        return Err(Error::Invalid("--case: a joint fit needs at least one run".into()));
+    }
+    for (i, c) in cases.iter().enumerate() {
+        if !(c.weight > 0.0 && c.weight.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "--weights: the weight of run {} ({}) is {}; weights must be finite numbers > 0",
+                i + 1,
+                c.spec.source,
+                c.weight
+            )));
+        }
+    }
+    let preps = cases
+        .iter()
+        .map(|c| prepare(c.spec, c.data, free, objective))
+        .collect::<Result<Vec<_>, _>>()?;
+    let rows: usize = preps.iter().map(|p| p.x.nrows()).sum();
+    let m = free.len();
+    let mut x = DMatrix::<f64>::zeros(rows, m);
+    let mut y = DVector::<f64>::zeros(rows);
+    let mut at = 0;
+    for (p, c) in preps.iter().zip(cases) {
+        let w = c.weight.sqrt();
+        let r = p.x.nrows();
+        x.rows_mut(at, r).copy_from(&(&p.x * w));
+        y.rows_mut(at, r).copy_from(&(&p.y * w));
+        at += r;
+    }
+    let sol = solve(&x, &y, free, ridge)?;
+    let fits = cases
+        .iter()
+        .zip(&preps)
+        .map(|(c, p)| finish(c.spec, c.data, free, ridge, objective, p, sol.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (mut res, mut tot) = (0.0, 0.0);
+    let (mut dn, mut fnorm) = ([0.0f64; 3], [0.0f64; 3]);
+    for (f, c) in fits.iter().zip(cases) {
+        let n = c.data.t.len() as f64;
+        for k in 0..3 {
+            if !objective.components[k] {
+                continue;
+            }
+            let mean = c.data.f.iter().map(|v| v[k]).sum::<f64>() / n;
+            res += f.residual.iter().map(|v| v[k] * v[k]).sum::<f64>();
+            tot += c.data.f.iter().map(|v| (v[k] - mean).powi(2)).sum::<f64>();
+            dn[k] += f.residual.iter().map(|v| v[k] * v[k]).sum::<f64>();
+            fnorm[k] += c.data.f.iter().map(|v| v[k] * v[k]).sum::<f64>();
+        }
+    }
+    let k_forces = dn.iter().map(|v| v.sqrt()).sum::<f64>() / fnorm.iter().map(|v| v.sqrt()).sum::<f64>();
+    let mut warnings: Vec<String> = Vec::new();
+    for w in fits.iter().flat_map(|f| f.warnings.iter()) {
+        if !warnings.contains(w) {
+            warnings.push(w.clone());
+        }
+    }
+    Ok(Joint {
+        weights: cases.iter().map(|c| c.weight).collect(),
+        sources: cases
+            .iter()
+            .map(|c| (c.spec.source.to_string(), c.data.file.clone()))
+            .collect(),
+        cases: fits,
+        k_forces,
+        r2_total: if tot > 0.0 { 1.0 - res / tot } else { f64::NAN },
+        warnings,
+    })
+}
+
+impl Joint {
+    /// The JSON report: the shared coefficients (as a single fit reports them), the total K and
+    /// r², and per run its spec, data, weight, K and r².
+    pub fn report(&self) -> serde_json::Value {
+        let num = |v: f64| {
+            if v.is_finite() {
+                serde_json::json!(v)
+            } else {
+                serde_json::Value::Null
+            }
+        };
+        let first = &self.cases[0];
+        let mut r = first.report();
+        r["format"] = serde_json::json!("flapsweep fit (joint)");
+        r["k_forces"] = num(self.k_forces);
+        r["r2"] = serde_json::json!({ "total": num(self.r2_total) });
+        r["warnings"] = serde_json::json!(self.warnings);
+        r["n_samples"] = serde_json::json!(self.cases.iter().map(|f| f.n_samples).sum::<usize>());
+        r.as_object_mut().unwrap().remove("cycles");
+        r["cases"] = serde_json::Value::Array(
+            self.cases
+                .iter()
+                .zip(&self.weights)
+                .zip(&self.sources)
+                .map(|((f, w), (spec, forces))| {
+                    serde_json::json!({
+                        "spec": spec,
+                        "forces": forces,
+                        "weight": w,
+                        "n_samples": f.n_samples,
+                        "cycles": f.cycles,
+                        "k_forces": num(f.k_forces),
+                        "r2": { "fx": num(f.r2[0]), "fy": num(f.r2[1]), "fz": num(f.r2[2]), "total": num(f.r2_total) },
+                    })
+                })
+                .collect(),
+        );
+        r
+    }
+}
+
+/// One case's design, checked: F(0) and the columns (stroke-plane), and the least-squares rows
+/// (in the objective's frame and components).
+struct Prepared {
+    f0: Vec<[f64; 3]>,
+    cols: Vec<Vec<[f64; 3]>>,
+    x: DMatrix<f64>,
+    y: DVector<f64>,
+}
+
+fn prepare(spec: &Spec, data: &Samples, free: &[Slot], objective: Objective) -> Result<Prepared, Error> {
     if spec.combinations() != 1 || !spec.axes.is_empty() {
         return Err(Error::Invalid(format!(
             "{}: sweeps {} parameter(s); a fit needs one combination: give single values",
@@ -367,41 +854,50 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
             names(free)
         )));
     }
-    if let Some(l) = ridge {
-        if !(l >= 0.0 && l.is_finite()) {
-            return Err(Error::Invalid(format!(
-                "--ridge {l}: must be a finite number ≥ 0"
-            )));
-        }
-    }
     let mut p0 = base;
     for &s in free {
         p0[s] = 0.0;
     }
-    let f0 = forces(spec, &p0, &data.t);
-    let mut cols: Vec<Vec<[f64; 3]>> = Vec::with_capacity(m);
-    for &s in free {
-        let mut p = p0;
-        p[s] = 1.0;
-        let fj = forces(spec, &p, &data.t);
-        cols.push(
-            fj.iter()
-                .zip(&f0)
-                .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]])
-                .collect(),
-        );
+    let (f0, cols) = design(spec, &p0, free, &data.t);
+    // F(0) and the columns in the data's frame (a rotation: linear), the chosen components.
+    let tilt = base[Slot::StrokePlaneAngle];
+    let frame = objective.frame;
+    let f0_frame: Vec<[f64; 3]> = f0.iter().map(|v| frame.from_stroke_plane(tilt, *v)).collect();
+    let cols_frame: Vec<Vec<[f64; 3]>> = cols
+        .iter()
+        .map(|c| c.iter().map(|v| frame.from_stroke_plane(tilt, *v)).collect())
+        .collect();
+    let comps: Vec<usize> = (0..3).filter(|&c| objective.components[c]).collect();
+    let nc = comps.len();
+    if nc == 0 {
+        return Err(Error::Invalid("--components: names no component".into()));
     }
-    let rows = 3 * n;
+    let rows = nc * n;
     let mut x = DMatrix::<f64>::zeros(rows, m);
     let mut y = DVector::<f64>::zeros(rows);
     for i in 0..n {
-        for c in 0..3 {
-            y[3 * i + c] = data.f[i][c] - f0[i][c];
+        for (r, &c) in comps.iter().enumerate() {
+            y[nc * i + r] = data.f[i][c] - f0_frame[i][c];
             for j in 0..m {
-                x[(3 * i + c, j)] = cols[j][i][c];
+                x[(nc * i + r, j)] = cols_frame[j][i][c];
             }
         }
     }
+    Ok(Prepared { f0, cols, x, y })
+}
+
+/// The least-squares solution of a design.
+#[derive(Clone)]
+struct Solution {
+    beta: Vec<f64>,
+    cov: Vec<Vec<f64>>,
+    condition_number: f64,
+    warnings: Vec<String>,
+}
+
+fn solve(x: &DMatrix<f64>, y: &DVector<f64>, free: &[Slot], ridge: Option<f64>) -> Result<Solution, Error> {
+    let (rows, m) = (x.nrows(), free.len());
+    let (x, y) = (x.clone(), y.clone());
     let mut warnings = Vec::new();
     let mut beta = vec![0.0; m];
     let mut cov = vec![vec![0.0; m]; m];
@@ -445,7 +941,7 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
         }
         if condition_number > ILL_CONDITIONED {
             warnings.push(format!(
-                "badly conditioned (condition number {condition_number:.3e}): {}",
+                "badly conditioned (condition number {condition_number:.3e} > {ILL_CONDITIONED:.0e}): {}; the standard errors are large and the coefficients trade off against each other",
                 inseparable(free, &null)
             ));
         }
@@ -495,13 +991,44 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
             }
         }
     }
+    Ok(Solution {
+        beta,
+        cov,
+        condition_number,
+        warnings,
+    })
+}
+
+/// A case's [`Fit`] at the solution: the fitted model, the linearity check, the residual, r²
+/// and K.
+fn finish(
+    spec: &Spec,
+    data: &Samples,
+    free: &[Slot],
+    ridge: Option<f64>,
+    objective: Objective,
+    prep: &Prepared,
+    sol: Solution,
+) -> Result<Fit, Error> {
+    let base = spec.base;
+    let (n, m) = (data.t.len(), free.len());
+    let (f0, cols) = (&prep.f0, &prep.cols);
+    let Solution {
+        beta,
+        cov,
+        condition_number,
+        mut warnings,
+    } = sol;
+    let tilt = base[Slot::StrokePlaneAngle];
+    let frame = objective.frame;
+    let comps: Vec<usize> = (0..3).filter(|&c| objective.components[c]).collect();
     let mut params = base;
     for (&s, &b) in free.iter().zip(&beta) {
         params[s] = b;
     }
-    // Linearity: the model at β̂ against F(0) + X β̂.
-    let model = forces(spec, &params, &data.t);
-    let mut lin = 0.0f64;
+    // The fitted model F(0) + X β̂ at every sample, and linearity: the model itself at β̂
+    // against it, at up to LINEARITY_SAMPLES samples spread over the data.
+    let mut model = vec![[0.0; 3]; n];
     let mut force_scale = 0.0f64;
     for i in 0..n {
         for c in 0..3 {
@@ -511,8 +1038,17 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
                 lin_f += cols[j][i][c] * beta[j];
                 abs += (cols[j][i][c] * beta[j]).abs();
             }
-            lin = lin.max((model[i][c] - lin_f).abs());
+            model[i][c] = lin_f;
             force_scale = force_scale.max(abs);
+        }
+    }
+    let step = n.div_ceil(LINEARITY_SAMPLES).max(1);
+    let checked: Vec<usize> = (0..n).step_by(step).chain([n - 1]).collect();
+    let t_checked: Vec<f64> = checked.iter().map(|&i| data.t[i]).collect();
+    let mut lin = 0.0f64;
+    for (&i, f) in checked.iter().zip(forces(spec, &params, &t_checked)) {
+        for c in 0..3 {
+            lin = lin.max((f[c] - model[i][c]).abs());
         }
     }
     let linearity_error = if force_scale > 0.0 {
@@ -526,12 +1062,18 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
             linearity_error,
         });
     }
+    // From here on the model is in the data's frame.
+    let model: Vec<[f64; 3]> = model
+        .iter()
+        .map(|v| frame.from_stroke_plane(tilt, *v))
+        .collect();
     let residual: Vec<[f64; 3]> = data
         .f
         .iter()
         .zip(&model)
         .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]])
         .collect();
+    warnings.extend(implausible(&params, free));
     let mut r2 = [0.0; 3];
     let (mut res_all, mut tot_all) = (0.0, 0.0);
     let mut norms = [[0.0f64; 2]; 3];
@@ -540,14 +1082,18 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
         let res: f64 = residual.iter().map(|v| v[c] * v[c]).sum();
         let tot: f64 = data.f.iter().map(|v| (v[c] - mean).powi(2)).sum();
         r2[c] = if tot > 0.0 { 1.0 - res / tot } else { f64::NAN };
-        res_all += res;
-        tot_all += tot;
+        if objective.components[c] {
+            res_all += res;
+            tot_all += tot;
+        }
         norms[c] = [
             res.sqrt(),
             data.f.iter().map(|v| v[c] * v[c]).sum::<f64>().sqrt(),
         ];
     }
-    let k_forces = (norms[0][0] + norms[2][0]) / (norms[0][1] + norms[2][1]);
+    let k_num: f64 = comps.iter().map(|&c| norms[c][0]).sum();
+    let k_den: f64 = comps.iter().map(|&c| norms[c][1]).sum();
+    let k_forces = k_num / k_den;
     let freq = 1.0 / kinematics::period(&base);
     Ok(Fit {
         free: free.to_vec(),
@@ -566,6 +1112,7 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
             f64::NAN
         },
         k_forces,
+        objective,
         n_samples: n,
         cycles: (data.t[n - 1] - data.t[0]) * freq,
         linearity_error,
@@ -620,6 +1167,9 @@ impl Fit {
             "condition_number": num(self.condition_number),
             "ridge": self.ridge,
             "k_forces": num(self.k_forces),
+            "k_forces_definition": self.objective.k_definition(),
+            "forces_frame": self.objective.frame.name(),
+            "components": self.objective.component_names(),
             "r2": { "fx": num(self.r2[0]), "fy": num(self.r2[1]), "fz": num(self.r2[2]), "total": num(self.r2_total) },
             "n_samples": self.n_samples,
             "cycles": self.cycles,
@@ -662,24 +1212,37 @@ impl Fit {
 }
 
 /// The traces CSV of a fit: per sample the time, the measured force, the model force, its
-/// translational, rotational and added-mass terms, and the residual measured − model.
+/// translational, rotational, added-mass and rotational-drag terms, and the residual measured −
+/// model, in the stroke-plane frame (`fx_N`, …); then the measured force, the model and the
+/// residual in the lab frame (`lab_fx_N`, …: x horizontal in the direction of flight, z
+/// vertical, docs/MODEL.md §2), whichever frame the data were given in.
 pub fn traces_csv(spec: &Spec, data: &Samples, fit: &Fit) -> String {
     let mut out = String::from("t_s");
-    for part in ["", "model_", "trans_", "rot_", "added_", "residual_"] {
+    for part in [
+        "", "model_", "trans_", "rot_", "added_", "rotdrag_", "residual_", "lab_", "lab_model_",
+        "lab_residual_",
+    ] {
         for c in ["fx_N", "fy_N", "fz_N"] {
             out.push_str(&format!(",{part}{c}"));
         }
     }
     out.push('\n');
+    let tilt = spec.base[Slot::StrokePlaneAngle];
+    let frame = fit.objective.frame;
+    let sp = |v: [f64; 3]| frame.to_stroke_plane(tilt, v);
+    let lab = |v: [f64; 3]| Frame::Lab.from_stroke_plane(tilt, sp(v));
     let terms = model_terms(spec, &fit.params, &data.t);
-    for (i, &[_, tr, ro, ad]) in terms.iter().enumerate() {
+    for (i, &[_, tr, ro, ad, rd]) in terms.iter().enumerate() {
         let mut row = vec![data.t[i]];
-        row.extend(data.f[i]);
-        row.extend(fit.model[i]);
-        for v in [tr, ro, ad] {
+        row.extend(sp(data.f[i]));
+        row.extend(sp(fit.model[i]));
+        for v in [tr, ro, ad, rd] {
             row.extend([v.x, v.y, v.z]);
         }
-        row.extend(fit.residual[i]);
+        row.extend(sp(fit.residual[i]));
+        row.extend(lab(data.f[i]));
+        row.extend(lab(fit.model[i]));
+        row.extend(lab(fit.residual[i]));
         let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
         out.push_str(&cells.join(","));
         out.push('\n');
