@@ -386,7 +386,7 @@ fn plot_draws_a_front_over_the_kept_rows_or_alone() {
         ),
         (
             vec!["kept/pareto.csv", "--out", "f.jpg"],
-            "--out f.jpg: the figure's name must end in .png or .svg",
+            "--out f.jpg: the figure's name must end in .png, .svg or .pdf",
         ),
         (
             vec!["three/pareto.csv", "--out", "f.png"],

@@ -213,12 +213,8 @@ fn plot_draws_s1_and_st_bars_as_png_and_svg_and_refuses_other_names() {
         );
     }
     let svg = std::fs::read_to_string(d.join("sobol.svg")).unwrap();
-    for name in [
-        "stroke_amplitude_deg",
-        "alpha_mid_deg",
-        "lift_mean",
-        "power_mean",
-    ] {
+    // The parameters by their symbols, the outputs by name (the label table).
+    for name in ["Φ", "α<tspan", "mean lift L̄", "mean power P̄"] {
         assert!(svg.contains(name), "the SVG lacks `{name}`");
     }
     let o = run_in(
@@ -228,7 +224,7 @@ fn plot_draws_s1_and_st_bars_as_png_and_svg_and_refuses_other_names() {
     );
     assert!(
         !o.status.success()
-            && stderr(&o).contains("--plot sobol.jpg: the figure's name must end in .png or .svg"),
+            && stderr(&o).contains("--plot sobol.jpg: the figure's name must end in .png, .svg or .pdf"),
         "{}",
         stderr(&o)
     );

@@ -4,6 +4,7 @@
 //! wingbeat's time series ([`trace`]).
 
 pub mod kinematics;
+pub mod labels;
 pub mod model;
 pub mod outputs;
 pub mod params;

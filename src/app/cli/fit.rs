@@ -46,9 +46,12 @@ pub struct FitArgs {
     /// Write the per-sample traces (measured, model, each term, residual) as CSV.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Draw measured against model per component (.png or .svg).
+    /// Draw measured against model per component (.png, .svg or .pdf).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// The --plot figure's size, resolution and style.
+    #[command(flatten)]
+    pub figure: crate::app::plot::FigureArgs,
     /// Replace existing output files.
     #[arg(long)]
     pub force: bool,
@@ -97,7 +100,7 @@ pub fn run(a: FitArgs) -> Result<(), String> {
             .map_err(|e| format!("writing {}: {e}", out.display()))?;
     }
     if let Some(plot) = &a.plot {
-        plot_fit(&data, &f, plot, a.residual_only)?;
+        plot_fit(&data, &f, plot, a.residual_only, &a.figure.format()?)?;
     }
     if a.json {
         println!("{}", crate::io::json_pretty(&f.report()));
@@ -140,6 +143,7 @@ fn plot_fit(
     f: &fit::Fit,
     out: &std::path::Path,
     residual_only: bool,
+    fmt: &crate::app::plot::Format,
 ) -> Result<(), String> {
     use crate::app::plot::{self, Lines};
     use plotters::style::RGBColor;
@@ -148,7 +152,7 @@ fn plot_fit(
     } else {
         "fitted"
     };
-    let titles = ["F_x (stroke plane)", "F_y", "F_z"];
+    let titles = ["F_{x} (stroke plane)", "F_{y}", "F_{z}"];
     let panels: Vec<Lines> = (0..3)
         .map(|c| Lines {
             title: titles[c],
@@ -180,5 +184,5 @@ fn plot_fit(
             ],
         })
         .collect();
-    plot::stacked(&panels, out)
+    plot::stacked_as(&panels, out, fmt, "--plot")
 }

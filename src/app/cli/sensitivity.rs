@@ -50,9 +50,12 @@ pub struct SensitivityArgs {
     /// Write JSON to stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Also draw S1 and ST per parameter as a bar chart with 95 % error bars: .png or .svg.
-    #[arg(long, value_name = "FIG.png|svg")]
+    /// Also draw S1 and ST per parameter as a bar chart with 95 % error bars: .png, .svg or .pdf.
+    #[arg(long, value_name = "FIG.png|svg|pdf")]
     pub plot: Option<PathBuf>,
+    /// The --plot figure's size, resolution and style.
+    #[command(flatten)]
+    pub figure: plot::FigureArgs,
     /// Also write every evaluation of the design (.npy, f64; or .csv): one row per evaluation
     /// in SALib's order, the parameter values then the outputs (NaN where invalid).
     #[arg(long, value_name = "FILE.npy|csv")]
@@ -104,6 +107,7 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
     })?;
     if let Some(p) = &a.plot {
         plot::figure_kind("--plot", p)?;
+        a.figure.format()?;
     }
     let Output::Sobol(design) = &plan.output else {
         unreachable!("a sensitivity plan sums Sobol' indices")
@@ -189,13 +193,14 @@ pub fn run(a: SensitivityArgs) -> Result<(), String> {
                 |f| f.to_string_lossy().to_string()
             )
         );
-        plot::sobol(
+        plot::bars::sobol_as(
             &SobolBars {
                 title: &title,
                 parameters: &names,
                 panels: &panels,
             },
             p,
+            &a.figure.format()?,
             "--plot",
         )?;
         // With --json, stdout holds only the JSON.

@@ -5,8 +5,7 @@
 use super::Out;
 use crate::app::plot;
 use crate::backend::choice::Choice;
-use crate::backend::{cpu_rows, Kind};
-use crate::core::model::QUANTITIES;
+use crate::backend::Kind;
 use crate::plan::{Plan, SensitivityRequest, SweepRequest};
 use crate::reduce::sensitivity;
 use crate::spec::Spec;
@@ -28,36 +27,19 @@ pub(super) fn run(out: &mut Out) -> Result<(), String> {
     out.files.extend(reduced.files);
     let reducer = reduced.reducer.expect("a reduced run's reducer");
 
-    // The figure: the front over every design (the map is small enough to hold here).
+    // The figure: the README's `flapsweep plot answers/pareto.csv --x min:power_mean --y
+    // max:lift_mean`, the front over the kept designs it was chosen from.
     let n = spec.combinations();
-    let rows = cpu_rows::<f64>(&spec, &spec.elements(), 0, n);
-    let layout = spec.layout();
-    let w = layout.width();
-    let quantity = |name: &str| QUANTITIES.iter().position(|q| q.name == name).unwrap();
-    let col = |name: &str| layout.quantity(quantity(name));
-    let (lc, pc) = (col("lift_mean"), col("power_mean"));
-    let sample: Vec<(f64, f64)> = rows
-        .chunks_exact(w)
-        .filter(|r| layout.is_valid(r))
-        .map(|r| (r[pc] * 1e6, r[lc] * 1e6))
-        .collect();
-    let front: Vec<(f64, f64)> = reducer
-        .front_points()
-        .iter()
-        .map(|p| (p.row[pc] * 1e6, p.row[lc] * 1e6))
-        .collect();
-    let fig = out.path("pareto.png");
-    plot::front(
-        &plot::Front {
-            title: "Drosophila-sized wing in hover: lift against power",
-            x_label: "mean aerodynamic power [µW]",
-            y_label: "mean lift [µN]",
-            front: &front,
-            sample: &sample,
-            sample_label: "every design",
-        },
-        &fig,
-    )?;
+    plot::run(plot::PlotArgs {
+        input: vec![out.dir.join("pareto.csv")],
+        x: Some("min:power_mean".into()),
+        y: Some("max:lift_mean".into()),
+        z: None,
+        at: vec![],
+        title: None,
+        out: out.path("pareto.png"),
+        figure: plot::FigureArgs::default(),
+    })?;
 
     // Sobol' indices of mean lift and mean power.
     let acc = Plan::sensitivity(SensitivityRequest {
@@ -162,7 +144,7 @@ over stroke amplitude, α at mid-stroke, rotation phase, K, C_η and the rotatio
 - `kept.csv`: the {hover} designs with mean lift above 12 µN (about 1 mg with a margin) and \
 positive power (`keep`);\n\
 - `pareto.csv`, `pareto.png`: the exact lift–power Pareto front of those designs ({} points), over \
-every design in grey;\n\
+the kept designs in grey;\n\
 - `top.csv`: the 20 designs of most lift per power among them;\n\
 - `summary.json`: each output's range, mean and std, and its marginal mean and max per axis value;\n\
 - `sobol.csv`, `sobol.png`: Sobol' indices of mean lift and mean power over the swept ranges \

@@ -178,9 +178,9 @@ blade_elements = 32
     ));
     plot::lines(
         &Lines {
-            title: "SD02 Fig. 2B: C_rot against the axis of rotation",
-            x_label: "axis of rotation x̂0 (chord)",
-            y_label: "C_rot,exp",
+            title: "SD02 Fig. 2B: C_{rot} against the axis of rotation",
+            x_label: "axis of rotation x̂_{0} (chord)",
+            y_label: "C_{rot,exp}",
             series,
         },
         &out.path("fig2b.png"),
@@ -225,9 +225,9 @@ blade_elements = 32
     ));
     plot::lines(
         &Lines {
-            title: "SD02 Fig. 2C: regression lines of C_rot,exp against x̂0",
-            x_label: "axis of rotation x̂0 (chord)",
-            y_label: "C_rot,exp",
+            title: "SD02 Fig. 2C: regression lines of C_{rot,exp} against x̂_{0}",
+            x_label: "axis of rotation x̂_{0} (chord)",
+            y_label: "C_{rot,exp}",
             series,
         },
         &out.path("fig2c.png"),
