@@ -6,8 +6,11 @@ Usage: check_zarr.py FLAPSWEEP_BINARY
 Sweeps one small grid spec twice, to an NPY file and to a Zarr store (both on the CPU path), and
 checks that `xarray.open_zarr` gives a labelled Dataset: one dimension per axis with its
 coordinates and units, every quantity of the NPY sidecar with `units` and `long_name` and the
-NPY's values, the `valid` flag, and `.sel(axis=value)` picking a node. Exits non-zero on the first
-failed check; the last line counts the checks.
+NPY's values, the `valid` flag, and `.sel(axis=value)` picking a node; that the root attributes
+are flat strings (the sidecar as JSON text, no `incomplete` marker on a whole store) so that
+`ds.to_netcdf()` writes the Dataset and reads back equal; and that a store of which one shard of
+two has run carries `incomplete` until the other has. Exits non-zero on the first failed check;
+the last line counts the checks.
 """
 
 import json
@@ -95,6 +98,33 @@ def main():
         check(picked.dims == tuple(n for n in axes if n != a0["name"]), f"sel dims {picked.dims}")
         want = table[:, columns.index("lift_mean")].reshape(shape)[:, 3, :]
         check(np.array_equal(picked.values, want), "sel values != NPY")
+
+        # Flat, string-valued root attributes: the sidecar as JSON text; NetCDF takes them.
+        check(all(isinstance(v, str) for v in ds.attrs.values()), f"root attributes {ds.attrs}")
+        check(json.loads(ds.attrs["flapsweep"])["spec"] == side["spec"], "the sidecar attribute")
+        check("incomplete" not in ds.attrs, "a whole store is not marked incomplete")
+        ds.to_netcdf(d / "map.nc")
+        back = xr.open_dataset(d / "map.nc")
+        for name in ds.data_vars:
+            check(np.array_equal(back[name].values, ds[name].values, equal_nan=True),
+                  f"{name} after to_netcdf")
+        check(back.attrs["flapsweep"] == ds.attrs["flapsweep"], "attributes after to_netcdf")
+        back.close()
+
+        # A store that one shard of two has written: marked, as the README says to check.
+        def shard(i):
+            subprocess.run(
+                [binary, "sweep", "s.toml", "--out", "part.zarr", "--backend", "cpu", "-q",
+                 "--zarr-chunk-kib", "1", "--shard", f"{i}/2"], cwd=d, check=True)
+        shard(0)
+        part = xr.open_zarr(d / "part.zarr")
+        check("incomplete" in part.attrs, f"a store with a shard missing: {part.attrs.keys()}")
+        check(not bool(part.valid.all()), "the missing shard's rows are not valid")
+        shard(1)
+        part = xr.open_zarr(d / "part.zarr")
+        check("incomplete" not in part.attrs, "the store once both shards have run")
+        check(np.array_equal(part.lift_mean.values, ds.lift_mean.values, equal_nan=True),
+              "the sharded store's values")
     print(f"check_zarr: {passed} passed, 0 failed")
 
 

@@ -381,37 +381,87 @@ fn a_task_cancelled_mid_run_and_resubmitted_still_gives_the_unsharded_file() {
         cluster.wait(&merge, Duration::from_secs(60)),
         "DEPENDENCY_NEVER_SATISFIED"
     );
-    let _ = cluster.cmd("scancel").arg(&merge).output();
+    let conf = cluster.conf.display().to_string();
+    let slurm = |extra: &str| {
+        run_ok(
+            &d,
+            &["slurm", "s.toml", "--out", "map.npy", extra],
+            &[("SLURM_CONF", &conf)],
+        )
+    };
 
-    // Resubmit task 1 alone (the script resumes its shard), then the merge after it.
-    let array_script = d.join("map.array.sbatch").display().to_string();
-    let merge_script = d.join("map.merge.sbatch").display().to_string();
-    let sb = |args: &[&str]| {
-        let o = sh(cluster.cmd("sbatch").arg("--parsable").args(args));
-        assert!(
-            o.status.success(),
-            "sbatch {args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        String::from_utf8_lossy(&o.stdout)
-            .trim()
-            .split(';')
-            .next()
-            .unwrap()
+    // Which shards are done, from the files alone (the task count from the scripts' record).
+    let status = slurm("--status");
+    let line = |i: usize| {
+        status
+            .lines()
+            .find(|l| l.starts_with(&format!("shard {i} of 4")))
+            .unwrap_or_else(|| panic!("no line for shard {i}:\n{status}"))
             .to_string()
     };
-    let again = sb(&["--array=1", &array_script]);
-    let merge2 = sb(&[&format!("--dependency=afterok:{again}"), &merge_script]);
+    for i in [0, 2, 3] {
+        assert!(line(i).ends_with("complete"), "{status}");
+    }
+    assert!(
+        line(1).contains("combinations 1024..2048  partial: ") && line(1).contains("not running"),
+        "{status}"
+    );
+    assert!(
+        status.contains("3 complete, 0 running, 1 partial, 0 missing of 4 shards")
+            && status.contains("not merged yet")
+            && status.contains(&format!(
+                "submitted: array job {array} (shards 0-3), merge job {merge}"
+            ))
+            && status.contains("--resubmit"),
+        "{status}"
+    );
+
+    // Resubmit: shard 1 alone (its task resumes it), a new merge job after it, and the old
+    // merge job, stuck on its dependency, cancelled by its id.
+    let said = slurm("--resubmit");
+    assert!(
+        said.contains(&format!(
+            "cancelled merge job {merge} (pending, DependencyNeverSatisfied"
+        )),
+        "{said}"
+    );
+    let again = job_id(&said, "array job ");
+    assert!(
+        said.contains(&format!("array job {again} (shards 1: 1 of 4)")),
+        "{said}"
+    );
+    let merge2 = job_id(&said, "merge job ");
     assert_eq!(
         cluster.wait(&merge2, Duration::from_secs(180)),
         "COMPLETED",
         "{}",
         cluster.logs()
     );
+    assert_eq!(cluster.state(&merge).as_deref(), Some("CANCELLED"));
     let log = std::fs::read_to_string(d.join("map.logs").join(format!("map-{again}_1.out")))
         .unwrap_or_default();
     assert!(!log.contains("error"), "the resumed task's log: {log}");
+    // The task's one summary line: rows, rate, and that it resumed.
+    assert!(
+        log.lines()
+            .any(|l| l.starts_with("wrote 1024 rows to map.shard-1-of-4.npy")
+                && l.contains("combinations/s")
+                && l.contains("resumed at row ")),
+        "the resumed task's log: {log}"
+    );
+    let log0 = std::fs::read_to_string(d.join("map.logs").join(format!("map-{array}_0.out")))
+        .unwrap_or_default();
+    assert!(log0.contains("a fresh run"), "task 0's log: {log0}");
     assert_same_as_whole(&d, "map");
+    let status = slurm("--status");
+    assert!(
+        status.contains("4 complete, 0 running, 0 partial, 0 missing of 4 shards")
+            && status.contains("merged (complete)")
+            && !status.contains("--resubmit"),
+        "{status}"
+    );
+    let said = slurm("--resubmit");
+    assert!(said.contains("nothing to submit"), "{said}");
     let _ = std::fs::remove_dir_all(&d);
 }
 

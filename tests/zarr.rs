@@ -220,7 +220,7 @@ fn merge_refuses_a_store_with_a_shard_missing_and_resume_finishes_it() {
             "--backend",
             "cpu",
             "--zarr-chunk-kib",
-            "8",
+            "2",
             "--shard",
             "1/4",
             "--force",
@@ -301,4 +301,244 @@ fn a_random_sample_is_not_written_to_a_store() {
     assert!(!d.join("r.zarr").exists() && !d.join(".r.zarr.partial").exists());
     let e = run_err(&d, &["merge", "--out", "none.zarr"]);
     assert!(e.contains("none.zarr"), "{e}");
+}
+
+/// Starts `flapsweep ARGS` in `d`, paced (chunks of 64 rows, `delay_ms` apart), and waits
+/// until `file` exists.
+fn start_until(d: &Path, args: &[&str], delay_ms: u64, file: &Path) -> std::process::Child {
+    let faults = format!("chunk-delay-ms={delay_ms}");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flapsweep"))
+        .current_dir(d)
+        .args(args)
+        .args(["-q", "--chunk-rows", "64", "--test-faults", &faults])
+        .output_spawned();
+    let t0 = std::time::Instant::now();
+    while !file.exists() {
+        if let Some(st) = child.try_wait().unwrap() {
+            let o = child.wait_with_output().unwrap();
+            panic!(
+                "{args:?} ended ({st}) before {} appeared: {}",
+                file.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(120),
+            "{} never appeared",
+            file.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child
+}
+
+fn rows_done(p: &Path) -> Option<u64> {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
+    v["rows_done"].as_u64()
+}
+
+/// The root group's attributes.
+fn root_attrs(store: &Path) -> serde_json::Value {
+    json(&store.join("zarr.json"))["attributes"].clone()
+}
+
+/// A shard stopped inside its first chunk keeps the rows it had (the NPY path's guarantee):
+/// its progress counts them before any chunk is whole, and `--resume` continues from them. The
+/// store carries `incomplete` until the shard that completes it removes it, and its root
+/// attributes are flat strings.
+#[test]
+fn a_stopped_shard_keeps_the_rows_of_its_unfinished_chunk_and_incomplete_goes_when_done() {
+    let d = workdir("pending");
+    sweep(&d, "whole.zarr", "cpu", &[]);
+    // Shard 1 of 2: chunks 2..5, combinations 2020..5050, chunks of 1,010 rows.
+    let progress = d.join("map.zarr/shards/1-of-2.progress.json");
+    let args = sweep_args("map.zarr", "cpu", &["--shard", "1/2"]);
+    let mut child = start_until(&d, &args, 100, &progress);
+    let t0 = std::time::Instant::now();
+    while rows_done(&progress).unwrap_or(0) < 256 {
+        assert!(t0.elapsed() < std::time::Duration::from_secs(120));
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = rows_done(&progress).unwrap();
+    assert!(
+        kept >= 256 && kept < 1010,
+        "the kill landed inside the first chunk: {kept} rows"
+    );
+    let attrs = root_attrs(&d.join("map.zarr"));
+    assert!(attrs["incomplete"].is_string(), "{attrs}");
+    assert!(
+        attrs.as_object().unwrap().values().all(|v| v.is_string()),
+        "flat, string-valued root attributes: {attrs}"
+    );
+    let said = run_ok(
+        &d,
+        &sweep_args(
+            "map.zarr",
+            "cpu",
+            &["--shard", "1/2", "--resume", "-q", "--log-line"],
+        ),
+    );
+    let resumed: u64 = said
+        .split("resumed at row ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no `resumed at row` in: {said}"));
+    assert!(resumed >= kept, "resumed at {resumed}, {kept} were kept");
+    assert!(
+        root_attrs(&d.join("map.zarr"))["incomplete"].is_string(),
+        "shard 0 is still missing"
+    );
+    let said = run_ok(
+        &d,
+        &sweep_args("map.zarr", "cpu", &["--shard", "0/2", "-q", "--log-line"]),
+    );
+    assert!(said.contains("a fresh run"), "{said}");
+    assert!(
+        root_attrs(&d.join("map.zarr")).get("incomplete").is_none(),
+        "the shard that completed the store removed the marker"
+    );
+    assert!(!d.join("map.zarr/shards/1-of-2.pending").exists());
+    let (_, whole) = read_columns(&d.join("whole.zarr")).unwrap();
+    let (_, got) = read_columns(&d.join("map.zarr")).unwrap();
+    assert!(
+        whole == got,
+        "the resumed store differs from the unsharded one"
+    );
+}
+
+/// A chunk file deleted from a complete store makes it incomplete: `table query`, `merge --out`
+/// and `--resume` say which chunk is missing, sharded or not.
+#[test]
+fn a_deleted_chunk_is_missing_for_table_merge_and_resume() {
+    let d = workdir("deleted");
+    sweep(&d, "map.zarr", "cpu", &[]);
+    for i in 0..4 {
+        sweep(&d, "sh.zarr", "cpu", &["--shard", &format!("{i}/4")]);
+    }
+    // Chunk 2 of 5 (combinations 2020..3030) of lift_mean: shard 2 of 4 holds it (chunks
+    // ⌊2·5/4⌋..⌊3·5/4⌋).
+    for store in ["map.zarr", "sh.zarr"] {
+        let chunk = d.join(store).join("lift_mean/c/2/0");
+        assert!(chunk.is_file(), "{}", chunk.display());
+        std::fs::remove_file(&chunk).unwrap();
+        let at = ["--at", "stroke_amplitude_deg=90,alpha_mid_deg=40"];
+        let q = run_err(&d, &[&["table", "query", store][..], &at].concat());
+        let m = run_err(&d, &["merge", "--out", store]);
+        for e in [&q, &m] {
+            assert!(
+                e.contains("chunk 2 (combinations 2020..3030) of array lift_mean is missing"),
+                "{store}: {e}"
+            );
+        }
+    }
+    let e = run_err(&d, &sweep_args("map.zarr", "cpu", &["--resume"]));
+    assert!(e.contains("is missing") && e.contains("--force"), "{e}");
+    let e = run_err(
+        &d,
+        &sweep_args("sh.zarr", "cpu", &["--shard", "2/4", "--resume"]),
+    );
+    assert!(
+        e.contains("shard 2 of 4") && e.contains("is missing"),
+        "{e}"
+    );
+    // Shards whose chunks are all there still resume as complete.
+    let ok = run_ok(
+        &d,
+        &sweep_args("sh.zarr", "cpu", &["--shard", "1/4", "--resume"]),
+    );
+    assert!(ok.contains("nothing to do"), "{ok}");
+    sweep(&d, "sh.zarr", "cpu", &["--shard", "2/4", "--force"]);
+    run_ok(&d, &["merge", "--out", "sh.zarr"]);
+}
+
+/// An unsharded `--force` sweep into a store is refused while a shard writes into it, and a
+/// shard is refused while an unsharded sweep replaces the store: one lock excludes them.
+#[test]
+fn an_unsharded_force_sweep_and_a_shard_task_exclude_each_other() {
+    let d = workdir("exclude");
+    sweep(&d, "map.zarr", "cpu", &["--shard", "1/4"]);
+    let before = std::fs::read(d.join("map.zarr/shards/1-of-4.json")).unwrap();
+    let progress = d.join("map.zarr/shards/0-of-4.progress.json");
+    let mut shard = start_until(
+        &d,
+        &sweep_args("map.zarr", "cpu", &["--shard", "0/4"]),
+        300,
+        &progress,
+    );
+    let e = run_err(&d, &sweep_args("map.zarr", "cpu", &["--force", "-q"]));
+    assert!(e.contains("shard 0-of-4 is being written"), "{e}");
+    assert_eq!(
+        std::fs::read(d.join("map.zarr/shards/1-of-4.json")).unwrap(),
+        before,
+        "the refused sweep left the store as it was"
+    );
+    shard.kill().unwrap();
+    shard.wait().unwrap();
+
+    // The other way: an unsharded run replacing the store refuses a shard beside it.
+    let partial = d.join(".map.zarr.partial/progress.json");
+    let mut whole = start_until(
+        &d,
+        &sweep_args("map.zarr", "cpu", &["--force"]),
+        200,
+        &partial,
+    );
+    let e = run_err(
+        &d,
+        &sweep_args("map.zarr", "cpu", &["--shard", "2/4", "-q"]),
+    );
+    assert!(e.contains("holds the whole store"), "{e}");
+    assert!(
+        !d.join("map.zarr/shards/2-of-4.progress.json").exists()
+            && !d.join("map.zarr/shards/2-of-4.json").exists(),
+        "the refused shard wrote nothing"
+    );
+    whole.kill().unwrap();
+    whole.wait().unwrap();
+}
+
+/// With more shards than the default chunks, the chunks are made small enough that no shard is
+/// empty; more shards than even 1 KiB chunks give are refused, naming the largest useful count.
+#[test]
+fn shards_of_a_store_are_never_empty() {
+    let d = workdir("empty");
+    // 5,050 combinations: one chunk of the default 1 MiB.
+    let run = |i: u64, n: u64| {
+        common::run_in(
+            &d,
+            &[
+                "sweep",
+                "s.toml",
+                "--out",
+                "m.zarr",
+                "--backend",
+                "cpu",
+                "-q",
+                "--shard",
+                &format!("{i}/{n}"),
+            ],
+            &[],
+        )
+    };
+    for i in 0..8 {
+        let o = run(i, 8);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let r = json(&d.join(format!("m.zarr/shards/{i}-of-8.json")));
+        assert!(
+            r["shard"]["end"].as_u64() > r["shard"]["start"].as_u64(),
+            "shard {i} of 8 is empty: {r}"
+        );
+    }
+    run_ok(&d, &["merge", "--out", "m.zarr"]);
+    // At 1 KiB, 256 f32 values: 2 nodes × 101, so 25 chunks.
+    let o = run(0, 30);
+    assert!(!o.status.success());
+    let e = common::stderr(&o);
+    assert!(
+        e.contains("at most 25 chunks") && e.contains("use 25 shards or fewer"),
+        "{e}"
+    );
 }

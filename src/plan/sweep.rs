@@ -175,9 +175,17 @@ fn stored(r: &SweepRequest, n: u64) -> Result<Resolved, Error> {
     }
     check_chunk_rows(r)?;
     if zarr {
-        let bytes = r
-            .zarr_chunk_kib
-            .map_or(io::zarr::CHUNK_BYTES, |k| k.saturating_mul(1024));
+        // Chunks small enough that every shard writes some.
+        let bytes = io::zarr::layout::chunk_bytes(
+            &r.spec,
+            r.backend.dtype(),
+            r.zarr_chunk_kib,
+            r.shard.map(|s| s.count),
+            &r.shard.map_or(String::new(), |s| {
+                format!("--shard {}/{}", s.index, s.count)
+            }),
+        )
+        .map_err(Error::Io)?;
         let (grid, vars) =
             io::zarr::layout(&r.spec, r.backend.dtype(), bytes).map_err(Error::Io)?;
         let range = r

@@ -13,7 +13,7 @@ mod chunks;
 pub(crate) mod driver;
 mod error;
 mod faults;
-mod manifest;
+pub(crate) mod manifest;
 pub mod merge;
 mod observe;
 mod sink;

@@ -17,7 +17,8 @@ spec, backend and flapsweep version; anything else is refused, naming the shard 
 combinations, and nothing is written. The rows are streamed: memory stays small for any size.\n\n\
 Shards of a Zarr store (`sweep --out big.zarr --shard I/N`) write into the one store, so there is \
 nothing to join: `flapsweep merge --out big.zarr` (no shard files) checks that every shard left \
-its completion record, of one spec and backend, and names the missing ones.\n\n\
+its completion record, of one spec and backend, and its chunk files, names the missing ones, and \
+removes the store's `incomplete` attribute once it is complete.\n\n\
 Shards of a reduced sweep (`sweep big.toml --top 20 --by … --shard I/N --out big.reduced`) each \
 write a folder big.shard-I-of-N.reduced with their kept rows and the reductions' saved state: \
 `flapsweep merge --out big.reduced big.shard-*.reduced` writes exactly the folder that the \
@@ -47,7 +48,16 @@ pub fn run(a: MergeArgs) -> Result<(), String> {
                 a.out.display()
             ));
         }
+        // The store's lock: no unsharded run replaces it while it is checked and marked.
+        let _lock = crate::io::OutputLock::acquire(&a.out)?;
         let v = crate::io::zarr::verify(&a.out)?;
+        if crate::io::zarr::mark_complete(&a.out)? && !a.quiet {
+            eprintln!(
+                "removed the `{}` attribute of {}: every shard has finished",
+                crate::io::zarr::INCOMPLETE,
+                a.out.display()
+            );
+        }
         let how = match v.shards {
             0 => "written in one run".to_string(),
             n => format!("all {n} shards finished"),

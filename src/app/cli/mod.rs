@@ -9,6 +9,7 @@ pub mod merge;
 pub mod params;
 pub mod sensitivity;
 pub mod slurm;
+pub mod slurm_jobs;
 pub mod sweep;
 pub mod table;
 pub mod trace;

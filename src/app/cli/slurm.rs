@@ -2,6 +2,7 @@
 //! task (`sweep --shard slurm --resume`), and merge the shards in a job that waits for the
 //! array (`--dependency=afterok`).
 
+use super::slurm_jobs;
 use super::sweep::ReductionArgs;
 use super::BackendArg;
 use crate::app::signals::EXIT_STOPPED;
@@ -10,6 +11,7 @@ use crate::reduce::{self, Reducer};
 use crate::sampling::Shard;
 use crate::spec::Spec;
 use clap::Args;
+use slurm_jobs::JobRecord;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -30,9 +32,10 @@ chunks of one store and the merge job only checks that every shard finished.")]
 pub struct SlurmArgs {
     /// The spec (TOML).
     pub spec: PathBuf,
-    /// Array tasks (shards).
+    /// Array tasks (shards). With --status or --resubmit, default: the count recorded when the
+    /// scripts were written (NAME.slurm.json).
     #[arg(long)]
-    pub tasks: u64,
+    pub tasks: Option<u64>,
     /// The merged output (.npy), or a Zarr store (.zarr) that the tasks write into together.
     /// Default: the spec's name with .npy, in the current folder.
     #[arg(long)]
@@ -64,6 +67,16 @@ pub struct SlurmArgs {
     /// Submit both scripts with sbatch (the merge after the array) and print the job ids.
     #[arg(long)]
     pub submit: bool,
+    /// Say which shards are complete, running, partial (stopped with rows kept) or missing,
+    /// from the files alone, and the recorded jobs; writes and submits nothing.
+    #[arg(long, conflicts_with_all = ["submit", "resubmit"])]
+    pub status: bool,
+    /// After a cancelled or failed task: submit (the scripts written before, unchanged) an array
+    /// of only the shards that are neither complete, running nor still queued, and a new merge
+    /// job after them; cancel each recorded merge job left pending on a dependency that can no
+    /// longer be met.
+    #[arg(long, conflicts_with = "submit")]
+    pub resubmit: bool,
     /// Passed to each task's sweep (tests only).
     #[arg(long, hide = true)]
     pub test_faults: Option<String>,
@@ -71,6 +84,13 @@ pub struct SlurmArgs {
     /// starts its shard again) and the merge job joins them into the --out folder.
     #[command(flatten)]
     pub reductions: ReductionArgs,
+}
+
+impl SlurmArgs {
+    /// The task count (resolved in [`run`] before the scripts are made).
+    fn n(&self) -> u64 {
+        self.tasks.expect("the task count is resolved first")
+    }
 }
 
 /// Seconds before a task's time limit that SLURM warns it (`--signal=B:USR1@…`), enough for a
@@ -141,7 +161,7 @@ pub fn scripts(
     if a.time.is_some() {
         array.push_str(&format!("#SBATCH --signal=B:USR1@{WARN_S}\n"));
     }
-    array.push_str(&format!("#SBATCH --array=0-{}\n", a.tasks - 1));
+    array.push_str(&format!("#SBATCH --array=0-{}\n", a.n() - 1));
     array.push_str(&format!(
         "#SBATCH --output={}\n",
         logs.join(format!("{stem}-%A_%a.out")).display()
@@ -156,9 +176,9 @@ pub fn scripts(
     let writes = if zarr {
         format!("its own chunks of {stem}.zarr (all tasks write into the one store)")
     } else if reduced {
-        format!("the folder {stem}.shard-I-of-{}.reduced", a.tasks)
+        format!("the folder {stem}.shard-I-of-{}.reduced", a.n())
     } else {
-        format!("{stem}.shard-I-of-{}.npy", a.tasks)
+        format!("{stem}.shard-I-of-{}.npy", a.n())
     };
     // A reduced shard keeps nothing partial: a requeued task starts it again.
     let again = if reduced { "--force" } else { "--resume" };
@@ -174,11 +194,11 @@ pub fn scripts(
          stopping=0 pid=\n\
          trap 'stopping=1; kill -USR1 \"$pid\" 2>/dev/null' USR1\n\
          {} sweep {} --out {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" \
-         {again} --quiet --backend {backend}",
+         {again} --quiet --log-line --backend {backend}",
         quote(&exe.display().to_string()),
         quote(&spec.display().to_string()),
         quote(&out.display().to_string()),
-        n = a.tasks,
+        n = a.n(),
         stopped = EXIT_STOPPED,
     ));
     if let Some(c) = a.chunk_rows {
@@ -226,10 +246,10 @@ pub fn scripts(
         quote(&exe.display().to_string()),
         quote(&out.display().to_string())
     ));
-    for i in 0..a.tasks {
+    for i in 0..a.n() {
         let p = Shard {
             index: i,
-            count: a.tasks,
+            count: a.n(),
         }
         .path(out);
         merge.push_str(&format!(" \\\n  {}", quote(&p.display().to_string())));
@@ -257,42 +277,8 @@ fn sbatch(args: &[&str]) -> Result<String, String> {
     Ok(text.trim().split(';').next().unwrap_or("").to_string())
 }
 
-pub fn run(a: SlurmArgs) -> Result<(), String> {
+pub fn run(mut a: SlurmArgs) -> Result<(), String> {
     let spec = Spec::load(&a.spec)?;
-    if a.tasks == 0 {
-        return Err("--tasks 0 is out of range: must be ≥ 1".into());
-    }
-    if let Some(max) = slurm_config("MaxArraySize") {
-        // Array indices run 0..tasks-1 and must stay below MaxArraySize.
-        if a.tasks > max {
-            return Err(format!(
-                "--tasks {} is more than this cluster allows in one array (MaxArraySize = {max}: \
-                 indices 0..{}); use --tasks {} or fewer",
-                a.tasks,
-                max.saturating_sub(1),
-                max.saturating_sub(1).max(1)
-            ));
-        }
-    }
-    if let Some(max) = slurm_config("MaxJobCount") {
-        if a.tasks + 1 > max {
-            return Err(format!(
-                "--tasks {}: every array task counts as a job, and this cluster holds at most \
-                 MaxJobCount = {max}; use fewer tasks",
-                a.tasks
-            ));
-        }
-    }
-    let n = spec.combinations();
-    let blocks = n.div_ceil(crate::sampling::shard::ALIGN);
-    if a.tasks > blocks && !a.out.as_deref().is_some_and(crate::io::zarr::is_store) {
-        eprintln!(
-            "note: {n} combinations make {blocks} blocks of {} rows, fewer than --tasks {}: some \
-             shards are empty",
-            crate::sampling::shard::ALIGN,
-            a.tasks
-        );
-    }
     let request = a.reductions.given.over_spec(&spec)?;
     let reduced = request.any();
     let out = match &a.out {
@@ -304,6 +290,74 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             .map(PathBuf::from)
             .unwrap_or_else(|| "map.npy".into()),
     };
+    let record = JobRecord::read(&out);
+    if a.status || a.resubmit {
+        let recorded = record.as_ref().map(|r| r.tasks);
+        match (a.tasks, recorded) {
+            (Some(t), Some(r)) if t != r => {
+                return Err(format!(
+                    "--tasks {t}: the scripts of {} were written for {r} tasks ({})",
+                    out.display(),
+                    slurm_jobs::record_path(&out).display()
+                ))
+            }
+            (None, None) => {
+                return Err(format!(
+                    "{}: no record of the scripts ({} is missing); give --tasks N, the count they were written for",
+                    out.display(),
+                    slurm_jobs::record_path(&out).display()
+                ))
+            }
+            (None, Some(r)) => a.tasks = Some(r),
+            _ => {}
+        }
+    }
+    let tasks = a
+        .tasks
+        .ok_or("--tasks N is required: the number of array tasks (shards)")?;
+    if tasks == 0 {
+        return Err("--tasks 0 is out of range: must be ≥ 1".into());
+    }
+    if a.status || a.resubmit {
+        return status_or_resubmit(
+            &a,
+            &spec,
+            &out,
+            reduced,
+            record.unwrap_or(JobRecord {
+                tasks,
+                submissions: Vec::new(),
+            }),
+        );
+    }
+    if let Some(max) = slurm_config("MaxArraySize") {
+        // Array indices run 0..tasks-1 and must stay below MaxArraySize.
+        if tasks > max {
+            return Err(format!(
+                "--tasks {tasks} is more than this cluster allows in one array (MaxArraySize = {max}: \
+                 indices 0..{}); use --tasks {} or fewer",
+                max.saturating_sub(1),
+                max.saturating_sub(1).max(1)
+            ));
+        }
+    }
+    if let Some(max) = slurm_config("MaxJobCount") {
+        if tasks + 1 > max {
+            return Err(format!(
+                "--tasks {tasks}: every array task counts as a job, and this cluster holds at most \
+                 MaxJobCount = {max}; use fewer tasks"
+            ));
+        }
+    }
+    let n = spec.combinations();
+    let blocks = n.div_ceil(crate::sampling::shard::ALIGN);
+    if tasks > blocks && !crate::io::zarr::is_store(&out) {
+        eprintln!(
+            "note: {n} combinations make {blocks} blocks of {} rows, fewer than --tasks {tasks}: some \
+             shards are empty",
+            crate::sampling::shard::ALIGN,
+        );
+    }
     if reduced {
         // Checked here, not in every task: the expressions, and that the output is a folder.
         Reducer::new(&spec, &request)?;
@@ -316,7 +370,26 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
             ));
         }
     } else if crate::io::zarr::is_store(&out) {
-        crate::io::zarr::layout(&spec, crate::io::Dtype::F32, crate::io::zarr::CHUNK_BYTES)?;
+        use crate::io::zarr::{layout, CHUNK_BYTES};
+        let dtype = crate::io::Dtype::F32;
+        layout::layout(&spec, dtype, CHUNK_BYTES)?;
+        // The tasks choose the same chunks (`sweep --shard`): small enough for each to write
+        // some, or refused here.
+        let bytes = layout::chunk_bytes(
+            &spec,
+            dtype,
+            a.zarr_chunk_kib,
+            Some(tasks),
+            &format!("--tasks {tasks}"),
+        )?;
+        if a.zarr_chunk_kib.is_none() && bytes != CHUNK_BYTES {
+            eprintln!(
+                "note: the store gets chunks of {} KiB (not the default {} KiB), so that each of \
+                 the {tasks} tasks writes some of it",
+                bytes / 1024,
+                CHUNK_BYTES / 1024
+            );
+        }
     } else if crate::io::Format::from_path(&out)? != crate::io::Format::Npy {
         return Err(format!(
             "--out {}: a sharded sweep writes .npy (the shards merge into one NPY) or .zarr \
@@ -329,22 +402,22 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         Some(p) => absolute(p)?,
         None => std::env::current_exe().map_err(|e| format!("the flapsweep binary: {e}"))?,
     };
-    let stem = out
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "map".into());
-    let logs = absolute(&out.with_file_name(format!("{stem}.logs")))?;
+    let logs = absolute(&logs_dir(&out))?;
     std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
     let s = scripts(&a, &cwd, &a.spec, &out, &exe, &logs, reduced);
-    let array_path = out.with_file_name(format!("{stem}.array.sbatch"));
-    let merge_path = out.with_file_name(format!("{stem}.merge.sbatch"));
+    let (array_path, merge_path) = script_paths(&out);
     for (p, text) in [(&array_path, &s.array), (&merge_path, &s.merge)] {
         crate::io::write_atomic(p, text.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
     }
+    // The jobs of scripts for another task count are not this sweep's.
+    let mut record = record.filter(|r| r.tasks == tasks).unwrap_or(JobRecord {
+        tasks,
+        submissions: Vec::new(),
+    });
+    record.write(&out)?;
     println!(
-        "wrote {} ({} tasks, {n} combinations) and {}",
+        "wrote {} ({tasks} tasks, {n} combinations) and {}",
         array_path.display(),
-        a.tasks,
         merge_path.display()
     );
     if !a.submit {
@@ -360,11 +433,138 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         &format!("--dependency=afterok:{array_id}"),
         &merge_path.display().to_string(),
     ])?;
-    println!("array job {array_id} ({} tasks)", a.tasks);
+    record.submissions.push(slurm_jobs::Submission {
+        array: array_id.clone(),
+        shards: (0..tasks).collect(),
+        merge: merge_id.clone(),
+    });
+    record.write(&out)?;
+    println!("array job {array_id} ({tasks} tasks)");
     println!(
         "merge job {merge_id} (after the array succeeds) → {}",
         out.display()
     );
+    Ok(())
+}
+
+/// `big.npy` → `big.logs`.
+fn logs_dir(out: &Path) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "map".into());
+    out.with_file_name(format!("{stem}.logs"))
+}
+
+/// `big.npy` → (`big.array.sbatch`, `big.merge.sbatch`).
+fn script_paths(out: &Path) -> (PathBuf, PathBuf) {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "map".into());
+    (
+        out.with_file_name(format!("{stem}.array.sbatch")),
+        out.with_file_name(format!("{stem}.merge.sbatch")),
+    )
+}
+
+/// `--status` and `--resubmit`.
+fn status_or_resubmit(
+    a: &SlurmArgs,
+    spec: &Spec,
+    out: &Path,
+    reduced: bool,
+    mut record: JobRecord,
+) -> Result<(), String> {
+    use crate::io::zarr;
+    let tasks = a.n();
+    let total = spec.combinations();
+    let ranges: Vec<std::ops::Range<u64>> = (0..tasks)
+        .map(|i| {
+            let s = Shard {
+                index: i,
+                count: tasks,
+            };
+            if !zarr::is_store(out) {
+                return s.range(total);
+            }
+            // The store's own chunking where it has been created, else the tasks' choice.
+            let grid = zarr::chunk_shape(out, zarr::VALID)
+                .map(|c| c.iter().product::<u64>() * 4)
+                .or_else(|_| {
+                    zarr::layout::chunk_bytes(
+                        spec,
+                        crate::io::Dtype::F32,
+                        a.zarr_chunk_kib,
+                        Some(tasks),
+                        "",
+                    )
+                })
+                .unwrap_or(zarr::CHUNK_BYTES);
+            zarr::layout(spec, crate::io::Dtype::F32, grid)
+                .map(|(g, _)| zarr::shard_range(&g, s))
+                .unwrap_or_else(|_| s.range(total))
+        })
+        .collect();
+    let states = slurm_jobs::states(out, tasks, &spec.text, reduced);
+    let merged = if zarr::is_store(out) {
+        zarr::verify(out).is_ok()
+    } else if reduced {
+        out.join(crate::reduce::RECORD).is_file()
+    } else {
+        crate::io::Sidecar::read(&crate::io::sidecar_path(out)).is_ok_and(|s| s.shard.is_none())
+    };
+    if a.status {
+        print!("{}", slurm_jobs::report(out, &states, &ranges));
+        println!(
+            "{}: {}",
+            out.display(),
+            if merged {
+                "merged (complete)"
+            } else {
+                "not merged yet"
+            }
+        );
+        for s in &record.submissions {
+            println!(
+                "submitted: array job {} (shards {}), merge job {}",
+                if s.array.is_empty() { "-" } else { &s.array },
+                slurm_jobs::array_list(&s.shards),
+                s.merge
+            );
+        }
+        if !merged && states.iter().any(slurm_jobs::State::needs_task) {
+            println!(
+                "resubmit the missing shards and a new merge job with: flapsweep slurm {} --out {} --resubmit",
+                a.spec.display(),
+                out.display()
+            );
+        }
+        return Ok(());
+    }
+    let (array_path, merge_path) = script_paths(out);
+    for p in [&array_path, &merge_path] {
+        if !p.is_file() {
+            return Err(format!(
+                "--resubmit: {} is missing; write the scripts first (flapsweep slurm {} --tasks {tasks} --out {} …)",
+                p.display(),
+                a.spec.display(),
+                out.display()
+            ));
+        }
+    }
+    let r = slurm_jobs::resubmit(
+        out,
+        &mut record,
+        &states,
+        &array_path,
+        &merge_path,
+        merged,
+        sbatch,
+    )?;
+    for l in r.lines {
+        println!("{l}");
+    }
     Ok(())
 }
 
@@ -536,7 +736,7 @@ mod tests {
         let s = scripts_for(&args, "big.reduced", Path::new("/bin/fs"));
         assert!(
             s.array.contains(
-                "--force --quiet --backend auto --top '5' --by 'lift_mean / power_mean' --summary"
+                "--force --quiet --log-line --backend auto --top '5' --by 'lift_mean / power_mean' --summary"
             ),
             "{}",
             s.array

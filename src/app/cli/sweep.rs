@@ -59,6 +59,10 @@ pub struct SweepArgs {
     /// are still said.
     #[arg(long, short)]
     pub quiet: bool,
+    /// With --quiet: still end with one summary line (rows, rate, fresh or resumed), as a batch
+    /// job's log wants (`flapsweep slurm`'s tasks pass it).
+    #[arg(long)]
+    pub log_line: bool,
     /// Replace an existing output.
     #[arg(long)]
     pub force: bool,
@@ -253,8 +257,8 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     let mut bar = Bar::new(ROWS, a.quiet);
     let outcome = plan.run(&*opened.backend, &cancel, &mut bar)?;
     match &plan.output {
-        Output::Reduced { dir, .. } => said_reduced(&plan, dir, &outcome, a.quiet),
-        _ => said_written(&plan, &outcome, a.quiet),
+        Output::Reduced { dir, .. } => said_reduced(&plan, dir, &outcome, a.quiet && !a.log_line),
+        _ => said_written(&plan, &outcome, a.quiet && !a.log_line),
     }
     Ok(())
 }
@@ -293,7 +297,11 @@ fn said_written(plan: &Plan, outcome: &Outcome, quiet: bool) {
             (r.rows - r.resumed_at) as f64 / secs.max(1e-9),
             r.compute.as_secs_f64(),
             r.write.as_secs_f64(),
-            if r.resumed_at > 0 { format!(", resumed at row {}", r.resumed_at) } else { String::new() }
+            if r.resumed_at > 0 {
+                format!(", resumed at row {} (kept by an earlier run)", r.resumed_at)
+            } else {
+                ", a fresh run".to_string()
+            }
         );
     }
 }

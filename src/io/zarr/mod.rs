@@ -11,8 +11,10 @@
 pub mod layout;
 pub mod verify;
 
-pub use layout::{layout, shard_range, SIDECAR_KEY, VALID};
-pub use verify::{read_columns, verify, Verified};
+pub use layout::{
+    layout, root_attributes, shard_range, sidecar_json, INCOMPLETE, SIDECAR_KEY, VALID,
+};
+pub use verify::{mark_complete, missing_chunk, read_columns, verify, Verified};
 
 use super::Error;
 use std::fs;
@@ -20,7 +22,7 @@ use std::io;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use zarrs::array::codec::ZstdCodec;
+use zarrs::array::codec::{CodecOptions, ZstdCodec};
 use zarrs::array::{
     Array, ArrayBuilder, ArrayMetadata, DataType, FillValueMetadataV3, ZARR_NAN_F32, ZARR_NAN_F64,
 };
@@ -235,6 +237,14 @@ impl Store {
         })
     }
 
+    /// Opens the store at `root`, which must exist (a reader creates nothing).
+    pub fn open_existing(root: &Path) -> Result<Store, Error> {
+        if !root.is_dir() {
+            return Err(Error::format(root, "no such store (a folder)"));
+        }
+        Store::open(root)
+    }
+
     pub fn root(&self) -> &Path {
         &self.root
     }
@@ -316,12 +326,29 @@ impl Store {
         let a = Array::new_with_metadata(self.fs.clone(), &format!("/{}", var.name), meta)
             .map_err(|e| Error::zarr(&self.root, e))?;
         let sub = ArraySubset::new_with_ranges(region);
+        // Every chunk is stored, those of fill values too (all rows invalid), so that a chunk
+        // file missing means a chunk not written ([`verify::missing_chunk`]).
+        let mut o = CodecOptions::default();
+        o.set_store_empty_chunks(true);
         let r = match data {
-            Values::F32(d) => a.store_array_subset_elements(&sub, d),
-            Values::F64(d) => a.store_array_subset_elements(&sub, d),
-            Values::Bool(d) => a.store_array_subset_elements(&sub, d),
+            Values::F32(d) => a.store_array_subset_elements_opt(&sub, d, &o),
+            Values::F64(d) => a.store_array_subset_elements_opt(&sub, d, &o),
+            Values::Bool(d) => a.store_array_subset_elements_opt(&sub, d, &o),
         };
         r.map_err(|e| self.failed(&format!("writing {}", var.name), e))
+    }
+
+    /// The files of chunks `chunks` (numbered as `grid` numbers them) of array `name`.
+    pub fn chunk_files(
+        &self,
+        name: &str,
+        grid: &Grid,
+        chunks: Range<u64>,
+    ) -> Result<Vec<PathBuf>, Error> {
+        let a = self.array(name)?;
+        Ok(chunks
+            .map(|k| self.root.join(a.chunk_key(&grid.indices(k)).as_str()))
+            .collect())
     }
 
     /// A whole array, as f64 (a flag as 0 and 1), with its shape.

@@ -24,18 +24,27 @@ pub struct Verified {
 /// ranges tiling the index space. Refusals name the missing or wrong shard and its range.
 pub fn verify(root: &Path) -> Result<Verified, Error> {
     let attrs = super::attributes(root)?;
-    let side: Sidecar = serde_json::from_value(attrs[SIDECAR_KEY].clone()).map_err(|e| {
-        Error::format(
-            root,
-            format!(
-                "the root group has no flapsweep sidecar ({e}); not a store `flapsweep sweep` wrote"
-            ),
-        )
-    })?;
+    let side: Sidecar = super::sidecar_json(&attrs)
+        .and_then(|v| serde_json::from_value(v).map_err(|e| e.to_string()))
+        .map_err(|e| {
+            Error::format(
+                root,
+                format!(
+                    "the root group has no {SIDECAR_KEY} sidecar ({e}); not a store `flapsweep sweep` wrote"
+                ),
+            )
+        })?;
+    let grid = store_grid(root, &side)?;
     let shards_dir = root.join("shards");
     if !shards_dir.exists() {
         if root.join("progress.json").exists() {
             return Err(Error::format(root, "an unfinished sweep"));
+        }
+        if let Some(m) = missing_chunk(root, &grid, &side, 0..grid.chunks())? {
+            return Err(Error::format(
+                root,
+                format!("{m}: the store is damaged; write it again (sweep … --force)"),
+            ));
         }
         return Ok(Verified {
             shards: 0,
@@ -96,15 +105,6 @@ pub fn verify(root: &Path) -> Result<Verified, Error> {
             ));
         }
     }
-    let shape: Vec<u64> = side.axes.iter().map(|a| a.values.len() as u64).collect();
-    let chunk = super::chunk_shape(root, VALID)?;
-    let grid = Grid::new(&shape, chunk.iter().product());
-    if grid.chunk != chunk {
-        return Err(Error::format(
-            root,
-            format!("chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}"),
-        ));
-    }
     for i in 0..count {
         let want = shard_range(&grid, Shard::new(i, count).map_err(Error::Invalid)?);
         match records.iter().find(|(_, _, r)| r.index == i) {
@@ -131,6 +131,26 @@ pub fn verify(root: &Path) -> Result<Verified, Error> {
             Some(_) => {}
         }
     }
+    // Completeness from the chunks themselves: a record says the shard finished, the chunk
+    // files that its rows are in.
+    for i in 0..count {
+        let s = Shard::new(i, count).map_err(Error::Invalid)?;
+        let want = shard_range(&grid, s);
+        let (Some(a), Some(b)) = (
+            grid.chunk_starting_at(want.start),
+            grid.chunk_starting_at(want.end),
+        ) else {
+            continue;
+        };
+        if let Some(m) = missing_chunk(root, &grid, &side, a..b)? {
+            return Err(Error::format(
+                root,
+                format!(
+                    "{m}, although shard {i} of {count} recorded it finished; run that shard again: sweep … --shard {i}/{count} --force"
+                ),
+            ));
+        }
+    }
     Ok(Verified {
         shards: count,
         rows: total,
@@ -138,11 +158,69 @@ pub fn verify(root: &Path) -> Result<Verified, Error> {
     })
 }
 
+/// The chunk grid of the store at `root`, checked against the one flapsweep writes for the
+/// axes of `side`.
+fn store_grid(root: &Path, side: &Sidecar) -> Result<Grid, Error> {
+    let shape: Vec<u64> = side.axes.iter().map(|a| a.values.len() as u64).collect();
+    let chunk = super::chunk_shape(root, VALID)?;
+    if shape.is_empty() || shape.contains(&0) {
+        return Err(Error::format(root, "a store over no axis"));
+    }
+    let grid = Grid::new(&shape, chunk.iter().product());
+    if grid.chunk != chunk {
+        return Err(Error::format(
+            root,
+            format!("chunk shape {chunk:?} is not one flapsweep writes for axes {shape:?}"),
+        ));
+    }
+    Ok(grid)
+}
+
+/// The first chunk of `chunks` that is missing from the store at `root` (a file of any array
+/// over the grid: the quantities and `valid`, as `side` lists them), said as "chunk K
+/// (combinations A..B) of array NAME is missing (FILE)"; `None` when all are there.
+pub fn missing_chunk(
+    root: &Path,
+    grid: &Grid,
+    side: &Sidecar,
+    chunks: std::ops::Range<u64>,
+) -> Result<Option<String>, Error> {
+    let store = Store::open_existing(root)?;
+    for c in &side.columns[side.axes.len()..] {
+        let files = store.chunk_files(&c.name, grid, chunks.clone())?;
+        if let Some((k, f)) = (chunks.start..).zip(&files).find(|(_, f)| !f.is_file()) {
+            let r = grid.rows(k);
+            return Ok(Some(format!(
+                "chunk {k} (combinations {}..{}) of array {} is missing ({})",
+                r.start,
+                r.end,
+                c.name,
+                f.display()
+            )));
+        }
+    }
+    Ok(None)
+}
+
+/// Removes the [`INCOMPLETE`](super::INCOMPLETE) marker from the root group of the store at
+/// `root` (which [`verify`] found complete), if it has one. Ok(true): it had one.
+pub fn mark_complete(root: &Path) -> Result<bool, Error> {
+    let mut attrs = super::attributes(root)?;
+    let Some(map) = attrs.as_object_mut() else {
+        return Ok(false);
+    };
+    if map.remove(super::INCOMPLETE).is_none() {
+        return Ok(false);
+    }
+    Store::open_existing(root)?.set_attributes(attrs)?;
+    Ok(true)
+}
+
 /// A complete store's sidecar and its columns in row order (the axis values, the quantities,
 /// `valid`), each a whole array of f64 over the grid: what `table` and `plot` read.
 pub fn read_columns(root: &Path) -> Result<(Sidecar, Vec<Vec<f64>>), Error> {
     let v = verify(root)?;
-    let store = Store::open(root)?;
+    let store = Store::open_existing(root)?;
     let side = v.side;
     let rows = side.rows as usize;
     let f32_axes = side.dtype == Dtype::F32.descr();
