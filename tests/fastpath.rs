@@ -195,9 +195,14 @@ fn fast_path_passes_validation_with_rotational_drag_and_theory_scale() {
             )
             .unwrap()
         )
-        .replace("[model]", "[model]\nrotational_drag_coefficient = [1.5, -0.5]"),
+        .replace(
+            "[model]",
+            "[model]\nrotational_drag_coefficient = [1.5, -0.5]",
+        ),
         "hover.toml",
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").as_path(),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples")
+            .as_path(),
     )
     .expect("spec parses");
     check(&hover, 800);

@@ -482,9 +482,14 @@ fn recovers_rotational_drag_and_theory_scale_exactly_without_noise() {
     assert!(csv.lines().next().unwrap().contains(",rotdrag_fz_N,"));
     // The theory scale is refused where the spec's rotational model is not `theory`.
     let constant = common::spec(SPEC);
-    let e = fit::fit(&constant, &data, &fit::parse_free("rotational_theory_scale").unwrap(), None)
-        .unwrap_err()
-        .to_string();
+    let e = fit::fit(
+        &constant,
+        &data,
+        &fit::parse_free("rotational_theory_scale").unwrap(),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("rotational = \"theory\""), "{e}");
 }
 
@@ -530,7 +535,10 @@ fn linear_sums_are_the_model() {
                     let fc = want.trans_c;
                     let f_n = want.trans_n + want.rot_n + want.added_n + want.drag_n;
                     let e = ((got[0] - fc).abs() + (got[1] - f_n).abs()) / want.abs_force;
-                    assert!(e < 1e-13, "case {i} t {t}: {got:?} vs [{fc}, {f_n}] ({e:e})");
+                    assert!(
+                        e < 1e-13,
+                        "case {i} t {t}: {got:?} vs [{fc}, {f_n}] ({e:e})"
+                    );
                     worst = worst.max(e);
                 }
             }
@@ -581,7 +589,11 @@ fn lab_frame_and_components() {
     for (slot, v) in TRUTH {
         for f in [&a, &b, &c] {
             let (got, _) = value(f, *slot);
-            assert!((got - v).abs() <= 1e-9 * v.abs(), "{}: {got}", slot.info().name);
+            assert!(
+                (got - v).abs() <= 1e-9 * v.abs(),
+                "{}: {got}",
+                slot.info().name
+            );
         }
     }
     // The model and residual come back in the data's frame.
@@ -589,12 +601,19 @@ fn lab_frame_and_components() {
         assert!((m[0] - d[0]).abs() + (m[2] - d[2]).abs() <= 1e-9 * (d[0].abs() + d[2].abs()));
     }
     let def = xz.k_definition();
-    assert!(def.contains("(‖ΔFx‖₂ + ‖ΔFz‖₂)/(‖Fx‖₂ + ‖Fz‖₂)") && def.contains("lab frame"), "{def}");
+    assert!(
+        def.contains("(‖ΔFx‖₂ + ‖ΔFz‖₂)/(‖Fx‖₂ + ‖Fz‖₂)") && def.contains("lab frame"),
+        "{def}"
+    );
     assert_eq!(c.report()["k_forces_definition"].as_str().unwrap(), def);
     assert_eq!(c.report()["components"], serde_json::json!(["x", "z"]));
     // K over the chosen components: a residual in y alone leaves the x, z K at zero.
     let mut noisy = lab.clone();
-    for (v, m) in noisy.f.iter_mut().zip(fit::model_terms(&s, &s.base, &lab.t)) {
+    for (v, m) in noisy
+        .f
+        .iter_mut()
+        .zip(fit::model_terms(&s, &s.base, &lab.t))
+    {
         *v = Frame::Lab.from_stroke_plane(tilt, [m[0].x, m[0].y + 1e-3, m[0].z]);
     }
     let k_xz = fit::fit_with(&s, &noisy, &[], None, xz).unwrap().k_forces;
@@ -603,12 +622,22 @@ fn lab_frame_and_components() {
     // The traces hold both frames, and the lab columns are the data as given.
     let csv = fit::traces_csv(&s, &lab, &c);
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let row: Vec<f64> = csv.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let row: Vec<f64> = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
     let col = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
     assert!((col("lab_fx_N") - lab.f[0][0]).abs() <= 1e-12 * lab.f[0][0].abs().max(1e-300));
     assert!((col("fz_N") - sp.f[0][2]).abs() <= 1e-12 * sp.f[0][2].abs().max(1e-300));
     // Bad names are refused with what is allowed.
-    for (bad, want) in [("x,w", "allowed are x, y, z"), ("z,z", "named twice"), ("", "names no component")] {
+    for (bad, want) in [
+        ("x,w", "allowed are x, y, z"),
+        ("z,z", "named twice"),
+        ("", "names no component"),
+    ] {
         let e = fit::parse_components(bad).unwrap_err().to_string();
         assert!(e.contains(want), "{bad}: {e}");
     }
@@ -623,7 +652,11 @@ fn implausible_values_and_windows_are_warned_about() {
     let s = spec();
     let mut p = truth(&s);
     let free = fit::parse_free(&format!("{ALL},rotational_drag_coefficient")).unwrap();
-    assert!(fit::implausible(&p, &free).is_empty(), "{:?}", fit::implausible(&p, &free));
+    assert!(
+        fit::implausible(&p, &free).is_empty(),
+        "{:?}",
+        fit::implausible(&p, &free)
+    );
     p[Slot::AddedMassScale] = -0.26;
     p[Slot::RotationalDragCoefficient] = -1.0;
     // d1 > 0 makes C_D largest edge-on: C_D(90°) < C_D(0°).
@@ -650,9 +683,19 @@ fn implausible_values_and_windows_are_warned_about() {
         ..data.clone()
     };
     let f = fit::fit(&s, &neg, &fit::parse_free(ALL).unwrap(), None).unwrap();
-    assert!(f.warnings.iter().any(|w| w.contains("added_mass_scale = -0.5000")), "{:?}", f.warnings);
+    assert!(
+        f.warnings
+            .iter()
+            .any(|w| w.contains("added_mass_scale = -0.5000")),
+        "{:?}",
+        f.warnings
+    );
     // Half open: T0 ≤ t < T1.
-    let d = fit::parse_forces("t_s,fx_N,fy_N,fz_N\n0,1,0,0\n0.5,1,0,0\n1.0,1,0,0\n", "f.csv").unwrap();
+    let d = fit::parse_forces(
+        "t_s,fx_N,fy_N,fz_N\n0,1,0,0\n0.5,1,0,0\n1.0,1,0,0\n",
+        "f.csv",
+    )
+    .unwrap();
     assert_eq!(d.window(0.0, 1.0).unwrap().t, vec![0.0, 0.5]);
     // frequency 0.25 Hz: a wingbeat is 4 s.
     assert!(fit::window_warning(&s, 2.0, 10.0).is_none());
@@ -670,9 +713,12 @@ fn joint_fit_recovers_coefficients_shared_by_three_runs() {
         SPEC.to_string(),
         SPEC.replace("stroke_amplitude_deg = 150", "stroke_amplitude_deg = 110")
             .replace("rotation_phase = 0.08", "rotation_phase = -0.1"),
-        SPEC.replace("deviation_amplitude_deg = 10", "deviation_amplitude_deg = 0")
-            .replace("alpha_mid_deg = 40", "alpha_mid_deg = 55")
-            .replace("[model]", "[body]\nbody_velocity_x_m_s = 0.04\n[model]"),
+        SPEC.replace(
+            "deviation_amplitude_deg = 10",
+            "deviation_amplitude_deg = 0",
+        )
+        .replace("alpha_mid_deg = 40", "alpha_mid_deg = 55")
+        .replace("[model]", "[body]\nbody_velocity_x_m_s = 0.04\n[model]"),
     ];
     let specs: Vec<Spec> = texts.iter().map(|t| common::spec(t)).collect();
     let mut truth_all: Vec<(Slot, f64)> = TRUTH.to_vec();
@@ -709,10 +755,18 @@ fn joint_fit_recovers_coefficients_shared_by_three_runs() {
         assert_eq!(j.cases.len(), 3);
         for &(slot, v) in &truth_all {
             let (got, _) = value(&j.cases[0], slot);
-            assert!((got - v).abs() <= 1e-9 * v.abs(), "{}: {got} vs {v}", slot.info().name);
+            assert!(
+                (got - v).abs() <= 1e-9 * v.abs(),
+                "{}: {got} vs {v}",
+                slot.info().name
+            );
         }
         for c in &j.cases {
-            assert!(c.k_forces < 1e-9 && c.r2_total > 1.0 - 1e-12, "{}", c.k_forces);
+            assert!(
+                c.k_forces < 1e-9 && c.r2_total > 1.0 - 1e-12,
+                "{}",
+                c.k_forces
+            );
         }
         assert!(j.k_forces < 1e-9 && j.r2_total > 1.0 - 1e-12);
         let r = j.report();
@@ -726,9 +780,16 @@ fn joint_fit_recovers_coefficients_shared_by_three_runs() {
     let cases: Vec<fit::Case> = specs
         .iter()
         .zip(&datas)
-        .map(|(spec, data)| fit::Case { spec, data, weight: 1.0 })
+        .map(|(spec, data)| fit::Case {
+            spec,
+            data,
+            weight: 1.0,
+        })
         .collect();
-    let bad = [fit::Case { weight: 0.0, ..cases[0] }];
+    let bad = [fit::Case {
+        weight: 0.0,
+        ..cases[0]
+    }];
     let e = fit::fit_joint(&bad, &free, None, fit::Objective::default())
         .unwrap_err()
         .to_string();

@@ -162,7 +162,14 @@ fn the_term_changes_every_force_output_and_a_measured_axis_matters() {
         .iter()
         .map(|e| {
             let c = e.c_hat * k.mean_chord;
-            0.5 * 2.0 * k.rho * 1.3 * 1.3 * c * c * c * model::rotational_drag_chord(e.x0_hat)
+            0.5 * 2.0
+                * k.rho
+                * 1.3
+                * 1.3
+                * c
+                * c
+                * c
+                * model::rotational_drag_chord(e.x0_hat)
                 * e.w_hat
                 * k.length
         })

@@ -934,12 +934,8 @@ pub fn span_moment_sums<T: Real>(
     }
     // Rotational drag (eq. 7.4) with a constant axis: ½ C_rd ρ |ω_s| ω_s c̄³ R I(x̂0) Σŵĉ³,
     // its span moment one power of r̂ higher; power Σ f A = R Σ r̂ f a1 (u0 = 0).
-    let dn = rotational_drag(k, s.omega_span)
-        * cbar
-        * cbar
-        * cbar
-        * len
-        * rotational_drag_chord(k.axis);
+    let dn =
+        rotational_drag(k, s.omega_span) * cbar * cbar * cbar * len * rotational_drag_chord(k.axis);
     let d_moment = len * dn * m.c3_r;
     Sums {
         drag_n: dn * m.c3,

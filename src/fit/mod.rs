@@ -173,9 +173,8 @@ impl Objective {
     /// K's definition over the chosen components, in words.
     pub fn k_definition(&self) -> String {
         let names = self.component_names();
-        let sum = |f: &dyn Fn(&str) -> String| {
-            names.iter().map(|c| f(c)).collect::<Vec<_>>().join(" + ")
-        };
+        let sum =
+            |f: &dyn Fn(&str) -> String| names.iter().map(|c| f(c)).collect::<Vec<_>>().join(" + ");
         let frame = match self.frame {
             Frame::StrokePlane => "stroke-plane frame (x_s forward, z_s up)".to_string(),
             Frame::Lab => {
@@ -465,7 +464,12 @@ pub fn linear_terms(spec: &Spec, p: &Params<f64>, t: &[f64]) -> Vec<(Vec3<f64>, 
 /// each column is a model evaluation (O(samples) each); otherwise all come from one pass of
 /// the element loop ([`linear_terms`]).
 #[allow(clippy::type_complexity)]
-fn design(spec: &Spec, p0: &Params<f64>, free: &[Slot], t: &[f64]) -> (Vec<[f64; 3]>, Vec<Vec<[f64; 3]>>) {
+fn design(
+    spec: &Spec,
+    p0: &Params<f64>,
+    free: &[Slot],
+    t: &[f64],
+) -> (Vec<[f64; 3]>, Vec<Vec<[f64; 3]>>) {
     let elements = spec.elements();
     let k0 = Consts::new(p0);
     if model::collapse_for(&k0, &elements).is_some() {
@@ -713,7 +717,9 @@ pub fn fit_joint(
 ) -> Result<Joint, Error> {
     check_ridge(ridge)?;
     if cases.is_empty() {
-        return Err(Error::Invalid("--case: a joint fit needs at least one run".into()));
+        return Err(Error::Invalid(
+            "--case: a joint fit needs at least one run".into(),
+        ));
     }
     for (i, c) in cases.iter().enumerate() {
         if !(c.weight > 0.0 && c.weight.is_finite()) {
@@ -762,7 +768,8 @@ pub fn fit_joint(
             fnorm[k] += c.data.f.iter().map(|v| v[k] * v[k]).sum::<f64>();
         }
     }
-    let k_forces = dn.iter().map(|v| v.sqrt()).sum::<f64>() / fnorm.iter().map(|v| v.sqrt()).sum::<f64>();
+    let k_forces =
+        dn.iter().map(|v| v.sqrt()).sum::<f64>() / fnorm.iter().map(|v| v.sqrt()).sum::<f64>();
     let mut warnings: Vec<String> = Vec::new();
     for w in fits.iter().flat_map(|f| f.warnings.iter()) {
         if !warnings.contains(w) {
@@ -832,7 +839,12 @@ struct Prepared {
     y: DVector<f64>,
 }
 
-fn prepare(spec: &Spec, data: &Samples, free: &[Slot], objective: Objective) -> Result<Prepared, Error> {
+fn prepare(
+    spec: &Spec,
+    data: &Samples,
+    free: &[Slot],
+    objective: Objective,
+) -> Result<Prepared, Error> {
     if spec.combinations() != 1 || !spec.axes.is_empty() {
         return Err(Error::Invalid(format!(
             "{}: sweeps {} parameter(s); a fit needs one combination: give single values",
@@ -862,10 +874,17 @@ fn prepare(spec: &Spec, data: &Samples, free: &[Slot], objective: Objective) -> 
     // F(0) and the columns in the data's frame (a rotation: linear), the chosen components.
     let tilt = base[Slot::StrokePlaneAngle];
     let frame = objective.frame;
-    let f0_frame: Vec<[f64; 3]> = f0.iter().map(|v| frame.from_stroke_plane(tilt, *v)).collect();
+    let f0_frame: Vec<[f64; 3]> = f0
+        .iter()
+        .map(|v| frame.from_stroke_plane(tilt, *v))
+        .collect();
     let cols_frame: Vec<Vec<[f64; 3]>> = cols
         .iter()
-        .map(|c| c.iter().map(|v| frame.from_stroke_plane(tilt, *v)).collect())
+        .map(|c| {
+            c.iter()
+                .map(|v| frame.from_stroke_plane(tilt, *v))
+                .collect()
+        })
         .collect();
     let comps: Vec<usize> = (0..3).filter(|&c| objective.components[c]).collect();
     let nc = comps.len();
@@ -895,7 +914,12 @@ struct Solution {
     warnings: Vec<String>,
 }
 
-fn solve(x: &DMatrix<f64>, y: &DVector<f64>, free: &[Slot], ridge: Option<f64>) -> Result<Solution, Error> {
+fn solve(
+    x: &DMatrix<f64>,
+    y: &DVector<f64>,
+    free: &[Slot],
+    ridge: Option<f64>,
+) -> Result<Solution, Error> {
     let (rows, m) = (x.nrows(), free.len());
     let (x, y) = (x.clone(), y.clone());
     let mut warnings = Vec::new();
@@ -1219,7 +1243,15 @@ impl Fit {
 pub fn traces_csv(spec: &Spec, data: &Samples, fit: &Fit) -> String {
     let mut out = String::from("t_s");
     for part in [
-        "", "model_", "trans_", "rot_", "added_", "rotdrag_", "residual_", "lab_", "lab_model_",
+        "",
+        "model_",
+        "trans_",
+        "rot_",
+        "added_",
+        "rotdrag_",
+        "residual_",
+        "lab_",
+        "lab_model_",
         "lab_residual_",
     ] {
         for c in ["fx_N", "fy_N", "fz_N"] {
