@@ -795,3 +795,90 @@ fn joint_fit_recovers_coefficients_shared_by_three_runs() {
         .to_string();
     assert!(e.contains("weights must be finite numbers > 0"), "{e}");
 }
+
+/// The command line of a joint fit and of the lab frame: `--case SPEC:CSV` twice with
+/// `--weights`, and `--forces-frame lab --components x,z` (the report's frame, components and K's
+/// definition); bad `--weights` are refused naming the count.
+#[test]
+fn the_command_runs_joint_and_lab_frame_fits() {
+    let dir = common::TempDir::new("fit-joint");
+    let s = spec();
+    let mut lab_csv = String::from("t_s,fx_N,fy_N,fz_N\n");
+    let data = samples(&s, &times(120, 5), 0.0, 0);
+    let mut csv = String::from("t_s,fx_N,fy_N,fz_N\n");
+    for (t, f) in data.t.iter().zip(&data.f) {
+        csv.push_str(&format!("{t:e},{:e},{:e},{:e}\n", f[0], f[1], f[2]));
+        // stroke_plane_angle_deg = 0 in SPEC: the lab frame is the stroke-plane frame.
+        lab_csv.push_str(&format!("{t:e},{:e},{:e},{:e}\n", f[0], f[1], f[2]));
+    }
+    std::fs::write(dir.join("a.csv"), &csv).unwrap();
+    std::fs::write(dir.join("lab.csv"), &lab_csv).unwrap();
+    std::fs::write(dir.join("a.toml"), SPEC).unwrap();
+    let o = common::run_in(
+        dir.path(),
+        &[
+            "fit",
+            "--case",
+            "a.toml:a.csv",
+            "--case",
+            "a.toml:a.csv",
+            "--weights",
+            "1,3",
+            "--free",
+            ALL,
+            "--json",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["format"], "flapsweep fit (joint)");
+    assert_eq!(r["cases"].as_array().unwrap().len(), 2);
+    assert_eq!(r["cases"][1]["weight"], 3.0);
+    let c1 = r["coefficients"]["lift_coefficients"][1].as_f64().unwrap();
+    assert!((c1 - 1.37).abs() < 1e-9, "{c1}");
+    let o = common::run_in(
+        dir.path(),
+        &[
+            "fit",
+            "--case",
+            "a.toml:a.csv",
+            "--weights",
+            "1,3",
+            "--free",
+            ALL,
+        ],
+        &[],
+    );
+    assert!(!o.status.success());
+    assert!(
+        common::stderr(&o).contains("2 weight(s) for 1 --case run(s)"),
+        "{}",
+        common::stderr(&o)
+    );
+    let o = common::run_in(
+        dir.path(),
+        &[
+            "fit",
+            "a.toml",
+            "--forces",
+            "lab.csv",
+            "--forces-frame",
+            "lab",
+            "--components",
+            "x,z",
+            "--free",
+            ALL,
+            "--json",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["forces_frame"], "lab");
+    assert_eq!(r["components"], serde_json::json!(["x", "z"]));
+    assert!(r["k_forces_definition"]
+        .as_str()
+        .unwrap()
+        .contains("‖ΔFx‖₂ + ‖ΔFz‖₂"));
+}

@@ -209,7 +209,7 @@ fn print_summary(f: &fit::Fit, data: &Samples) {
     );
     for (i, s) in f.free.iter().enumerate() {
         println!(
-            "  {:<24} {:>14.6e} ± {:.2e}",
+            "  {:<28} {:>14.6e} ± {:.2e}",
             s.info().name,
             f.coefficients[i],
             f.standard_errors[i]
