@@ -112,15 +112,20 @@ def main():
         back.close()
 
         # A store that one shard of two has written: marked, as the README says to check.
-        def shard(i):
+        # (A larger grid, 2,121 combinations: 1 KiB chunks of the first make only one chunk.)
+        (d / "b.toml").write_text(SPEC.replace("to = 80, steps = 11", "to = 80, steps = 101"))
+
+        def shard(out, *extra):
             subprocess.run(
-                [binary, "sweep", "s.toml", "--out", "part.zarr", "--backend", "cpu", "-q",
-                 "--zarr-chunk-kib", "1", "--shard", f"{i}/2"], cwd=d, check=True)
-        shard(0)
+                [binary, "sweep", "b.toml", "--out", out, "--backend", "cpu", "-q",
+                 "--zarr-chunk-kib", "1", *extra], cwd=d, check=True)
+        shard("whole.zarr")
+        ds = xr.open_zarr(d / "whole.zarr")
+        shard("part.zarr", "--shard", "0/2")
         part = xr.open_zarr(d / "part.zarr")
         check("incomplete" in part.attrs, f"a store with a shard missing: {part.attrs.keys()}")
         check(not bool(part.valid.all()), "the missing shard's rows are not valid")
-        shard(1)
+        shard("part.zarr", "--shard", "1/2")
         part = xr.open_zarr(d / "part.zarr")
         check("incomplete" not in part.attrs, "the store once both shards have run")
         check(np.array_equal(part.lift_mean.values, ds.lift_mean.values, equal_nan=True),
