@@ -363,7 +363,7 @@ fn a_stopped_shard_keeps_the_rows_of_its_unfinished_chunk_and_incomplete_goes_wh
     child.wait().unwrap();
     let kept = rows_done(&progress).unwrap();
     assert!(
-        kept >= 256 && kept < 1010,
+        (256..1010).contains(&kept),
         "the kill landed inside the first chunk: {kept} rows"
     );
     let attrs = root_attrs(&d.join("map.zarr"));
