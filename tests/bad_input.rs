@@ -85,7 +85,7 @@ fn sobol_map(d: &Path) {
 
 fn map_of(d: &Path, sampling: &str) {
     let spec = format!(
-        "[kinematics]\nfamily = \"sinusoid\"\nstroke_amplitude_deg = {{ from = 100, to = 140, steps = 3 }}\nalpha_mid_deg = [30, 45]\n[model]\ntranslational = [\"dickinson1999\", \"wang2004\"]\n[resolution]\ntime_samples = 8\nblade_elements = 4\n{sampling}"
+        "[kinematics]\nfamily = \"berman-wang\"\nstroke_amplitude_deg = {{ from = 100, to = 140, steps = 3 }}\nalpha_mid_deg = [30, 45]\n[model]\ntranslational = [\"dickinson1999\", \"wang2004\"]\n[resolution]\ntime_samples = 8\nblade_elements = 4\n{sampling}"
     );
     std::fs::write(d.join("g.toml"), spec).unwrap();
     let o = run_in(
@@ -196,21 +196,21 @@ fn cases() -> Vec<Case> {
         case("rotation duration 0", "[kinematics]\nfamily = \"sane-dickinson\"\nrotation_duration = 0\n", &["s.toml:3:21", "kinematics.rotation_duration = 0", "must be ≥ 0.001"]),
         Case {
             name: "sweep larger than --max-combinations",
-            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 1000 }\nalpha_mid_deg = { from = 10, to = 80, steps = 1000 }\n"),
+            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 1000 }\nrotation_amplitude_deg = { from = 10, to = 80, steps = 1000 }\n"),
             args: sweep(&["--max-combinations", "1000"]),
             setup: nothing,
             expect: vec!["s.toml", "1000000 combinations", "--max-combinations 1000"],
         },
         Case {
             name: "default --max-combinations guards 10^12",
-            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 10000 }\nalpha_mid_deg = { from = 10, to = 80, steps = 10000 }\nfrequency_hz = { from = 1, to = 80, steps = 10000 }\n"),
+            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 10000 }\nrotation_amplitude_deg = { from = 10, to = 80, steps = 10000 }\nfrequency_hz = { from = 1, to = 80, steps = 10000 }\n"),
             args: sweep(&[]),
             setup: nothing,
             expect: vec!["s.toml", "1000000000000 combinations", "--max-combinations 10000000000"],
         },
         case("steps beyond any memory (10^12)", "[kinematics]\nfrequency_hz = { from = 1, to = 2, steps = 1000000000000 }\n", &["s.toml:2:44", "kinematics.frequency_hz.steps = 1000000000000", "at most 100000000 values"]),
         case("tiny step (10^9 values)", "[kinematics]\nfrequency_hz = { from = 1, to = 2, step = 1e-9 }\n", &["s.toml:2:43", "kinematics.frequency_hz", "more than one axis may have"]),
-        case("grid beyond 2^64 combinations", "[kinematics]\nfrequency_hz = { from = 1, to = 2, steps = 10000 }\nstroke_amplitude_deg = { from = 1, to = 2, steps = 10000 }\nalpha_mid_deg = { from = 1, to = 2, steps = 10000 }\nrotation_phase = { from = 0, to = 0.2, steps = 10000 }\nstroke_offset_deg = { from = 1, to = 2, steps = 10000 }\n", &["s.toml", "more than 2⁶⁴ combinations", "frequency_hz (10000)"]),
+        case("grid beyond 2^64 combinations", "[kinematics]\nfrequency_hz = { from = 1, to = 2, steps = 10000 }\nstroke_amplitude_deg = { from = 1, to = 2, steps = 10000 }\nrotation_amplitude_deg = { from = 1, to = 2, steps = 10000 }\nrotation_phase = { from = 0, to = 0.2, steps = 10000 }\nstroke_offset_deg = { from = 1, to = 2, steps = 10000 }\n", &["s.toml", "more than 2⁶⁴ combinations", "frequency_hz (10000)"]),
         Case {
             name: "spec file missing",
             spec: None,
@@ -496,6 +496,155 @@ fn cases() -> Vec<Case> {
             expect: vec!["--out ro/o.npy", "cannot write in ro"],
         });
     }
+    // Input limits: value counts, spans and nesting depths checked when the input is read,
+    // options bounded, results that overflow refused (each once crashed or wrote a wrong map).
+    let deep = |n: usize| format!("{}lift_mean{}", "(".repeat(n), ")".repeat(n));
+    let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+    let reduce = |extra: Vec<String>| {
+        let mut a = args(&["sweep", "s.toml", "--backend", "cpu", "-q"]);
+        a.extend(extra);
+        a
+    };
+    let tiny_step = "[kinematics]\nstroke_amplitude_deg = { from = 10, to = 20, step = 1e-20 }\n";
+    let on_tiny_step = |name: &'static str, a: &[&str]| Case {
+        name,
+        spec: Some(tiny_step),
+        args: args(a),
+        setup: nothing,
+        expect: vec!["s.toml:2:61", "kinematics.stroke_amplitude_deg.step = 0.00000000000000000001", "1.000e21 values", "more than one axis may have"],
+    };
+    v.extend([
+        case("tiny step: more values than a u64 counts", tiny_step, &["s.toml:2:61", "kinematics.stroke_amplitude_deg.step", "1.000e21 values", "more than one axis may have (100000000"]),
+        on_tiny_step("tiny step into a Zarr store", &["sweep", "s.toml", "--out", "o.zarr", "--backend", "cpu", "-q"]),
+        on_tiny_step("tiny step: trace", &["trace", "s.toml", "--out", "t.csv"]),
+        on_tiny_step("tiny step: sensitivity", &["sensitivity", "s.toml", "--backend", "cpu", "--evaluations", "64"]),
+        on_tiny_step("tiny step: validate", &["validate", "s.toml", "--backend", "cpu"]),
+        case("range spanning more than the largest double", "[kinematics]\ndeviation_phase_deg = { from = -1.7e308, to = 1.7e308, steps = 3 }\n", &["s.toml:2:23", "kinematics.deviation_phase_deg", "from -170000", "spans more than the largest number"]),
+        case("stepped range spanning more than the largest double", "[kinematics]\ndeviation_phase_deg = { from = -1.7e308, to = 1.7e308, step = 1e307 }\n", &["s.toml:2:23", "spans more than the largest number"]),
+        case("subnormal frequency", "[kinematics]\nfrequency_hz = 5e-324\n", &["s.toml:2:16", "kinematics.frequency_hz = 0.000", "must be > 0 and at least 2.2250738585072014e-308"]),
+        case("non-ASCII key", "[kinematics]\nα_mid_deg = 30\n", &["s.toml:2:1", "malformed TOML", "`α` is not ASCII", "A–Z"]),
+        case("swept parameter the family ignores", "[kinematics]\nalpha_mid_deg = [20, 40, 60]\n", &["s.toml:2:17", "kinematics.alpha_mid_deg is swept, but family \"sinusoid\" does not read it", "\"berman-wang\", \"sane-dickinson\""]),
+        case("swept parameter no swept family reads", "[kinematics]\nfamily = [\"sinusoid\", \"berman-wang\"]\nrotation_duration = [0.1, 0.2]\n", &["s.toml:3:21", "kinematics.rotation_duration is swept, but family \"sinusoid\", \"berman-wang\" does not read it", "\"sane-dickinson\""]),
+        Case {
+            name: "10,000 nested parentheses in --keep",
+            spec: Some(BASE),
+            args: reduce(vec!["--keep".into(), format!("{} > 1", deep(10_000))]),
+            setup: nothing,
+            expect: vec!["--keep", "nested deeper than 256 levels", "column 257"],
+        },
+        Case {
+            name: "10,000 nested parentheses in --by",
+            spec: Some(BASE),
+            args: reduce(vec!["--top".into(), "3".into(), "--by".into(), deep(10_000)]),
+            setup: nothing,
+            expect: vec!["--by", "nested deeper than 256 levels"],
+        },
+        Case {
+            name: "10,000 nested parentheses in --pareto",
+            spec: Some(BASE),
+            args: reduce(vec!["--pareto".into(), format!("max:{},min:power_mean", deep(10_000))]),
+            setup: nothing,
+            expect: vec!["--pareto", "nested deeper than 256 levels"],
+        },
+        Case {
+            name: "10,000 nested parentheses in [output] keep",
+            spec: Some(leak(format!("{BASE}[output]\nkeep = \"{} > 1\"\n", deep(10_000)))),
+            args: args(&["sweep", "s.toml", "--backend", "cpu", "-q"]),
+            setup: nothing,
+            expect: vec!["keep", "nested deeper than 256 levels"],
+        },
+        Case {
+            name: "--by without --top",
+            spec: Some(BASE),
+            args: reduce(vec!["--by".into(), "lift_mean".into(), "--out".into(), "r".into()]),
+            setup: nothing,
+            expect: vec!["--by ranks rows for --top K: give --top too"],
+        },
+        Case {
+            name: "--by without --top, into a map",
+            spec: Some(BASE),
+            args: sweep(&["--by", "lift_mean"]),
+            setup: nothing,
+            expect: vec!["--by ranks rows for --top K: give --top too"],
+        },
+        Case {
+            name: "merge a shard that has not run",
+            spec: None,
+            args: args(&["merge", "--out", "o.npy", "o.shard-0-of-2.npy", "o.shard-1-of-2.npy"]),
+            setup: nothing,
+            expect: vec!["o.shard-0-of-2.npy: no such shard output", "has not run"],
+        },
+        Case {
+            name: "merge a shard that has not finished",
+            spec: None,
+            args: args(&["merge", "--out", "o.npy", "o.shard-0-of-2.npy", "o.shard-1-of-2.npy"]),
+            setup: |d| std::fs::write(d.join(".o.shard-0-of-2.npy.partial"), b"\x93NUMPY").unwrap(),
+            expect: vec!["o.shard-0-of-2.npy: the shard has not finished", ".o.shard-0-of-2.npy.partial", "--resume"],
+        },
+        Case {
+            name: "--resume with a manifest that is not UTF-8",
+            spec: Some(BASE),
+            args: sweep(&["--resume"]),
+            setup: |d| std::fs::write(d.join(".o.npy.manifest.json"), b"{\"rows\": \xff\xfe}").unwrap(),
+            expect: vec!["--resume", ".o.npy.manifest.json is damaged", "delete it to start over"],
+        },
+        Case {
+            name: "validate --sample 0",
+            spec: Some(BASE),
+            args: args(&["validate", "s.toml", "--sample", "0", "--backend", "cpu"]),
+            setup: nothing,
+            expect: vec!["--sample 0 is out of range", "≥ 1"],
+        },
+        Case {
+            name: "slurm --tasks beyond SLURM's ceiling",
+            spec: Some(BASE),
+            args: args(&["slurm", "s.toml", "--tasks", "10000000", "--out", "o.npy"]),
+            setup: nothing,
+            expect: vec!["--tasks 10000000 is out of range", "at most 4000000 tasks"],
+        },
+        Case {
+            name: "slurm --tasks beyond the combinations",
+            spec: Some(BASE),
+            args: args(&["slurm", "s.toml", "--tasks", "4", "--out", "o.npy"]),
+            setup: nothing,
+            expect: vec!["--tasks 4 is more than the spec's 1 combinations"],
+        },
+        Case {
+            name: "slurm --tasks beyond the merge job's command line",
+            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 1000 }\nrotation_amplitude_deg = { from = 10, to = 80, steps = 1000 }\n"),
+            args: args(&["slurm", "s.toml", "--tasks", "100000", "--out", "o.npy"]),
+            setup: nothing,
+            expect: vec!["--tasks 100000", "bytes of shard names", "use fewer tasks"],
+        },
+        Case {
+            name: "newline in slurm --partition",
+            spec: Some(BASE),
+            args: args(&["slurm", "s.toml", "--tasks", "1", "--out", "o.npy", "--partition", "cpu\n#SBATCH --mem=1T"]),
+            setup: nothing,
+            expect: vec!["--partition", "'\\n' is not allowed in a #SBATCH line", "partition names"],
+        },
+        Case {
+            name: "space in slurm --time",
+            spec: Some(BASE),
+            args: args(&["slurm", "s.toml", "--tasks", "1", "--out", "o.npy", "--time", "1:00 --mem=1T"]),
+            setup: nothing,
+            expect: vec!["--time", "' ' is not allowed", "2:00:00"],
+        },
+        Case {
+            name: "fit of forces that overflow",
+            spec: Some(BASE),
+            args: args(&["fit", "s.toml", "--forces", "f.csv", "--free", "lift_coefficients"]),
+            setup: |d| overflowing_forces(d),
+            expect: vec!["f.csv", "the fit overflows", "1e308 N"],
+        },
+        Case {
+            name: "fit --window NaN",
+            spec: Some(BASE),
+            args: args(&["fit", "s.toml", "--forces", "f.csv", "--window", "nan,1"]),
+            setup: |d| overflowing_forces(d),
+            expect: vec!["--window NaN,1", "must be finite numbers"],
+        },
+    ]);
     // `flapsweep trim`: a name no expression knows, a constraint on nothing free, no free
     // parameter, a free parameter with from = to, an axis of options, a constraint without a
     // relation.
@@ -534,6 +683,16 @@ fn cases() -> Vec<Case> {
         trim("trim: --over a free parameter", TRIM, &["--over", "stroke_amplitude_deg=100:150:3"], &["--over stroke_amplitude_deg=100:150:3", "is a free parameter"]),
     ]);
     v
+}
+
+/// A forces file `f.csv` of 1e308 N: finite numbers whose squares overflow.
+fn overflowing_forces(d: &Path) {
+    let mut t = String::from("t_s,fx_N,fy_N,fz_N\n");
+    for i in 0..40 {
+        let s = if i % 2 == 0 { "" } else { "-" };
+        t.push_str(&format!("{},{s}1e308,0,{s}1e308\n", i as f64 * 0.01));
+    }
+    std::fs::write(d.join("f.csv"), t).unwrap();
 }
 
 /// Files a failed run must not have made outside its folder.
@@ -620,4 +779,61 @@ fn every_bad_input_gets_one_clear_message_and_leaves_nothing() {
         table.len(),
         failures.join("\n")
     );
+}
+
+/// `--top K` far beyond the rows a sweep has (it once allocated room for K rows up front: 48 GB
+/// for `--top 1000000000`, an abort) ranks every row.
+#[test]
+fn a_top_larger_than_the_sweep_ranks_every_row() {
+    let dir = TempDir::new("top");
+    std::fs::write(
+        dir.join("s.toml"),
+        "[kinematics]\nstroke_amplitude_deg = { from = 100, to = 160, steps = 20 }\nrotation_amplitude_deg = { from = 20, to = 70, steps = 20 }\n[resolution]\ntime_samples = 8\nblade_elements = 4\n",
+    )
+    .unwrap();
+    let o = run_in(
+        dir.path(),
+        &[
+            "sweep", "s.toml", "--backend", "cpu", "-q", "--top", "1000000000", "--by",
+            "lift_mean", "--out", "r",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let top = std::fs::read_to_string(dir.join("r/top.csv")).unwrap();
+    assert_eq!(top.lines().count(), 1 + 400, "{}", &top[..top.len().min(400)]);
+}
+
+/// Rows whose objective is not finite are left out of `--top` and `--pareto`, and the sweep
+/// says how many (they were dropped without a word).
+#[test]
+fn rows_with_a_non_finite_objective_are_counted() {
+    let dir = TempDir::new("nonfinite");
+    std::fs::write(
+        dir.join("s.toml"),
+        "[kinematics]\nstroke_amplitude_deg = [100, 120, 140]\n[resolution]\ntime_samples = 8\nblade_elements = 4\n",
+    )
+    .unwrap();
+    // Finite on the row of 100°, NaN (the root of a negative number) on the other two.
+    let by = "sqrt(100 - stroke_amplitude_deg) + lift_mean";
+    let o = run_in(
+        dir.path(),
+        &[
+            "sweep", "s.toml", "--backend", "cpu", "--top", "5", "--by", by, "--pareto",
+            &format!("max:{by},min:power_mean"), "--out", "r",
+        ],
+        &[],
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains(&format!("2 valid rows not ranked by --top (--by {by} is not finite there)")),
+        "{err}"
+    );
+    assert!(
+        err.contains("1 on the Pareto front (2 valid rows left off: an objective is not finite there)"),
+        "{err}"
+    );
+    let top = std::fs::read_to_string(dir.join("r/top.csv")).unwrap();
+    assert_eq!(top.lines().count(), 2, "{top}");
 }

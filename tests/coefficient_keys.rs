@@ -25,7 +25,7 @@ preset = "robofly"
 family = "sinusoid"
 frequency_hz = 0.2
 stroke_amplitude_deg = [90, 160]
-alpha_mid_deg = [20, 45, 70]
+rotation_amplitude_deg = [20, 45, 70]
 [body]
 body_velocity_x_m_s = [0.0, 0.03]
 [model]

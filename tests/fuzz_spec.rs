@@ -369,3 +369,49 @@ fn most_light_edits_still_parse() {
         "only {ok} of {total} edited specs parse: the fuzzing reaches no evaluation"
     );
 }
+
+/// Inputs at the parse-time limits: deep nesting (arrays, inline tables), a step that gives more
+/// values than a u64 counts, ranges whose span overflows, subnormal values. Each is an error (a
+/// message at its place), never a stack overflow, a wrapped count or a non-finite axis value.
+#[test]
+fn inputs_at_the_limits_are_refused() {
+    let refused = |text: &str, says: &str| {
+        case_started();
+        match Spec::parse(text, "limits.toml", Path::new(".")) {
+            Ok(s) => panic!("{text:.80} parsed, axes {:?}", s.axes),
+            Err(e) => assert!(e.to_string().contains(says), "{text:.80}: {e}"),
+        }
+    };
+    let deep = |open: &str, close: &str| {
+        format!(
+            "[kinematics]\nfrequency_hz = {}1{}\n",
+            open.repeat(100_000),
+            close.repeat(100_000)
+        )
+    };
+    refused(&deep("[", "]"), "malformed TOML");
+    refused(&deep("{ a = ", " }"), "malformed TOML");
+    for step in ["1e-20", "1e-300", "5e-324"] {
+        refused(
+            &format!("[kinematics]\nstroke_amplitude_deg = {{ from = 10, to = 20, step = {step} }}\n"),
+            "more than one axis may have",
+        );
+    }
+    refused(
+        "[kinematics]\ndeviation_phase_deg = { from = -1e308, to = 1e308, steps = 2 }\n",
+        "spans more than the largest number",
+    );
+    refused(
+        "[kinematics]\ndeviation_phase_deg = { from = 1e308, to = -1e308, step = -1e308 }\n",
+        "spans more than the largest number",
+    );
+    refused("[fluid]\ndensity_kg_m3 = 1e-310\n", "at least 2.2250738585072014e-308");
+    // Just inside: the largest finite span, and a step that gives exactly the most values.
+    let s = Spec::parse(
+        "[kinematics]\ndeviation_phase_deg = { from = -8e307, to = 8e307, steps = 3 }\n",
+        "limits.toml",
+        Path::new("."),
+    )
+    .unwrap();
+    assert!(s.axes[0].values.iter().all(|v| v.is_finite()));
+}

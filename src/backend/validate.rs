@@ -238,6 +238,10 @@ impl Report {
     }
 }
 
+/// Why a sample of 0 combinations is refused.
+pub const NO_SAMPLE: &str =
+    "--sample 0 is out of range: must be ≥ 1 (leave it out to check every combination)";
+
 /// The combinations to check: all, or `sample` drawn at random (seeded), plus edge cases.
 pub fn choose(spec: &Spec, sample: Option<u64>, seed: u64) -> Vec<(String, Params<f64>)> {
     let n = spec.combinations();
@@ -289,6 +293,9 @@ pub fn choose(spec: &Spec, sample: Option<u64>, seed: u64) -> Vec<(String, Param
             ],
         ),
     ];
+    if indices.is_empty() {
+        return out;
+    }
     let picks = indices.len().clamp(1, 3);
     for (label, changes) in edges {
         for j in 0..picks {
@@ -333,6 +340,9 @@ pub fn run(
     sample: Option<u64>,
     seed: u64,
 ) -> Result<Report, Error> {
+    if sample == Some(0) {
+        return Err(Error::Unsupported(NO_SAMPLE.into()));
+    }
     let chosen = choose(spec, sample, seed);
     let elements: Vec<Element> = spec.elements();
     let params: Vec<Params<f64>> = chosen.iter().map(|(_, p)| rounded(p)).collect();

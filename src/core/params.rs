@@ -347,7 +347,10 @@ pub fn check(slot: Slot, v: f64) -> Result<(), Invalid> {
                 ));
             }
             if v < min || v > max {
-                let lo = if min == f64::MIN_POSITIVE {
+                let lo = if min == f64::MIN_POSITIVE && v > 0.0 {
+                    // Subnormal: positive, but below the smallest normal f64.
+                    format!("> 0 and at least {min:e} (the smallest normal number)")
+                } else if min == f64::MIN_POSITIVE {
                     "> 0".to_string()
                 } else {
                     format!("≥ {min}")

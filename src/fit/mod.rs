@@ -162,6 +162,11 @@ impl Samples {
     pub fn window(&self, t0: f64, t1: f64) -> Result<Samples, Error> {
         let (first, last) = (self.t[0], *self.t.last().unwrap());
         let (l0, l1) = (self.lines[0], *self.lines.last().unwrap());
+        if !(t0.is_finite() && t1.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "--window {t0},{t1}: T0 and T1 must be finite numbers (seconds)"
+            )));
+        }
         if t0.partial_cmp(&t1) != Some(std::cmp::Ordering::Less) {
             return Err(Error::Invalid(format!(
                 "--window {t0},{t1}: T0 must be below T1 (seconds)"
@@ -549,10 +554,23 @@ pub fn fit(spec: &Spec, data: &Samples, free: &[Slot], ridge: Option<f64>) -> Re
     }
     let k_forces = (norms[0][0] + norms[2][0]) / (norms[0][1] + norms[2][1]);
     let freq = 1.0 / kinematics::period(&base);
+    let standard_errors: Vec<f64> = (0..m).map(|j| cov[j][j].max(0.0).sqrt()).collect();
+    // Overflow (forces near the largest double square to ∞): refused, not reported as a fit.
+    let finite = beta.iter().chain(&standard_errors).all(|v| v.is_finite())
+        && model.iter().flatten().all(|v| v.is_finite())
+        && res_all.is_finite()
+        && tot_all.is_finite();
+    if !finite {
+        let peak = data.f.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        return Err(Error::Invalid(format!(
+            "{}: the fit overflows (a coefficient, its standard error or a sum of squares is not finite): the forces reach {peak:e} N, and their squares must stay below about 1.8e308; check the units (forces in N)",
+            data.file
+        )));
+    }
     Ok(Fit {
         free: free.to_vec(),
         coefficients: beta,
-        standard_errors: (0..m).map(|j| cov[j][j].max(0.0).sqrt()).collect(),
+        standard_errors,
         covariance: cov,
         condition_number,
         ridge,

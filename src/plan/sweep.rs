@@ -68,6 +68,11 @@ impl Plan {
     pub fn sweep(r: SweepRequest) -> Result<Plan, Error> {
         let n = r.spec.combinations();
         let reductions = r.reductions.over_spec(&r.spec).map_err(Error::Reduce)?;
+        if !reductions.any() {
+            // A key that only qualifies a reduction (`--by`, `--min`) without it: its kind's own
+            // refusal, not a message about the output's name.
+            Reducer::new(&r.spec, &reductions).map_err(Error::Reduce)?;
+        }
         let (shard, range, output) = if r.in_memory {
             check_chunk_rows(&r)?;
             (None, 0..n, Output::Memory)

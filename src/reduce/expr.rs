@@ -77,7 +77,13 @@ pub enum ErrorKind {
     EarlyEnd,
     /// More after a complete expression.
     Trailing { at: Place },
+    /// Parentheses, function calls or unary operators nested deeper than [`MAX_NESTING`].
+    TooDeep { column: usize },
 }
+
+/// The deepest nesting of parentheses, function calls and unary operators an expression may
+/// have: the parser recurses once per level, so this bounds its stack.
+pub const MAX_NESTING: usize = 256;
 
 impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -151,6 +157,10 @@ impl fmt::Display for ErrorKind {
             }
             ErrorKind::EarlyEnd => f.write_str("the expression ends where a value was expected"),
             ErrorKind::Trailing { at } => write!(f, "unexpected {at} after a complete expression"),
+            ErrorKind::TooDeep { column } => write!(
+                f,
+                "nested deeper than {MAX_NESTING} levels (parentheses, calls and unary operators) at column {column}"
+            ),
         }
     }
 }
@@ -217,6 +227,8 @@ struct Parser<'a> {
     pos: usize,
     names: &'a [String],
     ops: Vec<Op>,
+    /// The current nesting (parentheses, calls, unary operators), at most [`MAX_NESTING`].
+    nesting: usize,
 }
 
 const SYMBOLS: [&str; 17] = [
@@ -411,8 +423,23 @@ impl Parser<'_> {
             t = Type::Number;
         }
     }
+    /// One level deeper (a `(`, a call or a unary operator at column `c`), or
+    /// [`ErrorKind::TooDeep`].
+    fn deeper(&mut self, c: usize) -> Result<(), ErrorKind> {
+        self.nesting += 1;
+        if self.nesting > MAX_NESTING {
+            return Err(ErrorKind::TooDeep { column: c + 1 });
+        }
+        Ok(())
+    }
     fn unary(&mut self) -> Result<Type, ErrorKind> {
         let c = self.col();
+        self.deeper(c)?;
+        let t = self.unary_inner(c);
+        self.nesting -= 1;
+        t
+    }
+    fn unary_inner(&mut self, c: usize) -> Result<Type, ErrorKind> {
         if self.eat("-") {
             let t = self.unary()?;
             self.need(t, Type::Number, "-", c)?;
@@ -519,6 +546,7 @@ impl Expr {
             pos: 0,
             names,
             ops: Vec::new(),
+            nesting: 0,
         };
         let ty = p.or().map_err(error)?;
         if p.pos < p.toks.len() {
@@ -734,6 +762,37 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("expected `)` but found the end"), "{e}");
+    }
+
+    #[test]
+    fn nesting_is_limited_at_parse_time() {
+        let names = names();
+        // At the limit it compiles (on a test thread's small stack) and runs.
+        let ok = format!(
+            "{}a{}",
+            "(".repeat(MAX_NESTING - 1),
+            ")".repeat(MAX_NESTING - 1)
+        );
+        let e = Expr::compile(&ok, &names, Type::Number).unwrap();
+        assert_eq!(e.eval(&[0.0, 2.0, 0.0, 0.0]), 2.0);
+        let unary = format!("{}a", "-".repeat(MAX_NESTING - 1));
+        assert!(Expr::compile(&unary, &names, Type::Number).is_ok());
+        // Past it (10,000 levels overflowed the stack before the limit): an error, no overflow.
+        for text in [
+            format!("{}a{}", "(".repeat(10_000), ")".repeat(10_000)),
+            format!("{}a", "-".repeat(10_000)),
+            format!("{}a > 1", "!".repeat(10_000)),
+            format!("{}a{}", "abs(".repeat(10_000), ")".repeat(10_000)),
+        ] {
+            let e = Expr::compile(&text, &names, Type::Number).unwrap_err();
+            let ErrorKind::TooDeep { column } = e.kind else {
+                panic!("{}…: {e}", &text[..20]);
+            };
+            // The level past the limit: column 257 of `(((…` and `---…`, 1025 of `abs(abs(…`.
+            let width = if text.starts_with("abs") { 4 } else { 1 };
+            assert_eq!(column, MAX_NESTING * width + 1, "{}…", &text[..20]);
+            assert!(e.to_string().contains("nested deeper than 256"), "{e}");
+        }
     }
 
     #[test]

@@ -213,6 +213,8 @@ pub fn objectives(text: &str, cx: &Context<'_>) -> Result<Vec<Objective>, Error>
 pub struct Front {
     pub objectives: Vec<Objective>,
     pub archive: Archive,
+    /// Valid rows left off the front because an objective is not finite there, for the message.
+    pub unranked: u64,
 }
 
 impl Front {
@@ -247,13 +249,14 @@ impl Reduction for Front {
         Ok(Some(Front {
             objectives: objectives(text, cx)?,
             archive: Archive::default(),
+            unranked: 0,
         }))
     }
 
     /// Offers the row's objectives (as minimised); its row is copied at the chunk's end, only if
     /// the point survives the chunk's front.
     fn take(&mut self, row: &Row<'_>) -> bool {
-        let obj = self
+        let obj: Vec<f64> = self
             .objectives
             .iter()
             .map(|o| {
@@ -265,6 +268,9 @@ impl Reduction for Front {
                 }
             })
             .collect();
+        if !obj.iter().all(|v| v.is_finite()) {
+            self.unranked += 1;
+        }
         self.archive.offer(obj, row.index, &[]);
         true
     }
@@ -275,6 +281,7 @@ impl Reduction for Front {
     }
 
     fn merge(&mut self, other: Front) {
+        self.unranked += other.unranked;
         self.archive.merge(other.archive);
     }
 
@@ -326,7 +333,11 @@ impl Reduction for Front {
     }
 
     fn said(&self) -> Option<String> {
-        Some(format!("{} on the Pareto front", self.archive.points.len()))
+        let off = match self.unranked {
+            0 => String::new(),
+            n => format!(" ({n} valid rows left off: an objective is not finite there)"),
+        };
+        Some(format!("{} on the Pareto front{off}", self.archive.points.len()))
     }
 }
 

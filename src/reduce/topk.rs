@@ -68,7 +68,8 @@ impl TopK {
         TopK {
             k,
             minimize,
-            heap: BinaryHeap::with_capacity(k + 1),
+            // Grown as rows enter: `k` may be far more than the rows a sweep has.
+            heap: BinaryHeap::new(),
         }
     }
 
@@ -128,6 +129,8 @@ impl TopK {
 pub struct Top {
     pub by: Expr,
     pub top: TopK,
+    /// Valid rows not ranked because `by` is not finite there (NaN or ±∞), for the message.
+    pub unranked: u64,
 }
 
 impl Top {
@@ -205,6 +208,7 @@ impl Reduction for Top {
             (Some(k), Some(by)) => Ok(Some(Top {
                 by: cx.compile("--by", by, Type::Number)?,
                 top: TopK::new(k, request.min),
+                unranked: 0,
             })),
             (Some(_), None) => refused(Refused::NeedsBy),
             (None, Some(_)) => refused(Refused::ByNeedsTop),
@@ -215,11 +219,15 @@ impl Reduction for Top {
 
     fn take(&mut self, row: &Row<'_>) -> bool {
         let key = self.by.eval(row.columns);
+        if !key.is_finite() {
+            self.unranked += 1;
+        }
         self.top.offer(key, row.index, row.values());
         true
     }
 
     fn merge(&mut self, other: Top) {
+        self.unranked += other.unranked;
         self.top.merge(other.top);
     }
 
@@ -235,6 +243,15 @@ impl Reduction for Top {
             self.top.offer(t.key, t.index, &t.row);
         }
         Ok(())
+    }
+
+    fn said(&self) -> Option<String> {
+        (self.unranked > 0).then(|| {
+            format!(
+                "{} valid rows not ranked by --top (--by {} is not finite there)",
+                self.unranked, self.by.text
+            )
+        })
     }
 
     /// `top.csv`: rank, index, the objective, then the row.

@@ -116,11 +116,23 @@ pub struct Report {
     pub already_complete: bool,
     /// The reason the run was stopped early ([`Cancel::cancel`]).
     pub stopped: Option<usize>,
+    /// Of the rows this run computed (not the resumed ones), those with `valid` = 1.
+    pub valid: u64,
 }
 
 /// The line said when a device error moves the rest of a run to the CPU path.
 pub fn fallback_notice(e: &backend::Error) -> String {
     format!("{e}; finishing the remaining chunks on the CPU path (--on-device-error cpu)")
+}
+
+/// The rows of `rows` with `valid` = 1.
+fn count_valid(layout: crate::core::row::RowLayout, rows: &backend::Rows) -> u64 {
+    let w = layout.width();
+    let n = match rows {
+        backend::Rows::F32(v) => v.chunks_exact(w).filter(|r| layout.is_valid(r)).count(),
+        backend::Rows::F64(v) => v.chunks_exact(w).filter(|r| layout.is_valid(r)).count(),
+    };
+    n as u64
 }
 
 /// Runs `work` of `spec` on `backend` into `sink`.
@@ -228,6 +240,7 @@ pub fn drive(
             }
         }
         report.compute += tc.elapsed();
+        report.valid += count_valid(layout, &rows);
         let tw = Instant::now();
         let handed = sink
             .write(Chunk {

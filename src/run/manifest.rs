@@ -68,6 +68,11 @@ pub fn manifest_path(out: &Path) -> PathBuf {
 /// and the output path.
 pub fn fingerprint(spec: &Spec, backend: &dyn Backend, out: &Path) -> String {
     let (names, _) = columns(spec);
+    // `./o.npy` is `o.npy`: the path without its `.` components.
+    let out: PathBuf = out
+        .components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect();
     format!(
         "{:016x}",
         fnv1a(
@@ -110,8 +115,9 @@ pub fn find(
         )));
     }
     let manifest_file = manifest_path(out);
-    if let Ok(text) = std::fs::read_to_string(&manifest_file) {
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| {
+    // Read as bytes: a manifest that is there but not UTF-8 is damaged, not absent.
+    if let Ok(text) = std::fs::read(&manifest_file) {
+        let m: Manifest = serde_json::from_slice(&text).map_err(|e| {
             Error::Refused(format!(
                 "--resume: {} is damaged ({e}); delete it to start over",
                 manifest_file.display()
@@ -176,4 +182,22 @@ fn whole(out: &Path, side: &Sidecar) -> bool {
     };
     let expect = io::npy_len(dtype, side.rows, side.columns.len());
     std::fs::metadata(out).is_ok_and(|m| m.len() == expect)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::Reference;
+
+    /// `./o.npy` names the output `o.npy` names (a `--resume` through either continues the
+    /// other's partial output); another name is another output.
+    #[test]
+    fn the_fingerprint_ignores_dot_components() {
+        let spec = Spec::hover_map();
+        let f = |p: &str| fingerprint(&spec, &Reference, Path::new(p));
+        assert_eq!(f("./o.npy"), f("o.npy"));
+        assert_eq!(f("out/./o.npy"), f("out/o.npy"));
+        assert_ne!(f("o.npy"), f("p.npy"));
+        assert_ne!(f("o.npy"), f("out/o.npy"));
+    }
 }

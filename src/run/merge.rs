@@ -43,6 +43,21 @@ fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, Error> {
 /// Reads and checks one shard's output: a sidecar with a shard record, and an NPY file of
 /// exactly the sidecar's rows.
 fn part(path: &Path) -> Result<Part, Error> {
+    if !path.exists() {
+        let partial = io::temp_path(path);
+        return Err(Error::Refused(if partial.exists() {
+            format!(
+                "{}: the shard has not finished (its partial output {} is there); run it again with `--resume`",
+                path.display(),
+                partial.display()
+            )
+        } else {
+            format!(
+                "{}: no such shard output; the shard has not run (or ran elsewhere): run `sweep --shard I/N` for it",
+                path.display()
+            )
+        }));
+    }
     let side_path = io::sidecar_path(path);
     let side = Sidecar::read(&side_path)?;
     let Some(shard) = side.shard.clone() else {

@@ -42,7 +42,15 @@ impl Ctx<'_> {
                 .map(str::trim)
                 .filter(|l| !l.is_empty())
                 .collect();
-            self.err(e.span(), format!("malformed TOML: {}", msg.join("; ")))
+            // A character TOML keys cannot hold gets only "expected `.`, `=`": name it.
+            let at = e.span().and_then(|s| self.text.get(s.start..)?.chars().next());
+            let hint = match at {
+                Some(c) if !c.is_ascii() => format!(
+                    " (`{c}` is not ASCII: a bare key holds only A–Z, a–z, 0–9, `_` and `-`, and every spec key is one of those)"
+                ),
+                _ => String::new(),
+            };
+            self.err(e.span(), format!("malformed TOML: {}{hint}", msg.join("; ")))
         })?;
         let root = doc.as_table();
         for (key, item) in root.iter() {

@@ -59,6 +59,53 @@ pub(super) fn check_family(
         let span = t.and_then(|t| t.get("family")).and_then(|i| i.span());
         return Err(cx.err(span, "kinematics.family = \"fourier\" needs `fourier = { csv = \"angles.csv\", terms = 4 }` or `fourier = { terms = N, phi_a0 = …, phi_a = […], phi_b = […], … }`"));
     }
+    check_axes_read(cx, t, base, axes)
+}
+
+/// Every swept `[kinematics]` slot is read by the family (by one of the swept families): a
+/// slot the family ignores would give a map that is flat along its axis.
+fn check_axes_read(
+    cx: &Ctx,
+    t: Option<&dyn TableLike>,
+    base: &Params<f64>,
+    axes: &[Axis],
+) -> Result<(), SpecError> {
+    let families: Vec<usize> = match axes.iter().find(|a| a.slot == Slot::Family) {
+        Some(a) => a.values.iter().map(|&v| v as usize).collect(),
+        None => vec![base.choice(Slot::Family)],
+    };
+    for a in axes {
+        let info = a.slot.info();
+        if info.section != "kinematics" || matches!(a.slot, Slot::Family | Slot::Frequency) {
+            continue;
+        }
+        if families
+            .iter()
+            .any(|&f| kinematics::family_slots(f).contains(&a.slot))
+        {
+            continue;
+        }
+        let names: Vec<String> = families
+            .iter()
+            .filter_map(|&f| Family::from_index(f))
+            .map(|f| format!("\"{}\"", f.name()))
+            .collect();
+        let readers: Vec<String> = Family::ALL
+            .iter()
+            .filter(|f| kinematics::family_slots(f.index()).contains(&a.slot))
+            .map(|f| format!("\"{}\"", f.name()))
+            .collect();
+        let span = t.and_then(|t| t.get(info.name)).and_then(|i| i.span());
+        return Err(cx.err(
+            span,
+            format!(
+                "kinematics.{} is swept, but family {} does not read it: every value would give the same rows; it is read by {}",
+                info.name,
+                names.join(", "),
+                if readers.is_empty() { "no family".to_string() } else { readers.join(", ") }
+            ),
+        ));
+    }
     Ok(())
 }
 

@@ -236,6 +236,12 @@ fn parse_range(
             e
         })?;
     }
+    if !(to - from).is_finite() {
+        return Err(cx.err(
+            span,
+            format!("{key}: the range from {from} to {to} spans more than the largest number (about 1.8e308): give a narrower range"),
+        ));
+    }
     if log && (from <= 0.0 || to <= 0.0) {
         return Err(cx.err(
             span,
@@ -304,14 +310,15 @@ fn parse_range(
             if (to - from) * step < 0.0 {
                 return Err(cx.err(v.span(), format!("{key}: from = {from}, to = {to} with step = {step} never reaches `to`: the step must have the sign of to − from")));
             }
-            let n = ((to - from) / step + STEP_SLACK).floor() as u64 + 1;
-            if n > MAX_AXIS_VALUES {
+            // Counted in f64 first: a tiny step gives more values than a u64 holds.
+            let n = ((to - from) / step + STEP_SLACK).floor() + 1.0;
+            if !(n <= MAX_AXIS_VALUES as f64) {
                 return Err(cx.err(
                     v.span(),
-                    format!("{key}: {n} steps is more than one axis may have (10⁸)"),
+                    format!("{key}.step = {step}: from {from} to {to} makes {n:.3e} values, more than one axis may have ({MAX_AXIS_VALUES}, 10⁸): give a larger step"),
                 ));
             }
-            (0..n).map(|i| from + step * i as f64).collect()
+            (0..n as u64).map(|i| from + step * i as f64).collect()
         }
         (None, None) => return Err(cx.err(span, format!("{key}: a range needs `steps` or `step`"))),
     };

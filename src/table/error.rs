@@ -52,10 +52,22 @@ impl fmt::Display for Error {
                 axis, value, range, ..
             } => write!(
                 f,
-                "{axis}={value} is outside the map: {range}; pass --clamp to use the nearest edge"
+                "{axis}={value} is outside the map: {range}"
             ),
             Error::Point { index, source } => write!(f, "point {index}: {source}"),
             Error::Invalid(m) => f.write_str(m),
+        }
+    }
+}
+
+impl Error {
+    /// What `table query` adds to a value outside the map: its `--clamp` (the commands without
+    /// one, `table invert` and `plot`, do not suggest it).
+    pub fn clamp_hint(&self) -> &'static str {
+        match self {
+            Error::OutOfRange { .. } => "; pass --clamp to use the nearest edge",
+            Error::Point { source, .. } => source.clamp_hint(),
+            _ => "",
         }
     }
 }
@@ -105,8 +117,10 @@ mod tests {
             "{e:?}"
         );
         assert_eq!(
-            e.to_string(),
+            format!("{e}{}", e.clamp_hint()),
             "point 2: a=3.5 is outside the map: a (1 … 3, 3 nodes); pass --clamp to use the nearest edge"
         );
+        // Without the hint for the commands that have no --clamp.
+        assert!(!e.to_string().contains("--clamp"), "{e}");
     }
 }

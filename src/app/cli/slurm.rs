@@ -238,6 +238,34 @@ pub fn scripts(
     Scripts { array, merge }
 }
 
+/// The paths the scripts name unquoted in `#SBATCH` lines hold no control character, and the
+/// merge job's list of shards fits its command line ([`MAX_MERGE_ARGS`]).
+fn check_paths(a: &SlurmArgs, cwd: &Path, out: &Path, logs: &Path) -> Result<(), String> {
+    for (what, p) in [("the current folder", cwd), ("the log folder", logs)] {
+        let text = p.display().to_string();
+        if let Some(c) = text.chars().find(|c| c.is_control()) {
+            return Err(format!(
+                "{what} {text:?} holds {c:?}, which would break its #SBATCH line; run from, and write to, a folder without control characters"
+            ));
+        }
+    }
+    if !crate::io::zarr::is_store(out) {
+        let last = Shard {
+            index: a.tasks - 1,
+            count: a.tasks,
+        }
+        .path(out);
+        let bytes = a.tasks * (quote(&last.display().to_string()).len() as u64 + 4);
+        if bytes > MAX_MERGE_ARGS {
+            return Err(format!(
+                "--tasks {}: the merge job would pass {bytes} bytes of shard names to `flapsweep merge`, more than a command line safely holds ({MAX_MERGE_ARGS}); use fewer tasks",
+                a.tasks
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Runs `sbatch --parsable ARGS…` and returns the job id.
 fn sbatch(args: &[&str]) -> Result<String, String> {
     let o = Command::new("sbatch")
@@ -257,11 +285,69 @@ fn sbatch(args: &[&str]) -> Result<String, String> {
     Ok(text.trim().split(';').next().unwrap_or("").to_string())
 }
 
-pub fn run(a: SlurmArgs) -> Result<(), String> {
-    let spec = Spec::load(&a.spec)?;
+/// The most array tasks: SLURM's own ceiling on `MaxArraySize` is 4,000,001 (indices up to
+/// 4,000,000), whatever the cluster sets.
+pub const MAX_TASKS: u64 = 4_000_001;
+
+/// The most bytes of shard paths the merge job passes to `flapsweep merge`: half of Linux's
+/// usual 2 MiB for a command line (`ARG_MAX`), so that its `exec` cannot fail.
+pub const MAX_MERGE_ARGS: u64 = 1 << 20;
+
+/// A value that goes into a `#SBATCH` line: refused if it holds a character that would end the
+/// line or start another option (a newline, a control character), or one outside `allowed`.
+fn check_sbatch_value(flag: &str, v: &str, allowed: fn(char) -> bool, what: &str) -> Result<(), String> {
+    match v.chars().find(|&c| c.is_control() || !allowed(c)) {
+        None if !v.is_empty() => Ok(()),
+        None => Err(format!("{flag} is empty: give {what}")),
+        Some(c) => Err(format!(
+            "{flag} {:?}: {:?} is not allowed in a #SBATCH line; give {what}",
+            v, c
+        )),
+    }
+}
+
+/// The options checked before anything is written: the task count against SLURM's ceiling, the
+/// combinations and the merge job's command line (`n` combinations), and the values that go into
+/// `#SBATCH` lines.
+fn check_options(a: &SlurmArgs, n: u64) -> Result<(), String> {
     if a.tasks == 0 {
         return Err("--tasks 0 is out of range: must be ≥ 1".into());
     }
+    if a.tasks > MAX_TASKS - 1 {
+        return Err(format!(
+            "--tasks {} is out of range: SLURM holds at most {} tasks in one array",
+            a.tasks,
+            MAX_TASKS - 1
+        ));
+    }
+    if a.tasks > n {
+        return Err(format!(
+            "--tasks {} is more than the spec's {n} combinations: at most {n} tasks have work",
+            a.tasks
+        ));
+    }
+    if let Some(p) = &a.partition {
+        check_sbatch_value(
+            "--partition",
+            p,
+            |c| c.is_ascii_alphanumeric() || "_-.,".contains(c),
+            "partition names of letters, digits, `_`, `-` and `.`, separated by commas",
+        )?;
+    }
+    if let Some(t) = &a.time {
+        check_sbatch_value(
+            "--time",
+            t,
+            |c| c.is_ascii_alphanumeric() || ":-".contains(c),
+            "a time limit such as 90, 2:00:00 or 1-12:00:00",
+        )?;
+    }
+    Ok(())
+}
+
+pub fn run(a: SlurmArgs) -> Result<(), String> {
+    let spec = Spec::load(&a.spec)?;
+    check_options(&a, spec.combinations())?;
     if let Some(max) = slurm_config("MaxArraySize") {
         // Array indices run 0..tasks-1 and must stay below MaxArraySize.
         if a.tasks > max {
@@ -334,6 +420,7 @@ pub fn run(a: SlurmArgs) -> Result<(), String> {
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| "map".into());
     let logs = absolute(&out.with_file_name(format!("{stem}.logs")))?;
+    check_paths(&a, &cwd, &out, &logs)?;
     std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
     let s = scripts(&a, &cwd, &a.spec, &out, &exe, &logs, reduced);
     let array_path = out.with_file_name(format!("{stem}.array.sbatch"));

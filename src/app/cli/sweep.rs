@@ -259,6 +259,13 @@ pub fn run(a: SweepArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// The warning of a sweep whose every row is invalid.
+fn all_invalid(rows: u64) -> String {
+    format!(
+        "warning: all {rows} rows are invalid (valid = 0): every combination gives a non-finite result; check the spec's values (sizes, speeds, densities whose forces overflow)"
+    )
+}
+
 /// What a sweep into a table or store says when it ends (or exits 75 when it was stopped).
 fn said_written(plan: &Plan, outcome: &Outcome, quiet: bool) {
     let r = &outcome.report;
@@ -283,6 +290,10 @@ fn said_written(plan: &Plan, outcome: &Outcome, quiet: bool) {
             out.display(),
         );
         std::process::exit(EXIT_STOPPED.into());
+    }
+    if r.resumed_at == 0 && r.rows > 0 && r.valid == 0 {
+        // Said even with -q: the map holds nothing.
+        eprintln!("{}", all_invalid(r.rows));
     }
     if !quiet {
         let secs = r.elapsed.as_secs_f64();
@@ -311,10 +322,13 @@ fn said_reduced(plan: &Plan, dir: &std::path::Path, outcome: &Outcome, quiet: bo
         );
         std::process::exit(EXIT_STOPPED.into());
     }
+    let reducer = outcome.reducer.as_ref().expect("a reduced run's reducer");
+    if r.rows > 0 && reducer.invalid == reducer.rows {
+        eprintln!("{}", all_invalid(r.rows));
+    }
     if quiet {
         return;
     }
-    let reducer = outcome.reducer.as_ref().expect("a reduced run's reducer");
     let secs = r.elapsed.as_secs_f64();
     eprintln!(
         "reduced {} rows in {secs:.2} s ({:.0} combinations/s): {} invalid{}",

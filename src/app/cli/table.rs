@@ -88,7 +88,9 @@ fn query_cmd(a: QueryArgs) -> Result<(), String> {
     let map = ForceMap::load(&a.map)?;
     let at = parse_assignments("--at", &a.at, Some(&map))?;
     let Some(batch) = &a.batch else {
-        let row = map.query(&at, a.clamp)?;
+        let row = map
+            .query(&at, a.clamp)
+            .map_err(|e| format!("{e}{}", e.clamp_hint()))?;
         if a.json {
             let obj: serde_json::Map<String, serde_json::Value> = map
                 .columns
@@ -171,7 +173,7 @@ fn query_cmd(a: QueryArgs) -> Result<(), String> {
     let n = points.len() / map.axes.len().max(1);
     let out = map
         .interpolate_batch(&points, a.clamp)
-        .map_err(|e| format!("--batch {}: {e}", batch.display()))?;
+        .map_err(|e| format!("--batch {}: {e}{}", batch.display(), e.clamp_hint()))?;
     let t_interp = t1.elapsed();
     let t2 = std::time::Instant::now();
     let names: Vec<String> = map.columns.iter().map(|c| c.0.clone()).collect();

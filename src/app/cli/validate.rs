@@ -37,6 +37,10 @@ pub struct ValidateArgs {
 }
 
 pub fn run(a: ValidateArgs) -> Result<(), String> {
+    // Before the device is opened (and its line printed).
+    if a.sample == Some(0) {
+        return Err(validate::NO_SAMPLE.into());
+    }
     let spec = match &a.spec {
         Some(p) => super::load_spec(p, false)?,
         None => Spec::hover_map(),
