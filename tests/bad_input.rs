@@ -511,17 +511,22 @@ fn cases() -> Vec<Case> {
         spec: Some(tiny_step),
         args: args(a),
         setup: nothing,
-        expect: vec!["s.toml:2:61", "kinematics.stroke_amplitude_deg.step = 0.00000000000000000001", "1.000e21 values", "more than one axis may have"],
+        expect: vec![
+            "s.toml:2:53",
+            "kinematics.stroke_amplitude_deg.step = 0.00000000000000000001",
+            "1.000e21 values",
+            "more than one axis may have",
+        ],
     };
     v.extend([
-        case("tiny step: more values than a u64 counts", tiny_step, &["s.toml:2:61", "kinematics.stroke_amplitude_deg.step", "1.000e21 values", "more than one axis may have (100000000"]),
+        case("tiny step: more values than a u64 counts", tiny_step, &["s.toml:2:53", "kinematics.stroke_amplitude_deg.step", "1.000e21 values", "more than one axis may have (100000000"]),
         on_tiny_step("tiny step into a Zarr store", &["sweep", "s.toml", "--out", "o.zarr", "--backend", "cpu", "-q"]),
         on_tiny_step("tiny step: trace", &["trace", "s.toml", "--out", "t.csv"]),
-        on_tiny_step("tiny step: sensitivity", &["sensitivity", "s.toml", "--backend", "cpu", "--evaluations", "64"]),
+        on_tiny_step("tiny step: sensitivity", &["sensitivity", "s.toml", "--backend", "cpu"]),
         on_tiny_step("tiny step: validate", &["validate", "s.toml", "--backend", "cpu"]),
         case("range spanning more than the largest double", "[kinematics]\ndeviation_phase_deg = { from = -1.7e308, to = 1.7e308, steps = 3 }\n", &["s.toml:2:23", "kinematics.deviation_phase_deg", "from -170000", "spans more than the largest number"]),
         case("stepped range spanning more than the largest double", "[kinematics]\ndeviation_phase_deg = { from = -1.7e308, to = 1.7e308, step = 1e307 }\n", &["s.toml:2:23", "spans more than the largest number"]),
-        case("subnormal frequency", "[kinematics]\nfrequency_hz = 5e-324\n", &["s.toml:2:16", "kinematics.frequency_hz = 0.000", "must be > 0 and at least 2.2250738585072014e-308"]),
+        case("subnormal frequency", "[kinematics]\nfrequency_hz = 5e-324\n", &["s.toml:2:16", "kinematics.frequency_hz = 5e-324", "must be > 0 Hz and a normal number (at least 2.2250738585072014e-308"]),
         case("non-ASCII key", "[kinematics]\nα_mid_deg = 30\n", &["s.toml:2:1", "malformed TOML", "`α` is not ASCII", "A–Z"]),
         case("swept parameter the family ignores", "[kinematics]\nalpha_mid_deg = [20, 40, 60]\n", &["s.toml:2:17", "kinematics.alpha_mid_deg is swept, but family \"sinusoid\" does not read it", "\"berman-wang\", \"sane-dickinson\""]),
         case("swept parameter no swept family reads", "[kinematics]\nfamily = [\"sinusoid\", \"berman-wang\"]\nrotation_duration = [0.1, 0.2]\n", &["s.toml:3:21", "kinematics.rotation_duration is swept, but family \"sinusoid\", \"berman-wang\" does not read it", "\"sane-dickinson\""]),
@@ -611,10 +616,10 @@ fn cases() -> Vec<Case> {
         },
         Case {
             name: "slurm --tasks beyond the merge job's command line",
-            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 1000 }\nrotation_amplitude_deg = { from = 10, to = 80, steps = 1000 }\n"),
-            args: args(&["slurm", "s.toml", "--tasks", "100000", "--out", "o.npy"]),
+            spec: Some("[kinematics]\nstroke_amplitude_deg = { from = 10, to = 100, steps = 10000 }\nrotation_amplitude_deg = { from = 10, to = 80, steps = 10000 }\n"),
+            args: args(&["slurm", "s.toml", "--tasks", "50000", "--out", "o.npy"]),
             setup: nothing,
-            expect: vec!["--tasks 100000", "bytes of shard names", "use fewer tasks"],
+            expect: vec!["--tasks 50000", "bytes of shard names", "use fewer tasks"],
         },
         Case {
             name: "newline in slurm --partition",
@@ -633,14 +638,14 @@ fn cases() -> Vec<Case> {
         Case {
             name: "fit of forces that overflow",
             spec: Some(BASE),
-            args: args(&["fit", "s.toml", "--forces", "f.csv", "--free", "lift_coefficients"]),
+            args: args(&["fit", "s.toml", "--forces", "f.csv", "--free", "rotational_coefficient"]),
             setup: |d| overflowing_forces(d),
             expect: vec!["f.csv", "the fit overflows", "1e308 N"],
         },
         Case {
             name: "fit --window NaN",
             spec: Some(BASE),
-            args: args(&["fit", "s.toml", "--forces", "f.csv", "--window", "nan,1"]),
+            args: args(&["fit", "s.toml", "--forces", "f.csv", "--window", "nan,1", "--free", "rotational_coefficient"]),
             setup: |d| overflowing_forces(d),
             expect: vec!["--window NaN,1", "must be finite numbers"],
         },
@@ -794,14 +799,28 @@ fn a_top_larger_than_the_sweep_ranks_every_row() {
     let o = run_in(
         dir.path(),
         &[
-            "sweep", "s.toml", "--backend", "cpu", "-q", "--top", "1000000000", "--by",
-            "lift_mean", "--out", "r",
+            "sweep",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "-q",
+            "--top",
+            "1000000000",
+            "--by",
+            "lift_mean",
+            "--out",
+            "r",
         ],
         &[],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let top = std::fs::read_to_string(dir.join("r/top.csv")).unwrap();
-    assert_eq!(top.lines().count(), 1 + 400, "{}", &top[..top.len().min(400)]);
+    assert_eq!(
+        top.lines().count(),
+        1 + 400,
+        "{}",
+        &top[..top.len().min(400)]
+    );
 }
 
 /// Rows whose objective is not finite are left out of `--top` and `--pareto`, and the sweep
@@ -819,19 +838,33 @@ fn rows_with_a_non_finite_objective_are_counted() {
     let o = run_in(
         dir.path(),
         &[
-            "sweep", "s.toml", "--backend", "cpu", "--top", "5", "--by", by, "--pareto",
-            &format!("max:{by},min:power_mean"), "--out", "r",
+            "sweep",
+            "s.toml",
+            "--backend",
+            "cpu",
+            "--top",
+            "5",
+            "--by",
+            by,
+            "--pareto",
+            &format!("max:{by},min:power_mean"),
+            "--out",
+            "r",
         ],
         &[],
     );
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     assert!(
-        err.contains(&format!("2 valid rows not ranked by --top (--by {by} is not finite there)")),
+        err.contains(&format!(
+            "2 valid rows not ranked by --top (--by {by} is not finite there)"
+        )),
         "{err}"
     );
     assert!(
-        err.contains("1 on the Pareto front (2 valid rows left off: an objective is not finite there)"),
+        err.contains(
+            "1 on the Pareto front (2 valid rows left off: an objective is not finite there)"
+        ),
         "{err}"
     );
     let top = std::fs::read_to_string(dir.join("r/top.csv")).unwrap();

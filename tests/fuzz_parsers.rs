@@ -59,19 +59,88 @@ fn scratch(name: &str) -> PathBuf {
         std::fs::create_dir_all(&d).unwrap();
         d
     });
-    let t = format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_alphanumeric(), "");
+    let t =
+        format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_alphanumeric(), "");
     dir.join(format!("{t}-{name}"))
 }
 
 /// Pieces an edit may insert: the tokens the formats are made of, and hostile numbers.
 const TOKENS: &[&str] = &[
-    ",", "\n", "\r\n", "#", "\"", "'", ":", "{", "}", "[", "]", "(", ")", "-", "+", "e", "E", ".",
-    "0", "1", "-1", "1e308", "-1e308", "1e-320", "nan", "NaN", "inf", "-inf", "1e999", "0.5",
-    "18446744073709551616", "99999999999999999999", "\u{0}", "\u{feff}", "α", "é", "\u{202e}",
-    " ", "\t", "r_mm", "chord_mm", "x_le_mm", "t", "phi_deg", "psi_deg", "theta_deg", "t_s",
-    "fx_N", "fy_N", "fz_N", "lift_mean", "abs(", "min(", "&&", "||", "!", "<=", "==", "/",
-    "'descr'", "'<f4'", "'<f8'", "'shape'", "'fortran_order'", "False", "True", "\"format\"",
-    "\"rows\"", "\"axes\"", "\"values\"", "null", "true", "[[[[[[[[", "]]]]]]]]", "((((((((",
+    ",",
+    "\n",
+    "\r\n",
+    "#",
+    "\"",
+    "'",
+    ":",
+    "{",
+    "}",
+    "[",
+    "]",
+    "(",
+    ")",
+    "-",
+    "+",
+    "e",
+    "E",
+    ".",
+    "0",
+    "1",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e999",
+    "0.5",
+    "18446744073709551616",
+    "99999999999999999999",
+    "\u{0}",
+    "\u{feff}",
+    "α",
+    "é",
+    "\u{202e}",
+    " ",
+    "\t",
+    "r_mm",
+    "chord_mm",
+    "x_le_mm",
+    "t",
+    "phi_deg",
+    "psi_deg",
+    "theta_deg",
+    "t_s",
+    "fx_N",
+    "fy_N",
+    "fz_N",
+    "lift_mean",
+    "abs(",
+    "min(",
+    "&&",
+    "||",
+    "!",
+    "<=",
+    "==",
+    "/",
+    "'descr'",
+    "'<f4'",
+    "'<f8'",
+    "'shape'",
+    "'fortran_order'",
+    "False",
+    "True",
+    "\"format\"",
+    "\"rows\"",
+    "\"axes\"",
+    "\"values\"",
+    "null",
+    "true",
+    "[[[[[[[[",
+    "]]]]]]]]",
+    "((((((((",
 ];
 
 /// One edit of a file: at a fraction of its length, delete some bytes, insert a token, insert
@@ -129,14 +198,15 @@ fn apply(base: &[u8], edits: &[Edit]) -> Vec<u8> {
 /// Random bytes, random tokens, or edits of `base`.
 fn input(base: &'static [u8]) -> impl Strategy<Value = Vec<u8>> {
     prop_oneof![
-        proptest::collection::vec(any::<u8>(), 0..256),
-        proptest::collection::vec(0..TOKENS.len(), 0..64)
+        1 => proptest::collection::vec(any::<u8>(), 0..256),
+        1 => proptest::collection::vec(0..TOKENS.len(), 0..64)
             .prop_map(|t| t.iter().flat_map(|&i| TOKENS[i].bytes()).collect()),
         3 => proptest::collection::vec(edit(), 1..6).prop_map(move |e| apply(base, &e)),
     ]
 }
 
-const WING_CSV: &[u8] = b"# a measured wing\nr_mm,chord_mm,x_le_mm\n0,0.5,0.2\n3,2,0.5\n8,4,1.2\n11,0,0.1\n";
+const WING_CSV: &[u8] =
+    b"# a measured wing\nr_mm,chord_mm,x_le_mm\n0,0.5,0.2\n3,2,0.5\n8,4,1.2\n11,0,0.1\n";
 const FOURIER_CSV: &[u8] = b"t,phi_deg,theta_deg,psi_deg\n0,60,0,45\n0.1,48,3,30\n0.2,18,5,0\n0.3,-18,3,-30\n0.4,-48,0,-45\n0.5,-60,-3,-45\n0.6,-48,-5,-30\n0.7,-18,-3,0\n0.8,18,0,30\n0.9,48,3,45\n";
 const FORCES_CSV: &[u8] = b"t_s,fx_N,fy_N,fz_N\n0,0.1,0,0.2\n0.5,0.2,0.01,0.3\n1.0,-0.1,0,0.25\n1.5,0.05,-0.01,0.1\n2.0,0.1,0,0.2\n";
 const EXPRESSION: &[u8] = b"lift_mean > 1e-5 && (power_mean / lift_mean < 3 || !(abs(thrust_mean) >= min(1, sqrt(valid))))";
@@ -151,7 +221,7 @@ fn names() -> Vec<String> {
 fn npy_file() -> &'static [u8] {
     static F: OnceLock<Vec<u8>> = OnceLock::new();
     F.get_or_init(|| {
-        let mut v = npy_header(Dtype::F4, 3, 2);
+        let mut v = npy_header(Dtype::F32, 3, 2);
         for x in [1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0] {
             v.extend_from_slice(&x.to_le_bytes());
         }
@@ -168,7 +238,7 @@ fn sidecar_file() -> &'static [u8] {
             BackendInfo::Reference {
                 precision: "f64".into(),
             },
-            Dtype::F8,
+            Dtype::F64,
             None,
             None,
         );
@@ -289,7 +359,11 @@ fn the_seeds_are_valid() {
     let text = std::str::from_utf8(EXPRESSION).unwrap();
     assert!(Expr::compile(text, &names(), Type::Bool).is_ok());
     assert_eq!(read_npy(&file("seed.npy", npy_file())).unwrap().0, 3);
-    assert!(Sidecar::parse(std::str::from_utf8(sidecar_file()).unwrap(), Path::new("m.json")).is_ok());
+    assert!(Sidecar::parse(
+        std::str::from_utf8(sidecar_file()).unwrap(),
+        Path::new("m.json")
+    )
+    .is_ok());
 }
 
 /// Hostile inputs found by hand, each kept as a case: deep nesting and huge repeats.

@@ -393,7 +393,9 @@ fn inputs_at_the_limits_are_refused() {
     refused(&deep("{ a = ", " }"), "malformed TOML");
     for step in ["1e-20", "1e-300", "5e-324"] {
         refused(
-            &format!("[kinematics]\nstroke_amplitude_deg = {{ from = 10, to = 20, step = {step} }}\n"),
+            &format!(
+                "[kinematics]\nstroke_amplitude_deg = {{ from = 10, to = 20, step = {step} }}\n"
+            ),
             "more than one axis may have",
         );
     }
@@ -405,7 +407,10 @@ fn inputs_at_the_limits_are_refused() {
         "[kinematics]\ndeviation_phase_deg = { from = 1e308, to = -1e308, step = -1e308 }\n",
         "spans more than the largest number",
     );
-    refused("[fluid]\ndensity_kg_m3 = 1e-310\n", "at least 2.2250738585072014e-308");
+    refused(
+        "[fluid]\ndensity_kg_m3 = 1e-310\n",
+        "at least 2.2250738585072014e-308",
+    );
     // Just inside: the largest finite span, and a step that gives exactly the most values.
     let s = Spec::parse(
         "[kinematics]\ndeviation_phase_deg = { from = -8e307, to = 8e307, steps = 3 }\n",

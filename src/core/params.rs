@@ -347,10 +347,14 @@ pub fn check(slot: Slot, v: f64) -> Result<(), Invalid> {
                 ));
             }
             if v < min || v > max {
-                let lo = if min == f64::MIN_POSITIVE && v > 0.0 {
+                if min == f64::MIN_POSITIVE && v > 0.0 {
                     // Subnormal: positive, but below the smallest normal f64.
-                    format!("> 0 and at least {min:e} (the smallest normal number)")
-                } else if min == f64::MIN_POSITIVE {
+                    return bad(format!(
+                        "{}.{} = {v:e} is out of range: must be > 0 {} and a normal number (at least {min:e}; subnormal numbers are refused)",
+                        info.section, info.name, info.unit
+                    ));
+                }
+                let lo = if min == f64::MIN_POSITIVE {
                     "> 0".to_string()
                 } else {
                     format!("≥ {min}")

@@ -337,7 +337,10 @@ impl Reduction for Front {
             0 => String::new(),
             n => format!(" ({n} valid rows left off: an objective is not finite there)"),
         };
-        Some(format!("{} on the Pareto front{off}", self.archive.points.len()))
+        Some(format!(
+            "{} on the Pareto front{off}",
+            self.archive.points.len()
+        ))
     }
 }
 

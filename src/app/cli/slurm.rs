@@ -295,7 +295,12 @@ pub const MAX_MERGE_ARGS: u64 = 1 << 20;
 
 /// A value that goes into a `#SBATCH` line: refused if it holds a character that would end the
 /// line or start another option (a newline, a control character), or one outside `allowed`.
-fn check_sbatch_value(flag: &str, v: &str, allowed: fn(char) -> bool, what: &str) -> Result<(), String> {
+fn check_sbatch_value(
+    flag: &str,
+    v: &str,
+    allowed: fn(char) -> bool,
+    what: &str,
+) -> Result<(), String> {
     match v.chars().find(|&c| c.is_control() || !allowed(c)) {
         None if !v.is_empty() => Ok(()),
         None => Err(format!("{flag} is empty: give {what}")),
