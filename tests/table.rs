@@ -149,7 +149,11 @@ fn outside_the_grid_is_an_error_unless_clamped() {
     let m = map_with(vec![axis("a", vec![1.0, 2.0, 3.0], false)], |_, x| {
         [x[0] * 2.0, -x[0]]
     });
-    let e = m.interpolate(&[3.5], false).unwrap_err().to_string();
+    let err = m.interpolate(&[3.5], false).unwrap_err();
+    // `--clamp` is suggested by `table query`, which has it (`clamp_hint`), not by the error
+    // itself: `table invert` and `plot` have no such flag.
+    assert!(!err.to_string().contains("--clamp"), "{err}");
+    let e = format!("{err}{}", err.clamp_hint());
     assert!(
         e.contains("a=3.5") && e.contains("1 … 3") && e.contains("--clamp"),
         "{e}"
