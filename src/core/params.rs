@@ -349,6 +349,13 @@ pub fn check(slot: Slot, v: f64) -> Result<(), Invalid> {
                 ));
             }
             if v < min || v > max {
+                if min == f64::MIN_POSITIVE && v > 0.0 {
+                    // Subnormal: positive, but below the smallest normal f64.
+                    return bad(format!(
+                        "{}.{} = {v:e} is out of range: must be > 0 {} and a normal number (at least {min:e}; subnormal numbers are refused)",
+                        info.section, info.name, info.unit
+                    ));
+                }
                 let lo = if min == f64::MIN_POSITIVE {
                     "> 0".to_string()
                 } else {

@@ -258,6 +258,34 @@ pub fn scripts(
     Scripts { array, merge }
 }
 
+/// The paths the scripts name unquoted in `#SBATCH` lines hold no control character, and the
+/// merge job's list of shards fits its command line ([`MAX_MERGE_ARGS`]).
+fn check_paths(cwd: &Path, out: &Path, logs: &Path, tasks: u64) -> Result<(), String> {
+    for (what, p) in [("the current folder", cwd), ("the log folder", logs)] {
+        let text = p.display().to_string();
+        if let Some(c) = text.chars().find(|c| c.is_control()) {
+            return Err(format!(
+                "{what} {text:?} holds {c:?}, which would break its #SBATCH line; run from, and write to, a folder without control characters"
+            ));
+        }
+    }
+    if !crate::io::zarr::is_store(out) {
+        let last = Shard {
+            index: tasks - 1,
+            count: tasks,
+        }
+        .path(out);
+        let bytes = tasks * (quote(&last.display().to_string()).len() as u64 + 4);
+        if bytes > MAX_MERGE_ARGS {
+            return Err(format!(
+                "--tasks {}: the merge job would pass {bytes} bytes of shard names to `flapsweep merge`, more than a command line safely holds ({MAX_MERGE_ARGS}); use fewer tasks",
+                tasks
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Runs `sbatch --parsable ARGS…` and returns the job id.
 fn sbatch(args: &[&str]) -> Result<String, String> {
     let o = Command::new("sbatch")
@@ -275,6 +303,71 @@ fn sbatch(args: &[&str]) -> Result<String, String> {
     let text = String::from_utf8_lossy(&o.stdout);
     // `id` or `id;cluster`
     Ok(text.trim().split(';').next().unwrap_or("").to_string())
+}
+
+/// The most array tasks: SLURM's own ceiling on `MaxArraySize` is 4,000,001 (indices up to
+/// 4,000,000), whatever the cluster sets.
+pub const MAX_TASKS: u64 = 4_000_001;
+
+/// The most bytes of shard paths the merge job passes to `flapsweep merge`: half of Linux's
+/// usual 2 MiB for a command line (`ARG_MAX`), so that its `exec` cannot fail.
+pub const MAX_MERGE_ARGS: u64 = 1 << 20;
+
+/// A value that goes into a `#SBATCH` line: refused if it holds a character that would end the
+/// line or start another option (a newline, a control character), or one outside `allowed`.
+fn check_sbatch_value(
+    flag: &str,
+    v: &str,
+    allowed: fn(char) -> bool,
+    what: &str,
+) -> Result<(), String> {
+    match v.chars().find(|&c| c.is_control() || !allowed(c)) {
+        None if !v.is_empty() => Ok(()),
+        None => Err(format!("{flag} is empty: give {what}")),
+        Some(c) => Err(format!(
+            "{flag} {:?}: {:?} is not allowed in a #SBATCH line; give {what}",
+            v, c
+        )),
+    }
+}
+
+/// The options checked before anything is written: the task count against SLURM's ceiling, the
+/// combinations and the merge job's command line (`n` combinations), and the values that go into
+/// `#SBATCH` lines.
+fn check_options(a: &SlurmArgs, tasks: u64, n: u64) -> Result<(), String> {
+    if tasks == 0 {
+        return Err("--tasks 0 is out of range: must be ≥ 1".into());
+    }
+    if tasks > MAX_TASKS - 1 {
+        return Err(format!(
+            "--tasks {} is out of range: SLURM holds at most {} tasks in one array",
+            tasks,
+            MAX_TASKS - 1
+        ));
+    }
+    if tasks > n {
+        return Err(format!(
+            "--tasks {} is more than the spec's {n} combinations: at most {n} tasks have work",
+            tasks
+        ));
+    }
+    if let Some(p) = &a.partition {
+        check_sbatch_value(
+            "--partition",
+            p,
+            |c| c.is_ascii_alphanumeric() || "_-.,".contains(c),
+            "partition names of letters, digits, `_`, `-` and `.`, separated by commas",
+        )?;
+    }
+    if let Some(t) = &a.time {
+        check_sbatch_value(
+            "--time",
+            t,
+            |c| c.is_ascii_alphanumeric() || ":-".contains(c),
+            "a time limit such as 90, 2:00:00 or 1-12:00:00",
+        )?;
+    }
+    Ok(())
 }
 
 pub fn run(mut a: SlurmArgs) -> Result<(), String> {
@@ -315,9 +408,7 @@ pub fn run(mut a: SlurmArgs) -> Result<(), String> {
     let tasks = a
         .tasks
         .ok_or("--tasks N is required: the number of array tasks (shards)")?;
-    if tasks == 0 {
-        return Err("--tasks 0 is out of range: must be ≥ 1".into());
-    }
+    check_options(&a, tasks, spec.combinations())?;
     if a.status || a.resubmit {
         return status_or_resubmit(
             &a,
@@ -403,6 +494,7 @@ pub fn run(mut a: SlurmArgs) -> Result<(), String> {
         None => std::env::current_exe().map_err(|e| format!("the flapsweep binary: {e}"))?,
     };
     let logs = absolute(&logs_dir(&out))?;
+    check_paths(&cwd, &out, &logs, tasks)?;
     std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
     let s = scripts(&a, &cwd, &a.spec, &out, &exe, &logs, reduced);
     let (array_path, merge_path) = script_paths(&out);
