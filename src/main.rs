@@ -1,7 +1,7 @@
 //! The `flapsweep` command line.
 
 use clap::{Parser, Subcommand};
-use flapsweep::app::{bench, cli, plot, reproduce};
+use flapsweep::app::{bench, cli, reproduce};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -45,8 +45,11 @@ enum Command {
     /// Look up a force map by interpolation (`table query`), invert it (`table invert`) or export
     /// it as C for a controller or as a MATLAB file (`table export`).
     Table(cli::table::TableArgs),
+    /// Check a sweep's outputs against their records: an NPY/CSV table's rows against the
+    /// checksum its sidecar records, a Zarr store's completeness and every chunk.
+    Verify(cli::verify::VerifyArgs),
     /// Draw a force map as a heat map with contours, or force traces by component (PNG/SVG).
-    Plot(plot::PlotArgs),
+    Plot(cli::verify::PlotTarget),
     /// The cheapest kinematics that meet constraints (e.g. carry a weight): a global Sobol'
     /// search of the spec's box, then exact local optimisation with multipliers.
     Trim(cli::trim::TrimArgs),
@@ -71,7 +74,8 @@ impl Command {
             Command::Fit(a) => cli::fit::run(a),
             Command::Table(a) => cli::table::run(a),
             Command::Trim(a) => cli::trim::run(a),
-            Command::Plot(a) => plot::run(a),
+            Command::Plot(a) => a.run(),
+            Command::Verify(a) => cli::verify::run(a),
             Command::Reproduce(a) => reproduce::cmd(a),
             Command::Bench(a) => bench::run(a),
         }

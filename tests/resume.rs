@@ -295,7 +295,7 @@ fn resume_of_a_complete_output_says_so_and_succeeds() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("shorter or longer") && err.contains("--force"),
+        err.contains("cut, lengthened") && err.contains("--force"),
         "{err}"
     );
 }

@@ -263,7 +263,7 @@ fn gaps_overlaps_and_foreign_shards_are_refused_and_nothing_is_written() {
         "map.shard-3-of-4.npy",
     ]);
     assert!(
-        err.contains("cut.npy: shard 1 of 4 (combinations 1024..2048) is not a complete NPY file"),
+        err.contains("cut.npy (shard 1 of 4, combinations 1024..2048) is not a complete shard"),
         "{err}"
     );
     run_ok(

@@ -95,7 +95,7 @@ fn a_second_writer_is_refused_naming_the_first() {
         "the first's output differs from a clean run"
     );
     assert!(
-        !d.join(".o.npy.lock").exists(),
+        !d.join(".o.lock").exists(),
         "the lock file outlives the sweep"
     );
 }
@@ -107,7 +107,7 @@ fn a_stale_lock_file_is_taken_over() {
     let d = TempDir::new("signals-stale");
     std::fs::write(d.join("s.toml"), &spec).unwrap();
     // Left by a killed writer: the file is there, its flock went with the process.
-    std::fs::write(d.join(".o.npy.lock"), "4242 node12\n").unwrap();
+    std::fs::write(d.join(".o.lock"), "4242 node12\n").unwrap();
     let o = run_in(d.path(), &args("o.npy", "cpu", &[]), &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::read(d.join("o.npy")).unwrap() == want);

@@ -1,9 +1,11 @@
 //! One writer per output: an exclusive advisory lock (`flock`) on a lock file beside the output
-//! (`map.npy` → `.map.npy.lock`) that holds the writer's pid and host. The kernel drops the lock
+//! that holds the writer's pid and host. The lock is per output *stem* (`map.npy`, `map.csv` and
+//! `map.zarr` → `.map.lock`), since they share the sidecar `map.json`. The file is opened
+//! without following links ([`super::atomic::open_shared`]). The kernel drops the lock
 //! when its holder dies, however it dies, so a lock file left by a killed writer is simply taken
 //! over by the next one.
 
-use std::fs::{self, File, OpenOptions};
+use std::fs::{self, File};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::os::fd::AsRawFd;
 use std::os::unix::fs::MetadataExt;
@@ -19,11 +21,12 @@ pub struct OutputLock {
     path: PathBuf,
 }
 
-/// The lock file beside `out`: `map.npy` → `.map.npy.lock` (beside the real file if `out` is a
-/// symbolic link).
+/// The lock file beside `out`: `map.npy` → `.map.lock`, one for every output that shares the
+/// sidecar `map.json` (beside the real file if `out` is a symbolic link).
 pub fn lock_path(out: &Path) -> PathBuf {
     let real = super::resolve(out);
     let name = real
+        .with_extension("")
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
@@ -73,13 +76,7 @@ impl OutputLock {
             source,
         };
         loop {
-            let mut file = OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(&path)
-                .map_err(err)?;
+            let mut file = super::atomic::open_shared(&path).map_err(err)?;
             if !try_flock(&file).map_err(err)? {
                 let mut holder = String::new();
                 let _ = file.read_to_string(&mut holder);
@@ -97,7 +94,7 @@ impl OutputLock {
             }
             // A holder that was finishing may have removed the file between our open and our
             // lock: then the lock is on a file no one else will open, so start again.
-            let same = match (fs::metadata(&path), file.metadata()) {
+            let same = match (fs::symlink_metadata(&path), file.metadata()) {
                 (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
                 _ => false,
             };

@@ -45,6 +45,11 @@ pub struct Sidecar {
     pub quantities: Vec<Quantity>,
     pub row_order: String,
     pub rows: u64,
+    /// The checksum of the rows (`io::checksum`: `xxh3-128:` and 32 hex digits) of the table
+    /// this sidecar describes; checked by every reader. Absent in sidecars written before there
+    /// were checksums, and in a Zarr store's (whose chunks carry their own).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows_checksum: Option<String>,
     #[serde(with = "sampling_text")]
     pub sampling: Sampling,
     /// Set on a shard's output (`sweep --shard`): which slice of the sweep it holds. `rows` is
@@ -245,6 +250,7 @@ impl Sidecar {
                 .collect(),
             row_order: ROW_ORDER.to_string(),
             rows: spec.combinations(),
+            rows_checksum: None,
             sampling: spec.sampling,
             shard: None,
             span_integration: span_integration(spec),

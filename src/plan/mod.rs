@@ -218,7 +218,8 @@ impl Plan {
                     self.force,
                     self.resume,
                     self.tolerance.clone(),
-                );
+                )
+                .with_commit_fault(self.faults.commit);
                 outcome.report = drive(&mut sink, range, control)?;
             }
             Output::Zarr { path, grid, vars } => {

@@ -120,7 +120,7 @@ impl KeptWriter {
         let path = dir.join(FILE);
         let temp = io::temp_path(&path);
         let err = Error::write(&path);
-        let f = std::fs::File::create(&temp).map_err(err)?;
+        let f = io::create_new(&temp).map_err(err)?;
         let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
         let head = io::csv::header(&columns.names, &columns.units).map_err(err)?;
         out.write_all(&head).map_err(err)?;

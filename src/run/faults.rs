@@ -1,13 +1,14 @@
 //! Injected faults, for the tests of the failure paths: a GPU chunk that fails as if the device
 //! were lost, a GPU poll timeout, a pause after each durable chunk (so that a test can kill a
-//! sweep mid-run on however fast a machine). The driver reads them from its `Control`; only the
+//! sweep mid-run on however fast a machine), a failure or a kill inside the commit of a table
+//! (`io::CommitFault`). The driver reads them from its `Control`; only the
 //! hidden `sweep --test-faults` flag sets any.
 
 use std::str::FromStr;
 use std::time::Duration;
 
 /// The keys of a fault plan's text, with what each takes.
-const KEYS: &str = "fail-chunk=N (0-based), poll-timeout-ms=T, chunk-delay-ms=T";
+const KEYS: &str = "fail-chunk=N (0-based), poll-timeout-ms=T, chunk-delay-ms=T, commit-fault=STEP, commit-kill=STEP (1 to 3)";
 
 /// Which faults a sweep injects.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -19,6 +20,8 @@ pub struct FaultPlan {
     pub poll_timeout: Option<Duration>,
     /// A pause after each durable chunk.
     pub chunk_delay: Option<Duration>,
+    /// A full disk, or a SIGKILL, at a step of a table's commit.
+    pub commit: Option<crate::io::CommitFault>,
 }
 
 impl FromStr for FaultPlan {
@@ -39,6 +42,15 @@ impl FromStr for FaultPlan {
                 "fail-chunk" => plan.fail_chunk = Some(n),
                 "poll-timeout-ms" => plan.poll_timeout = Some(Duration::from_millis(n)),
                 "chunk-delay-ms" => plan.chunk_delay = Some(Duration::from_millis(n)),
+                "commit-fault" | "commit-kill" if (1..=3).contains(&n) => {
+                    plan.commit = Some(crate::io::CommitFault {
+                        step: n,
+                        kill: key.trim() == "commit-kill",
+                    })
+                }
+                "commit-fault" | "commit-kill" => {
+                    return Err(format!("{key}={value}: a commit step is 1, 2 or 3"))
+                }
                 other => return Err(format!("{other}: not a fault; the keys: {KEYS}")),
             }
         }
@@ -61,8 +73,18 @@ mod tests {
                 fail_chunk: Some(2),
                 poll_timeout: Some(Duration::ZERO),
                 chunk_delay: Some(Duration::from_millis(5)),
+                commit: None,
             }
         );
+        let p: FaultPlan = "commit-kill=2".parse().unwrap();
+        assert_eq!(
+            p.commit,
+            Some(crate::io::CommitFault {
+                step: 2,
+                kill: true
+            })
+        );
+        assert!("commit-fault=4".parse::<FaultPlan>().is_err());
         assert_eq!("".parse::<FaultPlan>().unwrap(), FaultPlan::default());
         let e = "fail-chunk=-1".parse::<FaultPlan>().unwrap_err();
         assert!(

@@ -6,7 +6,7 @@ use super::sink::{Progress, Resume};
 use super::Error;
 use crate::backend::Backend;
 use crate::io::sidecar::{columns, Fallback, Sidecar};
-use crate::io::{self, Format};
+use crate::io;
 use crate::sampling::shard::{fnv1a, ShardRecord};
 use crate::spec::Spec;
 use std::path::{Path, PathBuf};
@@ -23,6 +23,9 @@ pub struct Manifest {
     pub fallback_reason: Option<String>,
     #[serde(default)]
     pub fallback_chunks: u64,
+    /// The checksum of the durable rows (`io::checksum`), checked before they are continued.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows_checksum: Option<String>,
 }
 
 impl Manifest {
@@ -35,6 +38,7 @@ impl Manifest {
             bytes_done,
             fallback_reason: progress.fallback.as_ref().map(|f| f.reason.clone()),
             fallback_chunks: progress.fallback.as_ref().map_or(0, |f| f.chunks_on_cpu),
+            rows_checksum: None,
         }
     }
 
@@ -123,8 +127,27 @@ pub fn find(
                 out.display()
             )));
         }
-        return Ok(Found::Partial(m));
+        // A commit cut short after the rows' rename leaves the manifest without its partial
+        // file: the output is then complete (checked below), and the manifest stale.
+        let partial = io::temp_path(&io::resolve(out));
+        if std::fs::symlink_metadata(&partial).is_ok() || !out.is_file() {
+            return Ok(Found::Partial(m));
+        }
+        let complete = complete(spec, backend, out, shard)?;
+        let _ = std::fs::remove_file(&manifest_file);
+        return Ok(complete);
     }
+    complete(spec, backend, out, shard)
+}
+
+/// What `--resume` finds at an output without a partial run: nothing of this spec, or this
+/// spec's complete output (checked against its sidecar, checksum included).
+fn complete(
+    spec: &Spec,
+    backend: &dyn Backend,
+    out: &Path,
+    shard: Option<&ShardRecord>,
+) -> Result<Found, Error> {
     if !out.is_file() {
         return Ok(Found::Nothing);
     }
@@ -138,11 +161,9 @@ pub fn find(
             out.display()
         )));
     }
-    if !whole(out, &side) {
+    if let Err(e) = io::check_table(out, &side) {
         return Err(Error::Refused(format!(
-            "--resume: {} is shorter or longer than its sidecar's {} rows; run without --resume (with --force) to replace it",
-            out.display(),
-            side.rows
+            "--resume: {e}; run without --resume (with --force) to replace it"
         )));
     }
     Ok(Found::Complete)
@@ -164,16 +185,4 @@ fn made_by(
         && side.rows == rows
         && side.dtype == backend.dtype().descr()
         && side.columns.iter().map(|c| &c.name).eq(names.iter())
-}
-
-/// True when an NPY output holds exactly the sidecar's rows (a CSV is taken as it is).
-fn whole(out: &Path, side: &Sidecar) -> bool {
-    if Format::from_path(out).ok() != Some(Format::Npy) {
-        return true;
-    }
-    let Some(dtype) = io::Dtype::from_descr(&side.dtype) else {
-        return false;
-    };
-    let expect = io::npy_len(dtype, side.rows, side.columns.len());
-    std::fs::metadata(out).is_ok_and(|m| m.len() == expect)
 }

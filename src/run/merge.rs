@@ -2,15 +2,18 @@
 //! sidecar that the unsharded sweep on the same backend writes, byte for byte.
 //!
 //! Every shard's sidecar is read first and checked against the first's (spec, backend, element
-//! type, columns, shard count); every shard index must be there exactly once and hold exactly
-//! its rows. Only then are the rows copied, shard after shard through a fixed buffer, into a
-//! temporary file that is renamed into place, the sidecar last.
+//! type, columns, shard count) and against its own file (its `spec_hash` against its spec
+//! text; its file's header, length and rows' checksum against the sidecar, `io::check_table`);
+//! every shard index must be there exactly once and hold exactly its rows. Only then are the
+//! rows copied, shard after shard through a fixed buffer (each shard's checksum checked again
+//! as it is read), into a temporary file that is committed as a sweep's table is: the sidecar,
+//! with the merged rows' checksum, first, then the rows.
 
 use super::{Error, Observer};
 use crate::io::sidecar::{Fallback, Sidecar};
 use crate::io::{self, Dtype};
-use crate::sampling::shard::{Shard, ShardRecord};
-use std::fs::{File, OpenOptions};
+use crate::sampling::shard::{spec_hash, Shard, ShardRecord};
+use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
@@ -28,6 +31,8 @@ struct Part {
     side: Sidecar,
     shard: ShardRecord,
     header_len: u64,
+    /// The rows' checksum, as checked.
+    checksum: String,
 }
 
 fn dtype_of(side: &Sidecar, path: &Path) -> Result<Dtype, Error> {
@@ -52,30 +57,34 @@ fn part(path: &Path) -> Result<Part, Error> {
             side_path.display()
         )));
     };
-    let dtype = dtype_of(&side, path)?;
-    let cols = side.columns.len();
-    let header = io::npy_header(dtype, side.rows, cols);
-    let mut head = vec![0u8; header.len()];
-    let unreadable = |e: std::io::Error| Error::Output(format!("{}: {e}", path.display()));
-    let mut f = File::open(path).map_err(unreadable)?;
-    let len = f.metadata().map_err(unreadable)?.len();
-    let expect = io::npy_len(dtype, side.rows, cols);
-    if len != expect || f.read_exact(&mut head).is_err() || head != header {
+    if shard.spec_hash != spec_hash(&side.spec) {
         return Err(Error::Refused(format!(
-            "{}: shard {} of {} (combinations {}..{}) is not a complete NPY file of {} rows × {cols} columns ({len} bytes, {expect} expected); run it again with `--resume`",
-            path.display(),
-            shard.index,
-            shard.count,
-            shard.start,
-            shard.end,
-            side.rows
+            "{}: its sidecar's shard record has spec_hash {}, but its spec text hashes to {}: the sidecar was edited or damaged",
+            shard_name(path, &shard),
+            shard.spec_hash,
+            spec_hash(&side.spec)
         )));
     }
+    if io::Format::from_path(path).ok() != Some(io::Format::Npy) {
+        return Err(Error::Refused(format!(
+            "{}: a shard to merge is an .npy file",
+            shard_name(path, &shard)
+        )));
+    }
+    let dtype = dtype_of(&side, path)?;
+    let header = io::npy_header(dtype, side.rows, side.columns.len());
+    let checked = io::check_table(path, &side).map_err(|e| {
+        Error::Refused(format!(
+            "{} is not a complete shard: {e}; run it again with `--resume`",
+            shard_name(path, &shard)
+        ))
+    })?;
     Ok(Part {
         path: path.to_path_buf(),
         side,
         header_len: header.len() as u64,
         shard,
+        checksum: checked.checksum,
     })
 }
 
@@ -219,19 +228,16 @@ pub fn merge(
     let cols = side.columns.len();
 
     let _lock = io::OutputLock::acquire(out)?;
-    io::check_target(out, force)?;
+    let shard_paths: Vec<&Path> = parts.iter().map(|p| p.path.as_path()).collect();
+    io::check_output(out, force, &shard_paths, true)?;
     let header = io::npy_header(dtype, side.rows, cols);
     let expect = io::npy_len(dtype, side.rows, cols);
     observer.start(expect, 0);
     let temp = io::temp_path(&io::resolve(out));
     let fail = |e: std::io::Error| format!("writing {}: {e}", out.display());
+    let mut merged = io::RowHash::new();
     let result = (|| -> Result<u64, String> {
-        let file = OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&temp)
-            .map_err(fail)?;
+        let file = io::create_new(&temp).map_err(fail)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
         w.write_all(&header).map_err(fail)?;
         let mut copied = header.len() as u64;
@@ -240,6 +246,7 @@ pub fn merge(
             let mut f = File::open(&p.path).map_err(|e| format!("{}: {e}", p.path.display()))?;
             f.seek(SeekFrom::Start(p.header_len))
                 .map_err(|e| format!("{}: {e}", p.path.display()))?;
+            let mut own = io::RowHash::new();
             loop {
                 let k = f
                     .read(&mut buf)
@@ -247,9 +254,19 @@ pub fn merge(
                 if k == 0 {
                     break;
                 }
+                own.update(&buf[..k]);
+                merged.update(&buf[..k]);
                 w.write_all(&buf[..k]).map_err(fail)?;
                 copied += k as u64;
                 observer.advance(copied);
+            }
+            if own.text() != p.checksum {
+                return Err(format!(
+                    "{}: its rows changed while they were merged (checksum {}, {} when checked)",
+                    p.path.display(),
+                    own.text(),
+                    p.checksum
+                ));
             }
         }
         let file = w.into_inner().map_err(|e| fail(e.into_error()))?;
@@ -274,9 +291,16 @@ pub fn merge(
             out.display()
         )));
     }
+    // The commit, as a sweep's (`io::TableWriter::finish`): the sidecar with the rows'
+    // checksum first, then the rows.
+    let mut side = side;
+    side.rows_checksum = Some(merged.text());
     let fail = |e| Error::Output(fail(e));
-    std::fs::rename(&temp, io::resolve(out)).map_err(fail)?;
-    io::write_sidecar(out, &side.to_json()).map_err(fail)?;
+    let real = io::resolve(out);
+    io::write_sidecar(&real, &side.to_json()).map_err(fail)?;
+    std::fs::rename(&temp, &real).map_err(fail)?;
+    let dir = real.parent().filter(|d| !d.as_os_str().is_empty());
+    io::sync_dir(dir.unwrap_or(Path::new("."))).map_err(fail)?;
     Ok(MergeReport {
         shards: parts.len(),
         rows: side.rows,

@@ -189,6 +189,8 @@ impl ForceMap {
             source,
         })?;
         let meta = Sidecar::parse(&text, &side)?;
+        // The rows are those the sidecar describes (header, size, checksum), or nothing is read.
+        io::check_table(path, &meta)?;
         let (rows, cols, data) = read_npy(path)?;
         if cols != meta.columns.len() {
             return Err(io::Error::format(

@@ -88,8 +88,9 @@ pub fn solve(a: &FitArgs) -> Result<(Spec, Samples, fit::Fit), String> {
 }
 
 pub fn run(a: FitArgs) -> Result<(), String> {
+    // Never onto the spec or the forces it fits, `--force` or not.
     for p in a.out.iter().chain(a.plot.iter()) {
-        crate::io::check_target(p, a.force)?;
+        crate::io::check_output(p, a.force, &[&a.spec, &a.forces], true)?;
     }
     let (spec, data, f) = solve(&a)?;
     if let Some(out) = &a.out {

@@ -14,6 +14,7 @@ pub mod table;
 pub mod trace;
 pub mod trim;
 pub mod validate;
+pub mod verify;
 pub mod wing;
 
 use crate::spec::Spec;

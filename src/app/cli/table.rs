@@ -178,17 +178,20 @@ fn query_cmd(a: QueryArgs) -> Result<(), String> {
     let units: Vec<String> = map.columns.iter().map(|c| c.1.clone()).collect();
     match &a.out {
         Some(p) => {
-            crate::io::check_target(p, a.force)?;
+            // Never onto the map, its sidecar or the points read.
+            crate::io::check_output(p, a.force, &[&a.map, batch], true)?;
             let mut w =
                 crate::io::TableWriter::create(p, &names, &units, n as u64, crate::io::Dtype::F64)
                     .map_err(|e| format!("--out {}: {e}", p.display()))?;
             w.write_f64(&out)
                 .map_err(|e| format!("--out {}: {e}", p.display()))?;
+            let rows_checksum = w.checksum();
             w.finish(&serde_json::json!({
                 "format": "flapsweep table query",
                 "map": a.map,
                 "points": batch,
                 "clamp": a.clamp,
+                "rows_checksum": rows_checksum,
             }))
             .map_err(|e| format!("--out {}: {e}", p.display()))?;
         }

@@ -174,7 +174,7 @@ impl Variable {
                 FillValueMetadataV3::Bool(false),
             ),
         };
-        b.bytes_to_bytes_codecs(vec![Arc::new(ZstdCodec::new(ZSTD_LEVEL, false))])
+        b.bytes_to_bytes_codecs(vec![Arc::new(ZstdCodec::new(ZSTD_LEVEL, true))])
             .dimension_names(Some(self.dims.clone()));
         let attrs = b.attributes_mut();
         attrs.insert("units".into(), self.units.clone().into());

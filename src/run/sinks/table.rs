@@ -3,7 +3,10 @@
 //! The rows stream to a temporary file (`.map.npy.partial`), synced after every chunk, while a
 //! manifest beside it ([`manifest`]) records how many rows are durable, so `--resume` continues a
 //! killed run where it stopped (and finds a complete output of the same spec and backend
-//! complete). The file is renamed into place, the sidecar last, only when every row is written.
+//! complete). Only when every row is written is the pair committed (`TableWriter::finish`): the
+//! sidecar, with the rows' checksum, first, then the rows; the manifest, which records the
+//! checksum of the durable rows too, goes last, so that a run cut short anywhere in the commit
+//! is completed by `--resume`.
 //! A special target (a device such as `/dev/full`, a pipe) is written straight to, with no
 //! partial file, manifest or sidecar. One process at a time writes an output ([`io::lock`]).
 
@@ -53,6 +56,8 @@ pub struct TableSink<'a> {
     /// Set by `begin` when a partial run is continued.
     partial: Option<Manifest>,
     writer: Option<TableWriter>,
+    /// An injected failure of the commit (the tests' fault plans).
+    commit_fault: Option<io::CommitFault>,
 }
 
 impl<'a> TableSink<'a> {
@@ -82,7 +87,14 @@ impl<'a> TableSink<'a> {
             lock: None,
             partial: None,
             writer: None,
+            commit_fault: None,
         }
+    }
+
+    /// Injects a failure into the commit (`--test-faults commit-fault=N`).
+    pub(crate) fn with_commit_fault(mut self, fault: Option<io::CommitFault>) -> Self {
+        self.commit_fault = fault;
+        self
     }
 
     fn manifest_file(&self) -> PathBuf {
@@ -122,11 +134,13 @@ impl Sink for TableSink<'_> {
         let writer = match self.partial.take() {
             Some(m) => TableWriter::resume(
                 &self.out,
-                names.len(),
+                &names,
+                &units,
                 self.total,
                 dtype,
                 m.rows_done,
                 m.bytes_done,
+                m.rows_checksum.as_deref(),
             )
             .map_err(|e| {
                 Error::Output(format!("--resume: cannot reopen the partial output: {e}"))
@@ -145,6 +159,8 @@ impl Sink for TableSink<'_> {
                 w
             }
         };
+        let mut writer = writer;
+        writer.set_commit_fault(self.commit_fault);
         self.writer = Some(writer);
         Ok(())
     }
@@ -168,8 +184,9 @@ impl Sink for TableSink<'_> {
         }
         let io_err = |e: std::io::Error| write_error(&self.out, &e, true);
         let bytes_done = std::fs::metadata(w.temp_path()).map_err(io_err)?.len();
-        Manifest::new(&self.fingerprint, progress.rows_done, bytes_done, progress)
-            .write(&self.manifest_file())
+        let mut m = Manifest::new(&self.fingerprint, progress.rows_done, bytes_done, progress);
+        m.rows_checksum = Some(w.checksum());
+        m.write(&self.manifest_file())
             .map_err(io_err)
     }
 
@@ -186,6 +203,9 @@ impl Sink for TableSink<'_> {
         }
         let w = self.writer.take().expect("created");
         let direct = w.is_direct();
+        if !direct {
+            side.rows_checksum = Some(w.checksum());
+        }
         w.finish(&side.to_json())
             .map_err(|e| write_error(&self.out, &e, !direct))?;
         if !direct {
