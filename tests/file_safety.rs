@@ -56,7 +56,10 @@ fn clean_pair(spec: &str, out: &str) -> (Vec<u8>, Vec<u8>) {
     let d = folder("safety-clean");
     run_ok(d.path(), &sweep(spec, out, &[]));
     let side = Path::new(out).with_extension("json");
-    (bytes(d.path(), out), bytes(d.path(), side.to_str().unwrap()))
+    (
+        bytes(d.path(), out),
+        bytes(d.path(), side.to_str().unwrap()),
+    )
 }
 
 /// Flips one bit of `path` at `offset` from its end.
@@ -73,7 +76,7 @@ fn side_files_never_follow_planted_links() {
         ".o.npy.partial",
         ".o.lock",
         ".o.json.partial",
-        ".o.npy.manifest.json.partial",
+        "..o.npy.manifest.json.partial",
     ] {
         let d = folder("safety-links");
         let victim = d.join("victim.txt");
@@ -108,7 +111,7 @@ fn the_folder_probe_skips_a_planted_name() {
     std::fs::write(&victim, "keep me").unwrap();
     symlink(
         &victim,
-        d.join(format!(".flapsweep-probe-{}-0", std::process::id())),
+        d.join(&format!(".flapsweep-probe-{}-0", std::process::id())),
     )
     .unwrap();
     flapsweep::io::check_target(&d.join("o.npy"), false).expect("the folder takes a new file");
@@ -117,8 +120,7 @@ fn the_folder_probe_skips_a_planted_name() {
 
 /// A full disk or a SIGKILL at each step of the commit of spec B over spec A's pair.
 #[test]
-fn a_commit_cut_short_leaves_the_old_pair_the_new_pair_or_a_refused_one_that_resume_completes()
-{
+fn a_commit_cut_short_leaves_the_old_pair_the_new_pair_or_a_refused_one_that_resume_completes() {
     let old = clean_pair("a.toml", "o.npy");
     let new = clean_pair("b.toml", "o.npy");
     let d = folder("safety-commit");
@@ -328,14 +330,22 @@ fn outputs_never_replace_their_own_inputs() {
 
     // merge --out onto one of its shards.
     for i in 0..2 {
-        let shard = format!("s{i}.npy");
         let idx = format!("{i}/2");
-        run_ok(d.path(), &sweep("a.toml", &shard, &["--shard", &idx]));
+        run_ok(d.path(), &sweep("a.toml", "s.npy", &["--shard", &idx]));
+        let name = format!("s.shard-{i}-of-2");
+        std::fs::rename(d.join(&format!("{name}.npy")), d.join(&format!("s{i}.npy"))).unwrap();
+        std::fs::rename(
+            d.join(&format!("{name}.json")),
+            d.join(&format!("s{i}.json")),
+        )
+        .unwrap();
     }
     let s0 = bytes(d.path(), "s0.npy");
     let err = run_err(
         d.path(),
-        &["merge", "--out", "s0.npy", "s0.npy", "s1.npy", "--force", "-q"],
+        &[
+            "merge", "--out", "s0.npy", "s0.npy", "s1.npy", "--force", "-q",
+        ],
     );
     assert!(err.contains("an input of this command"), "{err}");
     assert!(bytes(d.path(), "s0.npy") == s0);
@@ -386,7 +396,10 @@ fn outputs_never_replace_their_own_inputs() {
         run_in(d.path(), &a, &[])
     };
     let o = plot("fig.png", false);
-    assert!(!o.status.success(), "plot replaced a figure without --force");
+    assert!(
+        !o.status.success(),
+        "plot replaced a figure without --force"
+    );
     assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(d.join("fig.png")).unwrap(),
@@ -401,11 +414,20 @@ fn outputs_never_replace_their_own_inputs() {
 fn merge_checks_each_shards_spec_hash_and_table_the_element_type() {
     let d = folder("safety-merge");
     for i in 0..2 {
-        let shard = format!("s{i}.npy");
         let idx = format!("{i}/2");
-        run_ok(d.path(), &sweep("a.toml", &shard, &["--shard", &idx]));
+        run_ok(d.path(), &sweep("a.toml", "s.npy", &["--shard", &idx]));
+        let name = format!("s.shard-{i}-of-2");
+        std::fs::rename(d.join(&format!("{name}.npy")), d.join(&format!("s{i}.npy"))).unwrap();
+        std::fs::rename(
+            d.join(&format!("{name}.json")),
+            d.join(&format!("s{i}.json")),
+        )
+        .unwrap();
     }
-    run_ok(d.path(), &["merge", "--out", "m.npy", "s0.npy", "s1.npy", "-q"]);
+    run_ok(
+        d.path(),
+        &["merge", "--out", "m.npy", "s0.npy", "s1.npy", "-q"],
+    );
     // The same edit of every shard's spec text: the shards still agree with each other, but
     // no longer with their spec hash.
     for i in 0..2 {
@@ -438,7 +460,10 @@ fn a_flipped_byte_is_caught_in_a_map_a_csv_a_shard_and_a_zarr_chunk() {
     run_ok(d.path(), &sweep("a.toml", "o.npy", &[]));
     run_ok(d.path(), &sweep("a.toml", "c.csv", &[]));
     let v = run_ok(d.path(), &["verify", "o.npy", "c.csv"]);
-    assert!(v.contains("o.npy: intact") && v.contains("c.csv: intact"), "{v}");
+    assert!(
+        v.contains("o.npy: intact") && v.contains("c.csv: intact"),
+        "{v}"
+    );
     query(d.path(), "o.npy").unwrap();
 
     flip(&d.join("o.npy"), 13);
@@ -452,16 +477,27 @@ fn a_flipped_byte_is_caught_in_a_map_a_csv_a_shard_and_a_zarr_chunk() {
 
     // A digit of the CSV (the line count stays).
     let mut b = bytes(d.path(), "c.csv");
-    let i = b.len() - 1 - b.iter().rev().position(|c| (b'1'..=b'8').contains(c)).unwrap();
+    let i = b.len()
+        - 1
+        - b.iter()
+            .rev()
+            .position(|c| (b'1'..=b'8').contains(c))
+            .unwrap();
     b[i] += 1;
     std::fs::write(d.join("c.csv"), b).unwrap();
     let o = run_in(d.path(), &["verify", "c.csv"], &[]);
     assert_eq!(o.status.code(), Some(1), "a damaged CSV verified");
 
     for i in 0..2 {
-        let shard = format!("s{i}.npy");
         let idx = format!("{i}/2");
-        run_ok(d.path(), &sweep("a.toml", &shard, &["--shard", &idx]));
+        run_ok(d.path(), &sweep("a.toml", "s.npy", &["--shard", &idx]));
+        let name = format!("s.shard-{i}-of-2");
+        std::fs::rename(d.join(&format!("{name}.npy")), d.join(&format!("s{i}.npy"))).unwrap();
+        std::fs::rename(
+            d.join(&format!("{name}.json")),
+            d.join(&format!("s{i}.json")),
+        )
+        .unwrap();
     }
     flip(&d.join("s1.npy"), 21);
     let e = run_err(

@@ -143,6 +143,9 @@ fn interrupted_sweeps_resume_byte_identical() {
         println!("{runs:2}: {backend} {out} SIG{name} after {delay:?}: {left}; resumed identical");
         runs += 1;
     }
-    println!("{runs} interrupted runs resumed byte-identical in {:?}", t0.elapsed());
+    println!(
+        "{runs} interrupted runs resumed byte-identical in {:?}",
+        t0.elapsed()
+    );
     assert!(runs >= cover);
 }

@@ -218,10 +218,7 @@ fn check(path: &Path, force: bool, sidecar: bool) -> Result<(), Error> {
     // name of its own: a name someone else holds is skipped, never opened.
     let mut last = None;
     for attempt in 0..8u32 {
-        let probe = dir.join(format!(
-            ".flapsweep-probe-{}-{attempt}",
-            std::process::id()
-        ));
+        let probe = dir.join(format!(".flapsweep-probe-{}-{attempt}", std::process::id()));
         match exclusive(&probe) {
             Ok(_) => {
                 let _ = fs::remove_file(&probe);

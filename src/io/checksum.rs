@@ -212,7 +212,10 @@ mod tests {
     fn a_running_checksum_is_the_checksum_of_the_whole() {
         let bytes: Vec<u8> = (0..100_000u32).map(|i| (i * 7 % 251) as u8).collect();
         let whole = of(&bytes);
-        assert!(whole.starts_with("xxh3-128:") && whole.len() == 9 + 32, "{whole}");
+        assert!(
+            whole.starts_with("xxh3-128:") && whole.len() == 9 + 32,
+            "{whole}"
+        );
         let mut h = RowHash::new();
         for part in bytes.chunks(4093) {
             h.update(part);

@@ -5,8 +5,8 @@
 use super::sink::{Progress, Resume};
 use super::Error;
 use crate::backend::Backend;
-use crate::io::sidecar::{columns, Fallback, Sidecar};
 use crate::io;
+use crate::io::sidecar::{columns, Fallback, Sidecar};
 use crate::sampling::shard::{fnv1a, ShardRecord};
 use crate::spec::Spec;
 use std::path::{Path, PathBuf};

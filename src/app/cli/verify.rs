@@ -5,12 +5,14 @@ use crate::io::checksum::Verified;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Examples:\n  flapsweep verify map.npy\n  flapsweep verify map.csv map.shard-*-of-4.npy big.zarr\n\n\
+#[command(
+    after_help = "Examples:\n  flapsweep verify map.npy\n  flapsweep verify map.csv map.shard-*-of-4.npy big.zarr\n\n\
 An NPY or CSV table is checked against its JSON sidecar: the header its element type, rows and \
 columns make, its size, and the checksum of its rows (xxh3-128, recorded by the sweep). A Zarr \
 store is checked for completeness (every shard finished) and every chunk is read back, which \
 checks each chunk's zstd checksum. Exit 0 when every output given is intact, 1 otherwise; each \
-damaged output is named.")]
+damaged output is named."
+)]
 pub struct VerifyArgs {
     /// The outputs: .npy or .csv tables (each with its .json sidecar beside it), .zarr stores.
     #[arg(required = true)]
@@ -50,7 +52,10 @@ pub fn run(a: VerifyArgs) -> Result<(), String> {
     }
     match bad {
         0 => Ok(()),
-        n => Err(format!("{n} of {} outputs failed verification", a.outputs.len())),
+        n => Err(format!(
+            "{n} of {} outputs failed verification",
+            a.outputs.len()
+        )),
     }
 }
 

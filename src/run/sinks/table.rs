@@ -186,8 +186,7 @@ impl Sink for TableSink<'_> {
         let bytes_done = std::fs::metadata(w.temp_path()).map_err(io_err)?.len();
         let mut m = Manifest::new(&self.fingerprint, progress.rows_done, bytes_done, progress);
         m.rows_checksum = Some(w.checksum());
-        m.write(&self.manifest_file())
-            .map_err(io_err)
+        m.write(&self.manifest_file()).map_err(io_err)
     }
 
     fn finish(&mut self, finished: &Finished) -> Result<(), Error> {
