@@ -213,9 +213,10 @@ fn an_output_through_a_symlink_replaces_the_target_and_keeps_the_link() {
         .is_symlink());
     let npy = std::fs::read(dir.join("real/o.npy")).unwrap();
     assert_eq!(&npy[..6], b"\x93NUMPY");
+    // The sidecar is the target's own, beside it (not beside the link).
     assert_eq!(
         dir.listing(),
-        vec!["o.json", "o.npy", "real/", "real/o.npy", "s.toml"]
+        vec!["o.npy", "real/", "real/o.json", "real/o.npy", "s.toml"]
     );
 }
 

@@ -55,7 +55,7 @@ fn interrupted(
 ) -> String {
     let d = TempDir::new("campaign");
     std::fs::write(d.join("s.toml"), spec).unwrap();
-    let mut child = Command::new(BIN)
+    let child = Command::new(BIN)
         .current_dir(d.path())
         .args(args(out, backend, &["--test-faults", "chunk-delay-ms=8"]))
         .stdout(Stdio::null())
