@@ -89,9 +89,11 @@ fn interrupted(
         pair(d.path(), out) == *want,
         "{backend} {out} signal {sig} ({left}): the resumed output differs from a clean run"
     );
+    let mut want_files = vec!["o.json".to_string(), out.to_string(), "s.toml".to_string()];
+    want_files.sort();
     assert_eq!(
         d.listing(),
-        vec!["o.json".to_string(), out.to_string(), "s.toml".to_string()],
+        want_files,
         "{backend} {out} signal {sig} ({left}): files left behind"
     );
     left
