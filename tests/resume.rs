@@ -213,9 +213,10 @@ fn an_output_through_a_symlink_replaces_the_target_and_keeps_the_link() {
         .is_symlink());
     let npy = std::fs::read(dir.join("real/o.npy")).unwrap();
     assert_eq!(&npy[..6], b"\x93NUMPY");
+    // The sidecar is the target's own, beside it (not beside the link).
     assert_eq!(
         dir.listing(),
-        vec!["o.json", "o.npy", "real/", "real/o.npy", "s.toml"]
+        vec!["o.npy", "real/", "real/o.json", "real/o.npy", "s.toml"]
     );
 }
 
@@ -295,7 +296,7 @@ fn resume_of_a_complete_output_says_so_and_succeeds() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("shorter or longer") && err.contains("--force"),
+        err.contains("cut, lengthened") && err.contains("--force"),
         "{err}"
     );
 }

@@ -183,8 +183,9 @@ pub fn run(a: FitArgs) -> Result<(), String> {
         }
         return Ok(());
     }
+    // Never onto the spec or the forces it fits, `--force` or not.
     for p in a.out.iter().chain(a.plot.iter()) {
-        crate::io::check_target(p, a.force)?;
+        crate::io::check_output(p, a.force, &[&a.spec, &a.forces], true)?;
     }
     let (spec, data, f) = solve(&a)?;
     if let Some(out) = &a.out {

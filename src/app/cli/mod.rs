@@ -15,6 +15,7 @@ pub mod table;
 pub mod trace;
 pub mod trim;
 pub mod validate;
+pub mod verify;
 pub mod wing;
 
 use crate::spec::Spec;
