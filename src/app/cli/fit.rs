@@ -184,8 +184,9 @@ pub fn run(a: FitArgs) -> Result<(), String> {
         return Ok(());
     }
     // Never onto the spec or the forces it fits, `--force` or not.
+    let inputs: Vec<&std::path::Path> = a.spec.iter().chain(&a.forces).map(|p| p.as_path()).collect();
     for p in a.out.iter().chain(a.plot.iter()) {
-        crate::io::check_output(p, a.force, &[&a.spec, &a.forces], true)?;
+        crate::io::check_output(p, a.force, &inputs, true)?;
     }
     let (spec, data, f) = solve(&a)?;
     if let Some(out) = &a.out {
