@@ -56,7 +56,10 @@ fn check_all_formats(d: &TempDir, stem: &str, draw: &dyn Fn(&Path, &Format) -> R
         "{stem}: {} rectangles",
         svg.matches("<rect").count()
     );
-    assert!(svg.contains("width=\"85.00mm\""), "{stem}: a single column wide");
+    assert!(
+        svg.contains("width=\"85.00mm\""),
+        "{stem}: a single column wide"
+    );
     let tree = plot::parse_svg(&svg).unwrap();
     let size = tree.size();
     let boxes = text_boxes(&tree);
@@ -88,11 +91,18 @@ fn check_all_formats(d: &TempDir, stem: &str, draw: &dyn Fn(&Path, &Format) -> R
         .arg(&prefix)
         .output()
         .expect("pdftoppm (Debian's poppler-utils, which .ci/test installs) renders the PDF");
-    assert!(o.status.success(), "{stem}: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{stem}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let (pw, ph, pp) = pixels(&std::fs::read(prefix.with_extension("png")).unwrap());
     let ours = plot::png_of(&tree, 72.0).unwrap();
     let (ow, oh, op) = pixels(&ours);
-    assert!(pw.abs_diff(ow) <= 1 && ph.abs_diff(oh) <= 1, "{stem}: {pw}×{ph} against {ow}×{oh}");
+    assert!(
+        pw.abs_diff(ow) <= 1 && ph.abs_diff(oh) <= 1,
+        "{stem}: {pw}×{ph} against {ow}×{oh}"
+    );
     let (mut diff, mut n, mut inked) = (0u64, 0u64, 0u64);
     for y in 0..ph.min(oh) {
         for x in 0..pw.min(ow) {
@@ -108,14 +118,20 @@ fn check_all_formats(d: &TempDir, stem: &str, draw: &dyn Fn(&Path, &Format) -> R
     }
     let mean = diff as f64 / n as f64;
     assert!(inked > 100, "{stem}: the PDF's page is blank");
-    assert!(mean < 12.0, "{stem}: the PDF's picture differs from the PNG's by {mean} per channel");
+    assert!(
+        mean < 12.0,
+        "{stem}: the PDF's picture differs from the PNG's by {mean} per channel"
+    );
     let _ = h;
 }
 
 fn map(d: &TempDir) -> ForceMap {
     std::fs::write(
         d.join("s.toml"),
-        common::small_spec(5, 4).replace("added_mass = true", "added_mass = true\naxis = [0.0, 0.25, 0.5]"),
+        common::small_spec(5, 4).replace(
+            "added_mass = true",
+            "added_mass = true\naxis = [0.0, 0.25, 0.5]",
+        ),
     )
     .unwrap();
     run_ok(d.path(), &["sweep", "s.toml", "-q", "--out", "map.npy"]);
@@ -137,26 +153,44 @@ fn a_heat_map_in_every_format_says_which_slice_it_shows() {
         levels: None,
     };
     let sub = h.subtitle().unwrap();
-    assert!(sub.starts_with("at x̂_{0} = 0.25; "), "{sub}");
-    assert!(sub.contains("interpolated (multilinear) between the 5 × 4 nodes"), "{sub}");
+    assert!(sub.starts_with("at x̂_{0} = 0.25 chord; "), "{sub}");
+    assert!(
+        sub.contains("interpolated (multilinear) between the 5 × 4 nodes"),
+        "{sub}"
+    );
     check_all_formats(&d, "heat", &|p, f| plot::heatmap_as(&h, p, f));
     let svg = std::fs::read_to_string(d.join("heat.svg")).unwrap();
     // The subtitle, the symbols as subscripts, one embedded image for the colours, and an SVG
     // of kilobytes, not of one rectangle per raster cell.
-    assert!(svg.contains("x̂<tspan baseline-shift=\"sub\""), "the fixed x̂0 in the subtitle");
-    assert!(svg.contains("= 0.25; interpolated"));
-    assert!(svg.contains("α<tspan baseline-shift=\"sub\""), "α_mid on the y axis");
-    assert!(svg.contains("mean lift L̄ (mN)"), "SI prefix on the colour bar");
-    assert!(svg.matches("<image").count() == 2, "the map and the colour bar");
+    assert!(
+        svg.contains("x̂<tspan baseline-shift=\"sub\""),
+        "the fixed x̂0 in the subtitle"
+    );
+    assert!(svg.contains("= 0.25 chord; interpolated"));
+    assert!(
+        svg.contains("α<tspan baseline-shift=\"sub\""),
+        "α_mid on the y axis"
+    );
+    assert!(
+        svg.contains("mean lift L̄ (mN)"),
+        "SI prefix on the colour bar"
+    );
+    assert!(
+        svg.matches("<image").count() == 2,
+        "the map and the colour bar"
+    );
     assert!(svg.len() < 200_000, "{} bytes", svg.len());
     // Another slice says so.
     let at = vec![("axis".to_string(), 0.5)];
     let h2 = HeatMap { at: &at, ..h };
-    assert!(h2.subtitle().unwrap().starts_with("at x̂_{0} = 0.5; "));
+    assert!(h2.subtitle().unwrap().starts_with("at x̂_{0} = 0.5 chord; "));
     // Outside the map: refused with the axis's range, not pointing at an option plot lacks.
     let at = vec![("axis".to_string(), 0.9)];
     let e = HeatMap { at: &at, ..h2 }.subtitle().unwrap_err();
-    assert!(e.contains("--at axis=0.9: outside the map") && !e.contains("--clamp"), "{e}");
+    assert!(
+        e.contains("--at axis=0.9: outside the map") && !e.contains("--clamp"),
+        "{e}"
+    );
 }
 
 fn trace() -> Trace {
@@ -164,7 +198,12 @@ fn trace() -> Trace {
     let phase: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
     let tau = std::f64::consts::TAU;
     let phi = phase.iter().map(|p| (tau * p).cos()).collect();
-    let s = |a: f64, k: f64| phase.iter().map(|p| a * (k * tau * p).sin().abs()).collect::<Vec<_>>();
+    let s = |a: f64, k: f64| {
+        phase
+            .iter()
+            .map(|p| a * (k * tau * p).sin().abs())
+            .collect::<Vec<_>>()
+    };
     Trace {
         title: "Force over the wingbeat: hover.toml".into(),
         phase: phase.clone(),
@@ -180,7 +219,13 @@ fn force_traces_in_every_format_name_the_band_and_the_spec() {
     let t = [trace()];
     check_all_formats(&d, "trace", &|p, f| plot::traces_as(&t, p, f));
     let svg = std::fs::read_to_string(d.join("trace.svg")).unwrap();
-    for s in ["hover.toml", "downstroke", "translational", "total", "lift (µN)"] {
+    for s in [
+        "hover.toml",
+        "downstroke",
+        "translational",
+        "total",
+        "lift (µN)",
+    ] {
         assert!(svg.contains(s), "the trace figure lacks `{s}`");
     }
     // The legend stands above the panels: every legend text is above every tick label.
@@ -193,10 +238,16 @@ fn force_traces_in_every_format_name_the_band_and_the_spec() {
         .fold(0.0f32, f32::max);
     let first_tick = boxes
         .iter()
-        .filter(|(s, _)| s.chars().all(|c| c.is_ascii_digit() || c == '.' || c == '−'))
+        .filter(|(s, _)| {
+            s.chars()
+                .all(|c| c.is_ascii_digit() || c == '.' || c == '−')
+        })
         .map(|(_, b)| b.top())
         .fold(f32::INFINITY, f32::min);
-    assert!(legend_bottom < first_tick, "{legend_bottom} against {first_tick}");
+    assert!(
+        legend_bottom < first_tick,
+        "{legend_bottom} against {first_tick}"
+    );
 }
 
 fn series() -> Lines<'static> {
@@ -207,14 +258,18 @@ fn series() -> Lines<'static> {
         series: vec![
             (
                 "model".into(),
-                (0..20).map(|i| (60.0 + 6.0 * i as f64, 1e-3 * (i as f64).sqrt())).collect(),
+                (0..20)
+                    .map(|i| (60.0 + 6.0 * i as f64, 1e-3 * (i as f64).sqrt()))
+                    .collect(),
                 RGBColor(31, 119, 180),
                 false,
                 false,
             ),
             (
                 "paper".into(),
-                (0..5).map(|i| (60.0 + 30.0 * i as f64, 1e-3 * (4.0 * i as f64).sqrt())).collect(),
+                (0..5)
+                    .map(|i| (60.0 + 30.0 * i as f64, 1e-3 * (4.0 * i as f64).sqrt()))
+                    .collect(),
                 RGBColor(0, 0, 0),
                 false,
                 true,
@@ -231,8 +286,15 @@ fn line_charts_and_stacked_charts_in_every_format() {
         plot::lines::lines_as(&l, p, f)
     });
     let svg = std::fs::read_to_string(d.join("lines.svg")).unwrap();
-    assert!(svg.contains("lift (mN)") && svg.contains("(°)"), "SI prefix and degrees");
-    assert!(!svg.contains("e-"), "no e-notation ticks");
+    assert!(
+        svg.contains("lift (mN)") && svg.contains("(°)"),
+        "SI prefix and degrees"
+    );
+    let tree = plot::parse_svg(&svg).unwrap();
+    for (s, _) in text_boxes(&tree) {
+        let number = s.starts_with(|c: char| c.is_ascii_digit() || c == '−');
+        assert!(!(number && s.contains('e')), "an e-notation tick: {s}");
+    }
     check_all_formats(&d, "stacked", &|p, f| {
         plot::stacked_as(&[series(), series()], p, f, "--plot")
     });
@@ -244,7 +306,10 @@ fn a_front_in_every_format_is_drawn_over_its_designs_even_of_one_point() {
     let sample: Vec<(f64, f64)> = (0..200)
         .map(|i| {
             let x = 1e-6 * (1.0 + (i % 20) as f64);
-            (x, 2e-5 * (x / 2e-5).sqrt() * (0.5 + 0.5 * ((i / 20) as f64 / 10.0)))
+            (
+                x,
+                2e-5 * (x / 2e-5).sqrt() * (0.5 + 0.5 * ((i / 20) as f64 / 10.0)),
+            )
         })
         .collect();
     let front: Vec<(f64, f64)> = (0..20).map(|i| sample[180 + i]).collect();
@@ -264,16 +329,26 @@ fn a_front_in_every_format_is_drawn_over_its_designs_even_of_one_point() {
     assert!(grey < red);
     // One design: a span around it, distinct tick labels.
     let one = [(2e-6, 1.5e-5)];
-    let f1 = plot::Front { front: &one, sample: &[], ..f };
+    let f1 = plot::Front {
+        front: &one,
+        sample: &[],
+        ..f
+    };
     plot::front::save_front(&f1, &d.join("one.svg"), &Format::default()).unwrap();
     let tree = plot::parse_svg(&std::fs::read_to_string(d.join("one.svg")).unwrap()).unwrap();
     let ticks: Vec<String> = text_boxes(&tree)
         .into_iter()
         .map(|(s, _)| s)
-        .filter(|s| s.chars().all(|c| c.is_ascii_digit() || c == '.' || c == '−'))
+        .filter(|s| {
+            s.chars()
+                .all(|c| c.is_ascii_digit() || c == '.' || c == '−')
+        })
         .collect();
     let distinct: std::collections::BTreeSet<&String> = ticks.iter().collect();
-    assert!(ticks.len() >= 4 && distinct.len() == ticks.len(), "{ticks:?}");
+    assert!(
+        ticks.len() >= 4 && distinct.len() == ticks.len(),
+        "{ticks:?}"
+    );
 }
 
 #[test]
@@ -298,7 +373,11 @@ fn sobol_bars_in_every_format_label_the_parameters_by_symbol() {
             total: &total,
         },
     ];
-    let params = ["stroke_amplitude_deg", "alpha_mid_deg", "rotation_shape_c_eta"];
+    let params = [
+        "stroke_amplitude_deg",
+        "alpha_mid_deg",
+        "rotation_shape_c_eta",
+    ];
     let b = plot::SobolBars {
         title: "Sobol' indices",
         parameters: &params,
@@ -329,7 +408,14 @@ fn slides_and_a_chosen_size_set_the_canvas() {
     // Slides' text is larger: 16 pt against 7 pt.
     let paper = plot::lines::lines_svg(&l, &Format::default()).unwrap();
     let size = |s: &str| -> f64 {
-        s.split("font-size=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        s.split("font-size=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
     };
     assert!(size(&svg) > 2.0 * size(&paper));
     assert!(plot::parse_size("3x2in").is_ok() && plot::parse_size("2x2").is_err());

@@ -205,10 +205,13 @@ fn cheng2010_damping() {
 #[test]
 fn design_space() {
     let tmp = regenerate("design-space");
-    // The front and the top 20 are of the kept designs (lift above 12 µN, positive power).
+    // The front and the top 20 are of the kept designs (lift above 8 µN, positive power): a
+    // few thousand of them, and a front of more than ten.
     let lift = column(&tmp.path().join("pareto.csv"), "lift_mean [N]");
     let power = column(&tmp.path().join("pareto.csv"), "power_mean [W]");
-    assert!(lift.len() >= 3 && lift.iter().all(|l| *l > 1.2e-5));
+    assert!(lift.len() >= 10 && lift.iter().all(|l| *l > 8e-6));
+    let kept = std::fs::read_to_string(tmp.path().join("kept.csv")).unwrap();
+    assert!((1000..10_000).contains(&(kept.lines().count() - 1)));
     assert!(power.iter().all(|p| *p > 0.0));
     let top = column(&tmp.path().join("top.csv"), "max lift_mean / power_mean");
     assert_eq!(top.len(), 20);

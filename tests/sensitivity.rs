@@ -224,7 +224,8 @@ fn plot_draws_s1_and_st_bars_as_png_and_svg_and_refuses_other_names() {
     );
     assert!(
         !o.status.success()
-            && stderr(&o).contains("--plot sobol.jpg: the figure's name must end in .png, .svg or .pdf"),
+            && stderr(&o)
+                .contains("--plot sobol.jpg: the figure's name must end in .png, .svg or .pdf"),
         "{}",
         stderr(&o)
     );

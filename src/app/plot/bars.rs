@@ -67,11 +67,18 @@ impl Figure for SobolBars<'_> {
             &[
                 (Mark::Box(S1_COLOUR), "first order S_{1}".into()),
                 (Mark::Box(ST_COLOUR), "total S_{T}".into()),
-                (Mark::Line(BLACK, 0.6 * pen.line, false), "95 % interval".into()),
+                (
+                    Mark::Line(BLACK, 0.6 * pen.line, false),
+                    "95 % interval".into(),
+                ),
             ],
         )?;
         let d = b.parameters.len();
-        let symbols: Vec<String> = b.parameters.iter().map(|p| AxisText::symbol_of(p)).collect();
+        let symbols: Vec<String> = b
+            .parameters
+            .iter()
+            .map(|p| AxisText::symbol_of(p))
+            .collect();
         for (area, p) in root.split_evenly((b.panels.len(), 1)).iter().zip(b.panels) {
             let finite = |e: &Estimate| e.low.is_finite() && e.high.is_finite();
             let (mut lo, mut hi) = (0.0f64, 1.0f64);
@@ -86,6 +93,7 @@ impl Figure for SobolBars<'_> {
             let pad = 0.05 * (hi - lo);
             let caption = AxisText::of(p.output, "").text;
             let mut chart = ChartBuilder::on(area)
+                .margin_left(pen.px(0.6 * pen.text))
                 .caption(caption, pen.font(pen.text))
                 .margin_right(pen.px(1.0 * pen.text))
                 .x_label_area_size(pen.px(2.2 * pen.text))
@@ -136,7 +144,9 @@ impl Figure for SobolBars<'_> {
                                     vec![(xm - w, e.high), (xm + w, e.high)],
                                 ]
                             })
-                            .map(|pts| PathElement::new(pts, BLACK.stroke_width(pen.w(0.6 * pen.line)))),
+                            .map(|pts| {
+                                PathElement::new(pts, BLACK.stroke_width(pen.w(0.6 * pen.line)))
+                            }),
                     )
                     .map_err(err)?;
             }

@@ -158,13 +158,10 @@ fn plot_front(a: &PlotArgs) -> Result<(), String> {
         let (max, _) = objective(&names[c]).unwrap();
         format!("{} {s}", if max { "most" } else { "least" })
     };
-    let title = a.title.clone().unwrap_or_else(|| {
-        format!(
-            "Pareto front: {} for {}",
-            goal(yc, &ys),
-            goal(xc, &xs)
-        )
-    });
+    let title = a
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("Pareto front: {} for {}", goal(yc, &ys), goal(xc, &xs)));
     super::front::save_front(
         &Front {
             title: &title,

@@ -46,6 +46,7 @@ impl Figure for Front<'_> {
         let (xlo, xhi) = span_of(all().map(|p| p.0), 0.04);
         let (ylo, yhi) = span_of(all().map(|p| p.1), 0.05);
         let mut chart = ChartBuilder::on(&area)
+            .margin_left(pen.px(0.6 * pen.text))
             .margin_right(pen.px(1.0 * pen.text))
             .margin_top(pen.px(0.3 * pen.text))
             .x_label_area_size(pen.px(2.9 * pen.text))
@@ -63,16 +64,26 @@ impl Figure for Front<'_> {
         )?;
         let dot = pen.px(0.9 * pen.line).max(2);
         chart
-            .draw_series(f.sample.iter().map(|p| Circle::new(*p, dot, GREY.mix(0.6).filled())))
+            .draw_series(
+                f.sample
+                    .iter()
+                    .map(|p| Circle::new(*p, dot, GREY.mix(0.6).filled())),
+            )
             .map_err(err)?;
         let mut line = f.front.to_vec();
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         line.dedup();
         chart
-            .draw_series(LineSeries::new(line.clone(), RED.stroke_width(pen.w(pen.line))))
+            .draw_series(LineSeries::new(
+                line.clone(),
+                RED.stroke_width(pen.w(pen.line)),
+            ))
             .map_err(err)?;
         chart
-            .draw_series(line.iter().map(|p| Circle::new(*p, pen.px(1.6 * pen.line), RED.filled())))
+            .draw_series(
+                line.iter()
+                    .map(|p| Circle::new(*p, pen.px(1.6 * pen.line), RED.filled())),
+            )
             .map_err(err)?;
         Ok(())
     }

@@ -118,7 +118,10 @@ impl HeatMap<'_> {
             }
             let v = base[k];
             let value = match &a.choices {
-                Some(c) => c.get(v.round() as usize).cloned().unwrap_or_else(|| v.to_string()),
+                Some(c) => c
+                    .get(v.round() as usize)
+                    .cloned()
+                    .unwrap_or_else(|| v.to_string()),
                 None => {
                     let u = super::unit_text(&a.unit);
                     let num = super::tick(v, v.abs().max(1e-300) * 0.01);
@@ -261,10 +264,7 @@ fn draw(root: &Area, pen: &Pen, h: &HeatMap, r: &Raster) -> Result<(), String> {
         let (lo, hi) = span_of(r.z.iter().flatten().copied(), 0.0);
         (lo, hi)
     };
-    let levels = h
-        .levels
-        .clone()
-        .unwrap_or_else(|| nice_levels(zlo, zhi, 6));
+    let levels = h.levels.clone().unwrap_or_else(|| nice_levels(zlo, zhi, 6));
     let (zlabel, zf) = ztext.scaled(zlo.abs().max(zhi.abs()));
     // The colour bar's strip on the right: bar, tick labels, and its label beside them.
     let (w, _) = body.dim_in_pixel();
@@ -281,10 +281,14 @@ fn draw(root: &Area, pen: &Pen, h: &HeatMap, r: &Raster) -> Result<(), String> {
     let bar_w = pen.px(0.9 * pen.text);
     let strip = bar_w + pen.px(0.4 * pen.small) + tick_w + pen.px(2.2 * pen.text);
     let (main, bar) = body.split_horizontally(w as i32 - strip);
-    let (xt, yt) = (AxisText::of(&ax.name, &ax.unit), AxisText::of(&ay.name, &ay.unit));
+    let (xt, yt) = (
+        AxisText::of(&ax.name, &ax.unit),
+        AxisText::of(&ay.name, &ay.unit),
+    );
     let (xl, xf) = xt.scaled(ax.lo().abs().max(ax.hi().abs()));
     let (yl, yf) = yt.scaled(ay.lo().abs().max(ay.hi().abs()));
     let mut chart = ChartBuilder::on(&main)
+        .margin_left(pen.px(0.6 * pen.text))
         .margin_right(pen.px(0.6 * pen.text))
         .margin_top(pen.px(0.3 * pen.text))
         .x_label_area_size(pen.px(2.9 * pen.text))
@@ -384,7 +388,9 @@ fn draw(root: &Area, pen: &Pen, h: &HeatMap, r: &Raster) -> Result<(), String> {
     let x0 = bx0 + pen.px(0.2 * pen.text);
     let x1 = x0 + bar_w;
     let steps = 128u32;
-    let bar_png = png_image(1, steps, |_, j| viridis(1.0 - (j as f64 + 0.5) / steps as f64))?;
+    let bar_png = png_image(1, steps, |_, j| {
+        viridis(1.0 - (j as f64 + 0.5) / steps as f64)
+    })?;
     let holder = pen.image(bar_png);
     root.draw(&Rectangle::new([(x0, top), (x1, bottom)], holder.filled()))
         .map_err(err)?;

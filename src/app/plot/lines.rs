@@ -38,6 +38,7 @@ fn draw_chart(area: &Area, pen: &Pen, l: &Lines) -> Result<(), String> {
     let (xlo, xhi) = span_of(l.series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), 0.03);
     let (ylo, yhi) = span_of(l.series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), 0.06);
     let mut chart = ChartBuilder::on(&area)
+        .margin_left(pen.px(0.6 * pen.text))
         .margin_right(pen.px(1.0 * pen.text))
         .margin_top(pen.px(0.3 * pen.text))
         .x_label_area_size(pen.px(2.9 * pen.text))

@@ -26,9 +26,9 @@ pub mod trace;
 
 pub use bars::{sobol, SobolBars, SobolPanel};
 pub use command::{run, PlotArgs};
-pub use lines::lines_as;
 pub use front::{front, Front};
 pub use heatmap::{contour, heatmap, heatmap_as, HeatMap, Raster};
+pub use lines::lines_as;
 pub use lines::{lines, stacked, stacked_as, Lines, Series};
 pub use trace::{traces, traces_as, Trace};
 
@@ -288,7 +288,8 @@ pub fn to_svg(fig: &dyn Figure, fmt: &Format) -> Result<String, String> {
 
 /// Physical size on the root element, `_{…}` as subscripts, placeholders as images.
 fn finish_svg(raw: &str, (wmm, hmm): (f64, f64), images: &[Image]) -> String {
-    let mut s = String::with_capacity(raw.len() + images.iter().map(|i| i.png.len() * 2).sum::<usize>());
+    let mut s =
+        String::with_capacity(raw.len() + images.iter().map(|i| i.png.len() * 2).sum::<usize>());
     let mut rest = raw;
     // The root element: width and height in mm (plotters wrote them in user units).
     if let Some(i) = rest.find("<svg ") {
@@ -630,10 +631,7 @@ impl AxisText {
                 9 => "G",
                 _ => "",
             };
-            return (
-                format!("{} ({prefix}{unit})", self.text),
-                10f64.powi(-e3),
-            );
+            return (format!("{} ({prefix}{unit})", self.text), 10f64.powi(-e3));
         }
         let (factor, times) = if (-3..5).contains(&e) {
             (1.0, String::new())
@@ -780,7 +778,11 @@ pub fn legend_row<'a>(
     }
     let font = pen.font(pen.small);
     let (w, _) = area.dim_in_pixel();
-    let (key, gap, pad) = (pen.px(2.2 * pen.small), pen.px(0.5 * pen.small), pen.px(1.2 * pen.small));
+    let (key, gap, pad) = (
+        pen.px(2.2 * pen.small),
+        pen.px(0.5 * pen.small),
+        pen.px(1.2 * pen.small),
+    );
     let row_h = pen.px(1.35 * pen.small);
     let widths: Vec<i32> = entries
         .iter()
@@ -802,7 +804,11 @@ pub fn legend_row<'a>(
         used += need;
     }
     for (r, row) in rows.iter().enumerate() {
-        let total: i32 = row.iter().map(|&i| key + gap + widths[i] + pad).sum::<i32>() - pad;
+        let total: i32 = row
+            .iter()
+            .map(|&i| key + gap + widths[i] + pad)
+            .sum::<i32>()
+            - pad;
         let mut x = (w as i32 - total).max(0) / 2;
         let y = r as i32 * row_h + row_h / 2;
         for &i in row {
@@ -837,10 +843,13 @@ pub fn legend_row<'a>(
                     .map_err(err)?;
                 }
             }
-            let style = font.clone().color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
-                plotters::style::text_anchor::HPos::Left,
-                plotters::style::text_anchor::VPos::Center,
-            ));
+            let style = font
+                .clone()
+                .color(&BLACK)
+                .pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Left,
+                    plotters::style::text_anchor::VPos::Center,
+                ));
             area.draw(&Text::new(text.clone(), (x + key + gap, y), style))
                 .map_err(err)?;
             x += key + gap + widths[i] + pad;
@@ -880,8 +889,10 @@ pub fn mesh<'a, 'b, X, Y>(
     grid: bool,
 ) -> Result<(), String>
 where
-    X: plotters::coord::ranged1d::Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
-    Y: plotters::coord::ranged1d::Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64>
+        + plotters::coord::ranged1d::ValueFormatter<f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>
+        + plotters::coord::ranged1d::ValueFormatter<f64>,
 {
     let xs = x.map_or((String::new(), 1.0, 1.0), |(l, f, s)| (l.to_string(), f, s));
     let ys = y.map_or((String::new(), 1.0, 1.0), |(l, f, s)| (l.to_string(), f, s));
@@ -925,7 +936,8 @@ pub fn png_image(w: u32, h: u32, colour: impl Fn(u32, u32) -> RGBColor) -> Resul
             data[k..k + 4].copy_from_slice(&[c.0, c.1, c.2, 255]);
         }
     }
-    p.encode_png().map_err(|e| format!("encoding an image: {e}"))
+    p.encode_png()
+        .map_err(|e| format!("encoding an image: {e}"))
 }
 
 #[cfg(test)]

@@ -23,7 +23,8 @@ fn spec_title(path: &Path) -> String {
         Some(s) => format!("Force over the wingbeat: {s}"),
         None => format!(
             "Force over the wingbeat: {}",
-            path.file_stem().map_or(String::new(), |s| s.to_string_lossy().to_string())
+            path.file_stem()
+                .map_or(String::new(), |s| s.to_string_lossy().to_string())
         ),
     }
 }
@@ -174,8 +175,20 @@ impl Figure for Traces<'_> {
             .collect();
         entries.push((Mark::Box(BAND), "downstroke".into()));
         let body = super::legend_row(&body, pen, &entries)?;
-        let (llo, lhi) = span_of(traces.iter().flat_map(|t| t.lift.iter().flatten().copied()).chain([0.0]), 0.06);
-        let (dlo, dhi) = span_of(traces.iter().flat_map(|t| t.drag.iter().flatten().copied()).chain([0.0]), 0.06);
+        let (llo, lhi) = span_of(
+            traces
+                .iter()
+                .flat_map(|t| t.lift.iter().flatten().copied())
+                .chain([0.0]),
+            0.06,
+        );
+        let (dlo, dhi) = span_of(
+            traces
+                .iter()
+                .flat_map(|t| t.drag.iter().flatten().copied())
+                .chain([0.0]),
+            0.06,
+        );
         let cells = body.split_evenly((2, traces.len()));
         for (r, area) in cells.iter().enumerate() {
             let c = r % traces.len();
@@ -187,6 +200,7 @@ impl Figure for Traces<'_> {
                 (dlo, dhi, &t.drag, "drag")
             };
             let mut b = ChartBuilder::on(area);
+            b.margin_left(pen.px(0.6 * pen.text));
             if traces.len() > 1 && row == 0 {
                 b.caption(t.title.clone(), pen.font(pen.text));
             }
@@ -198,9 +212,11 @@ impl Figure for Traces<'_> {
                 .build_cartesian_2d(0.0..1.0, lo..hi)
                 .map_err(err)?;
             chart
-                .draw_series(downstrokes(t).into_iter().map(|(a, b)| {
-                    Rectangle::new([(a, lo), (b, hi)], BAND.filled())
-                }))
+                .draw_series(
+                    downstrokes(t)
+                        .into_iter()
+                        .map(|(a, b)| Rectangle::new([(a, lo), (b, hi)], BAND.filled())),
+                )
                 .map_err(err)?;
             chart
                 .draw_series(std::iter::once(PathElement::new(
@@ -209,7 +225,8 @@ impl Figure for Traces<'_> {
                 )))
                 .map_err(err)?;
             for (k, s) in which.iter().enumerate() {
-                let style = COLOURS[k].stroke_width(pen.w(if k == 3 { 1.6 } else { 1.0 } * pen.line));
+                let style =
+                    COLOURS[k].stroke_width(pen.w(if k == 3 { 1.6 } else { 1.0 } * pen.line));
                 chart
                     .draw_series(LineSeries::new(
                         t.phase.iter().copied().zip(s.iter().copied()),
@@ -217,7 +234,11 @@ impl Figure for Traces<'_> {
                     ))
                     .map_err(err)?;
             }
-            let (yl, yf) = AxisText { text: q.into(), unit: "N".into() }.scaled(lo.abs().max(hi.abs()));
+            let (yl, yf) = AxisText {
+                text: q.into(),
+                unit: "N".into(),
+            }
+            .scaled(lo.abs().max(hi.abs()));
             let xl = "time t/T (fraction of the wingbeat)";
             mesh(
                 &mut chart,

@@ -141,7 +141,7 @@ Regenerate with `flapsweep reproduce design-space` (the f64 reference backend).\
 `design-space.toml` sweeps {n} designs of a Drosophila-sized wing (R = 2.5 mm) in air at 218 Hz \
 over stroke amplitude, α at mid-stroke, rotation phase, K, C_η and the rotation axis. Its \
 `[output]` table reduces the sweep as it streams (no dense map is written):\n\n\
-- `kept.csv`: the {hover} designs with mean lift above 12 µN (about 1 mg with a margin) and \
+- `kept.csv`: the {hover} designs with mean lift above 8 µN (0.8 mg or more) and \
 positive power (`keep`);\n\
 - `pareto.csv`, `pareto.png`: the exact lift–power Pareto front of those designs ({} points), over \
 the kept designs in grey;\n\

@@ -48,7 +48,14 @@ pub fn layout(spec: &Spec, dtype: Dtype, chunk_bytes: u64) -> Result<(Grid, Vec<
     };
     let mut vars: Vec<Variable> = QUANTITIES
         .iter()
-        .map(|q| over_grid(q.name, kind, q.unit, &crate::core::labels::of(q.name).map_or(q.doc.into(), |l| l.long_name())))
+        .map(|q| {
+            over_grid(
+                q.name,
+                kind,
+                q.unit,
+                &crate::core::labels::of(q.name).map_or(q.doc.into(), |l| l.long_name()),
+            )
+        })
         .collect();
     vars.push(over_grid(VALID, Kind::Bool, "", VALID_MEANING));
     for a in &spec.axes {
