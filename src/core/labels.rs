@@ -86,6 +86,8 @@ pub const fn slot_symbol(s: Slot) -> &'static str {
         DragCoefficient0 => "d_{0}",
         DragCoefficient1 => "d_{1}",
         AddedMassScale => "k_{am}",
+        RotationalDragCoefficient => "C_{rd}",
+        RotationalTheoryScale => "s_{th}",
     }
 }
 
