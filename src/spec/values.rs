@@ -312,7 +312,7 @@ fn parse_range(
             }
             // Counted in f64 first: a tiny step gives more values than a u64 holds.
             let n = ((to - from) / step + STEP_SLACK).floor() + 1.0;
-            if !(n <= MAX_AXIS_VALUES as f64) {
+            if n.is_nan() || n > MAX_AXIS_VALUES as f64 {
                 return Err(cx.err(
                     v.span(),
                     format!("{key}.step = {step}: from {from} to {to} makes {n:.3e} values, more than one axis may have ({MAX_AXIS_VALUES}, 10⁸): give a larger step"),

@@ -184,7 +184,12 @@ pub fn run(a: FitArgs) -> Result<(), String> {
         return Ok(());
     }
     // Never onto the spec or the forces it fits, `--force` or not.
-    let inputs: Vec<&std::path::Path> = a.spec.iter().chain(&a.forces).map(|p| p.as_path()).collect();
+    let inputs: Vec<&std::path::Path> = a
+        .spec
+        .iter()
+        .chain(&a.forces)
+        .map(|p| p.as_path())
+        .collect();
     for p in a.out.iter().chain(a.plot.iter()) {
         crate::io::check_output(p, a.force, &inputs, true)?;
     }

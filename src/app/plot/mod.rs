@@ -533,7 +533,7 @@ pub fn nice_step(span: f64, n: usize) -> f64 {
 
 /// Round levels strictly inside (lo, hi), about `n` of them.
 pub fn nice_levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    if !(hi > lo) {
+    if hi.is_nan() || lo.is_nan() || hi <= lo {
         return vec![];
     }
     let step = nice_step(hi - lo, n + 1);
