@@ -298,6 +298,13 @@ fn line_charts_and_stacked_charts_in_every_format() {
     check_all_formats(&d, "stacked", &|p, f| {
         plot::stacked_as(&[series(), series()], p, f, "--plot")
     });
+    // An axis title longer than the plot's height (CH10 Fig. 7's torque axis) is set smaller
+    // and stays on the canvas.
+    check_all_formats(&d, "long-title", &|p, f| {
+        let mut l = series();
+        l.y_label = "stroke-averaged flapping counter-torque about the body's rotation axis (N m)";
+        plot::lines::lines_as(&l, p, f)
+    });
 }
 
 #[test]

@@ -21,13 +21,14 @@ fn hover(kinematics: &str, extra: &str) -> String {
     )
 }
 
-/// The families, each with the slots it reads free (a range each).
+/// The families, each with the slots it reads free (a range each; the Fourier family's angles
+/// come from its table, so only its frequency is free).
 const FAMILIES: &[(&str, &str)] = &[
     ("sinusoid", "family = \"sinusoid\"\nfrequency_hz = { from = 180, to = 240, steps = 2 }\nstroke_amplitude_deg = { from = 120, to = 160, steps = 2 }\nrotation_amplitude_deg = { from = 30, to = 50, steps = 2 }\ndeviation_amplitude_deg = { from = 5, to = 25, steps = 2 }\ndeviation_phase_deg = { from = 10, to = 80, steps = 2 }"),
     ("berman-wang", "family = \"berman-wang\"\nstroke_shape_k = { from = 0.2, to = 0.8, steps = 2 }\nrotation_shape_c_eta = { from = 1, to = 4, steps = 2 }\nalpha_mid_deg = { from = 30, to = 60, steps = 2 }\nrotation_phase = { from = -0.05, to = 0.08, steps = 2 }\nstroke_amplitude_deg = { from = 120, to = 160, steps = 2 }\nfrequency_hz = 200"),
     ("sane-dickinson", "family = \"sane-dickinson\"\nalpha_mid_deg = { from = 30, to = 60, steps = 2 }\nrotation_phase = { from = -0.05, to = 0.08, steps = 2 }\nrotation_duration = { from = 0.15, to = 0.3, steps = 2 }\nstroke_amplitude_deg = { from = 120, to = 160, steps = 2 }\nfrequency_hz = 200"),
     ("constant-rotation", "family = \"constant-rotation\"\ntip_speed_m_s = { from = 0.2, to = 0.4, steps = 2 }\nangular_velocity_rad_s = { from = 0.5, to = 1.5, steps = 2 }\nfrequency_hz = 0.5"),
-    ("fourier", "family = \"fourier\"\nfourier = { terms = 2, phi_a0 = 1, phi_a = [70, 2], phi_b = [0, 3], theta_a = [4], theta_b = [1], psi_a0 = 2, psi_a = [3], psi_b = [45, 4] }\nfrequency_hz = { from = 180, to = 240, steps = 2 }\ndeviation_stroke_slope = { from = 0.05, to = 0.2, steps = 2 }"),
+    ("fourier", "family = \"fourier\"\nfourier = { terms = 2, phi_a0 = 1, phi_a = [70, 2], phi_b = [0, 3], theta_a = [4], theta_b = [1], psi_a0 = 2, psi_a = [3], psi_b = [45, 4] }\nfrequency_hz = { from = 180, to = 240, steps = 2 }"),
     ("two-actuator", "family = \"two-actuator\"\nvoltage_pp_v = { from = 40, to = 80, steps = 2 }\nactuator_phase_deg = { from = -40, to = 30, steps = 2 }\nfrequency_hz = 139"),
 ];
 

@@ -531,6 +531,19 @@ pub fn nice_step(span: f64, n: usize) -> f64 {
     m * p
 }
 
+/// `k` steps of a [`nice_step`] `step` as the double nearest the decimal it names (3 × 0.2 is
+/// 0.6, not 0.6000000000000001): the step is s·10^e with s a whole number of two digits.
+fn times_step(k: i64, step: f64) -> f64 {
+    let e = step.log10().floor() as i32 - 1;
+    let s = (step / 10f64.powi(e)).round();
+    let n = k as f64 * s;
+    if e >= 0 {
+        n * 10f64.powi(e)
+    } else {
+        n / 10f64.powi(-e)
+    }
+}
+
 /// Round levels strictly inside (lo, hi), about `n` of them.
 pub fn nice_levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if hi.is_nan() || lo.is_nan() || hi <= lo {
@@ -540,7 +553,7 @@ pub fn nice_levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let mut k = (lo / step).floor() as i64 + 1;
     let mut out = vec![];
     while (k as f64) * step < hi && out.len() < 4 * n + 4 {
-        let v = k as f64 * step;
+        let v = times_step(k, step);
         if v > lo {
             out.push(if v.abs() < 1e-9 * step { 0.0 } else { v });
         }
@@ -899,6 +912,10 @@ where
     let xf = move |v: &f64| tick(v * xs.1, xs.2 * xs.1);
     let yf = move |v: &f64| tick(v * ys.1, ys.2 * ys.1);
     let n = if pen.style == Style::Paper { 5 } else { 7 };
+    // An axis title longer than its side of the plot is set smaller, so that it stays on the
+    // canvas (a rotated y title is centred on the plot's height).
+    let (pw, ph) = chart.plotting_area().dim_in_pixel();
+    let desc = fitting(pen, &xs.0, pen.text, pw).min(fitting(pen, &ys.0, pen.text, ph));
     let mut m = chart.configure_mesh();
     m.x_labels(n)
         .y_labels(n)
@@ -907,7 +924,7 @@ where
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
         .axis_style(BLACK.stroke_width(pen.w(0.6 * pen.line)))
-        .axis_desc_style(pen.font(pen.text))
+        .axis_desc_style(pen.font(desc))
         .label_style(pen.font(pen.small))
         .set_all_tick_mark_size(pen.px(0.35 * pen.small));
     if grid {
@@ -923,6 +940,14 @@ where
         m.disable_y_axis();
     }
     m.draw().map_err(err)
+}
+
+/// The size (pt), at most `pt`, at which `text` is no longer than `room` drawing units.
+fn fitting(pen: &Pen, text: &str, pt: f64, room: u32) -> f64 {
+    match pen.font(pt).box_size(text) {
+        Ok((w, _)) if w > room && w > 0 => pt * room as f64 / w as f64,
+        _ => pt,
+    }
 }
 
 /// A PNG of `w` × `h` pixels coloured by `colour(i, j)` (row `j` = 0 at the top).
