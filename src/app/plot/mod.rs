@@ -982,8 +982,10 @@ mod tests {
         assert_eq!((l.as_str(), f), ("mean lift L̄ (µN)", 1e6));
         let (l, f) = AxisText::of("stroke_amplitude_deg", "").scaled(140.0);
         assert_eq!((l.as_str(), f), ("stroke amplitude Φ (°)", 1.0));
-        let (l, _) = AxisText::of("reynolds", "").scaled(2.0e4);
-        assert_eq!(l, "Reynolds number Re (×10⁴)");
+        let (l, f) = AxisText::of("reynolds", "").scaled(2.0e4);
+        assert_eq!((l.as_str(), f), ("Reynolds number Re", 1.0));
+        let (l, f) = AxisText::of("reynolds", "").scaled(2.0e5);
+        assert_eq!((l.as_str(), f), ("Reynolds number Re (×10⁵)", 1e-5));
         assert_eq!(base64(b"flaps"), "ZmxhcHM=");
     }
 }
