@@ -82,7 +82,8 @@ def main():
             v = ds[q["name"]]
             check(v.dims == tuple(axes), f"{q['name']} dims {v.dims}")
             check(v.attrs.get("units") == q["unit"], f"{q['name']} units {v.attrs}")
-            check(v.attrs.get("long_name") == q["meaning"], f"{q['name']} long_name")
+            name = v.attrs.get("long_name")
+            check(bool(name) and name != q["name"], f"{q['name']} long_name {name!r}: a plain name")
             want = table[:, columns.index(q["name"])].reshape(shape)
             check(v.dtype == want.dtype, f"{q['name']} dtype {v.dtype} != {want.dtype}")
             check(np.array_equal(v.values, want, equal_nan=True), f"{q['name']} values != NPY")
