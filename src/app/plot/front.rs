@@ -1,7 +1,7 @@
 //! A 2-objective Pareto front (red, joined) over the designs it was chosen from (grey, drawn
 //! first, under it), the legend above the data.
 
-use super::{err, legend_row, mesh, span_of, title_block, Area, AxisText, Figure, Format};
+use super::{err, legend_row, span_of, title_block, xy_chart, Area, Figure, Format};
 use super::{Mark, Pen, Style};
 use plotters::prelude::*;
 use std::path::Path;
@@ -45,23 +45,7 @@ impl Figure for Front<'_> {
         let all = || f.sample.iter().chain(f.front);
         let (xlo, xhi) = span_of(all().map(|p| p.0), 0.04);
         let (ylo, yhi) = span_of(all().map(|p| p.1), 0.05);
-        let mut chart = ChartBuilder::on(&area)
-            .margin_left(pen.px(0.6 * pen.text))
-            .margin_right(pen.px(1.0 * pen.text))
-            .margin_top(pen.px(0.3 * pen.text))
-            .x_label_area_size(pen.px(2.9 * pen.text))
-            .y_label_area_size(pen.px(4.6 * pen.text))
-            .build_cartesian_2d(xlo..xhi, ylo..yhi)
-            .map_err(err)?;
-        let (xl, xf) = AxisText::parse(f.x_label).scaled(xlo.abs().max(xhi.abs()));
-        let (yl, yf) = AxisText::parse(f.y_label).scaled(ylo.abs().max(yhi.abs()));
-        mesh(
-            &mut chart,
-            pen,
-            Some((&xl, xf, xhi - xlo)),
-            Some((&yl, yf, yhi - ylo)),
-            true,
-        )?;
+        let mut chart = xy_chart(&area, pen, (xlo, xhi), (ylo, yhi), f.x_label, f.y_label)?;
         let dot = pen.px(0.9 * pen.line).max(2);
         chart
             .draw_series(

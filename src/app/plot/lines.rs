@@ -1,7 +1,7 @@
 //! Line charts: named (x, y) series (the reproduced figures), one chart or several stacked
 //! (`fit --plot`), the legend above the data.
 
-use super::{err, legend_row, mesh, span_of, title_block, Area, AxisText, Figure, Format};
+use super::{err, legend_row, span_of, title_block, xy_chart, Area, Figure, Format};
 use super::{Mark, Pen, Style};
 use plotters::prelude::*;
 use std::path::Path;
@@ -37,23 +37,7 @@ fn draw_chart(area: &Area, pen: &Pen, l: &Lines) -> Result<(), String> {
     let area = legend_row(&area, pen, &entries)?;
     let (xlo, xhi) = span_of(l.series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), 0.03);
     let (ylo, yhi) = span_of(l.series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), 0.06);
-    let mut chart = ChartBuilder::on(&area)
-        .margin_left(pen.px(0.6 * pen.text))
-        .margin_right(pen.px(1.0 * pen.text))
-        .margin_top(pen.px(0.3 * pen.text))
-        .x_label_area_size(pen.px(2.9 * pen.text))
-        .y_label_area_size(pen.px(4.6 * pen.text))
-        .build_cartesian_2d(xlo..xhi, ylo..yhi)
-        .map_err(err)?;
-    let (xl, xf) = AxisText::parse(l.x_label).scaled(xlo.abs().max(xhi.abs()));
-    let (yl, yf) = AxisText::parse(l.y_label).scaled(ylo.abs().max(yhi.abs()));
-    mesh(
-        &mut chart,
-        pen,
-        Some((&xl, xf, xhi - xlo)),
-        Some((&yl, yf, yhi - ylo)),
-        true,
-    )?;
+    let mut chart = xy_chart(&area, pen, (xlo, xhi), (ylo, yhi), l.x_label, l.y_label)?;
     for (_, pts, colour, dashed, markers) in &l.series {
         let colour = *colour;
         if *markers {

@@ -891,6 +891,43 @@ pub fn span_of(v: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     (lo - p, hi + p)
 }
 
+/// An x–y chart of a line or scatter figure on `area`: the shared margins and label areas, both
+/// axes titled from `x_label`/`y_label` in their scaled units ([`AxisText::scaled`]), and [`mesh`].
+pub fn xy_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    pen: &Pen,
+    (xlo, xhi): (f64, f64),
+    (ylo, yhi): (f64, f64),
+    x_label: &str,
+    y_label: &str,
+) -> Result<
+    ChartContext<
+        'a,
+        SVGBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    String,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(pen.px(0.6 * pen.text))
+        .margin_right(pen.px(1.0 * pen.text))
+        .margin_top(pen.px(0.3 * pen.text))
+        .x_label_area_size(pen.px(2.9 * pen.text))
+        .y_label_area_size(pen.px(4.6 * pen.text))
+        .build_cartesian_2d(xlo..xhi, ylo..yhi)
+        .map_err(err)?;
+    let (xl, xf) = AxisText::parse(x_label).scaled(xlo.abs().max(xhi.abs()));
+    let (yl, yf) = AxisText::parse(y_label).scaled(ylo.abs().max(yhi.abs()));
+    mesh(
+        &mut chart,
+        pen,
+        Some((&xl, xf, xhi - xlo)),
+        Some((&yl, yf, yhi - ylo)),
+        true,
+    )?;
+    Ok(chart)
+}
+
 /// Axis styling every chart shares: no grid but light lines for `grid`, ticks outside, tick
 /// labels from [`tick`] in the axis's scaled units, axis titles with units.
 #[allow(clippy::too_many_arguments)]
